@@ -1,0 +1,81 @@
+"""Liegeois' gradient projection: dtheta = J^+ K e + (I - J^+ J) k0 (-grad H)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from powercube_snac import paper
+from powercube_snac.controller import Controller, LimitSafeguard
+from powercube_snac.costs import JointLimitCost
+from powercube_snac.exceptions import InvalidInputError
+from powercube_snac.robot import Robot
+
+from ._linear_algebra import pinv_solve
+from .minimum_norm import check_gain
+
+
+class NullspaceGradient(Controller):
+    """Minimum-norm motion plus self-motion down Zghal's H(theta) (the paper's Table IV peer).
+
+    The self-motion ``z = -k0 grad H`` (saturated at ``max_self_motion`` per
+    joint, since grad H grows without bound at a limit) is projected onto the
+    null space of J without forming the n x n projector:
+    ``J^+ K e + z - J^+ J z = z + J^+ (K e - J z)``, one SVD per step. A
+    :class:`LimitSafeguard` shortens a step that would cover more than half the
+    way to a bound.
+
+    Attributes:
+        gain: K.
+        k0: Step size of the self-motion [rad^2].
+        max_self_motion: Largest self-motion of one joint per step [rad].
+        cost: The joint-limit cost supplying grad H and the bounds.
+        safeguard: The step limiter; ``safeguard.activations`` counts its use.
+    """
+
+    name = "nullspace-gradient"
+
+    def __init__(
+        self,
+        robot: Robot,
+        *,
+        gain: float = paper.K_QUADRATIC,
+        k0: float = 0.01,
+        max_self_motion: float = 0.05,
+        lower: np.ndarray | None = None,
+        upper: np.ndarray | None = None,
+        rcond: float = 1e-10,
+    ) -> None:
+        """Create the controller.
+
+        Args:
+            robot: Robot model.
+            gain: K in (0, 1].
+            k0: Self-motion step size, positive.
+            max_self_motion: Saturation of the self-motion per joint [rad], positive.
+            lower: Lower joint bounds [rad], the robot's by default.
+            upper: Upper joint bounds [rad].
+            rcond: Singular-value cutoff of the pseudoinverse.
+        """
+        super().__init__(robot)
+        self.gain = check_gain(gain)
+        if not k0 > 0.0 or not max_self_motion > 0.0:
+            raise InvalidInputError(f"k0 and max_self_motion must be positive, got {k0}, {max_self_motion}")
+        self.k0 = float(k0)
+        self.max_self_motion = float(max_self_motion)
+        self.rcond = float(rcond)
+        self.cost = JointLimitCost(
+            robot.lower if lower is None else lower, robot.upper if upper is None else upper
+        )
+        self.safeguard = LimitSafeguard(self.cost.lower, self.cost.upper)
+
+    def self_motion(self, q: np.ndarray) -> np.ndarray:
+        """The unprojected self-motion z = -k0 grad H(q) [rad], saturated per joint."""
+        z = -self.k0 * self.cost.gradient(q)
+        largest = float(np.max(np.abs(z)))
+        return z if largest <= self.max_self_motion else z * (self.max_self_motion / largest)
+
+    def control_law(self, q: np.ndarray, x: np.ndarray, J: np.ndarray, x_d: np.ndarray) -> np.ndarray:
+        """Dtheta = z + J^+ (K e - J z), then the safeguard."""
+        z = self.self_motion(q)
+        dq = z + pinv_solve(J, self.gain * (x_d - x) - J @ z, self.rcond)
+        return self.safeguard(q, dq)

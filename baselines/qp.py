@@ -1,0 +1,133 @@
+"""Differential IK as a QP with joint and speed limits, solved through qpsolvers."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import qpsolvers
+import scipy.sparse
+
+from powercube_snac import paper
+from powercube_snac.controller import Controller
+from powercube_snac.exceptions import InvalidInputError, SolverError, SolverNotFound
+from powercube_snac.robot import Robot
+
+from .minimum_norm import check_gain
+
+#: Tolerances for OSQP on the scaled problem (see ``QP.build_problem``).
+OSQP_OPTIONS = {"eps_abs": 1e-7, "eps_rel": 1e-7, "polish": False, "max_iter": 20000}
+
+
+#: Backends that take a sparse P (qpsolvers converts, and warns, otherwise).
+_SPARSE_SOLVERS = frozenset(qpsolvers.sparse_solvers)
+
+
+class QP(Controller):
+    """min 1/2 ||J dtheta - K e||^2 + 1/2 dtheta^T R dtheta subject to joint and speed limits.
+
+    Bounds: ``lower + margin <= q + dtheta <= upper - margin`` and
+    ``|dtheta| <= v_max * dt``. The problem is solved on ``dtheta / ||K e||``:
+    the cost is homogeneous of degree two, so the solution is the same, but the
+    solver's absolute tolerances now mean the same thing at 30 cm and at 0.1 mm.
+
+    Attributes:
+        gain: K.
+        regularization: R = regularization * I.
+        lower: Lower joint bounds [rad].
+        upper: Upper joint bounds [rad].
+        dt: Sampling period multiplying the speed limits [s].
+        margin: Distance kept from the bounds [rad].
+        solver: qpsolvers backend name.
+        solver_options: Keyword arguments passed to the backend.
+    """
+
+    name = "qp"
+
+    def __init__(
+        self,
+        robot: Robot,
+        *,
+        gain: float = paper.K_QUADRATIC,
+        regularization: float = 1e-3,
+        lower: np.ndarray | None = None,
+        upper: np.ndarray | None = None,
+        dt: float = paper.SAMPLING_PERIOD,
+        margin: float = 1e-3,
+        solver: str = "osqp",
+        solver_options: dict[str, Any] | None = None,
+    ) -> None:
+        """Create the controller.
+
+        Args:
+            robot: Robot model.
+            gain: K in (0, 1].
+            regularization: Weight of the joint step, positive.
+            lower: Lower joint bounds [rad], the robot's by default.
+            upper: Upper joint bounds [rad].
+            dt: Period of one step [s] (speed limit x dt bounds the step).
+            margin: Clearance from the joint bounds [rad], non-negative.
+            solver: Any name in ``qpsolvers.available_solvers``.
+            solver_options: Backend options; tight tolerances for OSQP by default.
+
+        Raises:
+            SolverNotFound: ``solver`` is not installed.
+        """
+        super().__init__(robot)
+        self.gain = check_gain(gain)
+        if solver not in qpsolvers.available_solvers:
+            raise SolverNotFound(solver, qpsolvers.available_solvers)
+        if not regularization > 0.0 or not dt > 0.0 or margin < 0.0:
+            raise InvalidInputError("regularization and dt must be positive, margin non-negative")
+        self.regularization = float(regularization)
+        self.lower = np.array(robot.lower if lower is None else lower, dtype=float)
+        self.upper = np.array(robot.upper if upper is None else upper, dtype=float)
+        if (
+            self.lower.shape != (robot.nq,)
+            or self.upper.shape != (robot.nq,)
+            or np.any(self.upper - self.lower <= 2 * margin)
+        ):
+            raise InvalidInputError(f"QP bounds need shape ({robot.nq},) and room inside the margin")
+        self.dt = float(dt)
+        self.margin = float(margin)
+        self.solver = solver
+        if solver_options is None:
+            solver_options = dict(OSQP_OPTIONS) if solver == "osqp" else {}
+        self.solver_options = solver_options
+        self._step_limit = robot.velocity_limit * self.dt
+        self._R = self.regularization * np.eye(robot.nq)
+
+    def build_problem(
+        self, q: np.ndarray, x: np.ndarray, J: np.ndarray, x_d: np.ndarray
+    ) -> tuple[qpsolvers.Problem, float]:
+        """The QP on the scaled step y = dtheta / s, and the scale s = ||K e||.
+
+        Returns:
+            ``(problem, s)``; the step is ``s * y`` for the solution ``y``.
+        """
+        target = self.gain * (x_d - x)
+        scale = float(np.linalg.norm(target)) or 1.0
+        # Clipping both ends to the speed bound also keeps the box non-empty when a
+        # joint starts outside the bounds: it then moves back at full speed.
+        step = self._step_limit
+        lower = np.clip(self.lower + self.margin - q, -step, step)
+        upper = np.clip(self.upper - self.margin - q, -step, step)
+        P = J.T @ J + self._R
+        if self.solver in _SPARSE_SOLVERS:
+            P = scipy.sparse.csc_matrix(P)
+        problem = qpsolvers.Problem(P, -(J.T @ target) / scale, lb=lower / scale, ub=upper / scale)
+        return problem, scale
+
+    def control_law(self, q: np.ndarray, x: np.ndarray, J: np.ndarray, x_d: np.ndarray) -> np.ndarray:
+        """Solve the QP; a failed solve raises :class:`SolverError`, never returns None."""
+        problem, scale = self.build_problem(q, x, J, x_d)
+        try:
+            solution = qpsolvers.solve_problem(problem, solver=self.solver, **self.solver_options)
+        except Exception as exc:  # backend internals must not leak
+            raise SolverError(f"QP solver {self.solver!r} failed: {exc}") from exc
+        if not solution.found or solution.x is None:
+            raise SolverError(
+                f"QP solver {self.solver!r} found no solution at q = {np.round(q, 4).tolist()} "
+                "(check the bounds, or try another solver)"
+            )
+        return solution.x * scale

@@ -1,0 +1,71 @@
+"""Chan and Dubey's weighted least norm: dtheta = W^-1 J^T (J W^-1 J^T)^-1 K e."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from powercube_snac import paper
+from powercube_snac.controller import Controller, LimitSafeguard
+from powercube_snac.costs import JointLimitCost
+from powercube_snac.robot import Robot
+
+from ._linear_algebra import pinv_solve
+from .minimum_norm import check_gain
+
+
+class WeightedLeastNorm(Controller):
+    """The classic joint-limit method, with W = R(theta) of eq. (16) (same H as SNAC).
+
+    w_i = 1 + |dH/dtheta_i| while |dH/dtheta_i| grows, else 1; the weighted
+    minimum-norm step is ``W^-1/2 (J W^-1/2)^+ K e`` (SVD). A
+    :class:`LimitSafeguard` covers the one unweighted step after a joint turns
+    back toward a limit.
+
+    Attributes:
+        gain: K.
+        cost: The joint-limit cost giving W and the bounds.
+        safeguard: The step limiter.
+    """
+
+    name = "weighted-least-norm"
+
+    def __init__(
+        self,
+        robot: Robot,
+        *,
+        gain: float = paper.K_QUADRATIC,
+        lower: np.ndarray | None = None,
+        upper: np.ndarray | None = None,
+        rcond: float = 1e-10,
+    ) -> None:
+        """Create the controller.
+
+        Args:
+            robot: Robot model.
+            gain: K in (0, 1].
+            lower: Lower joint bounds [rad], the robot's by default.
+            upper: Upper joint bounds [rad].
+            rcond: Singular-value cutoff of the pseudoinverse.
+        """
+        super().__init__(robot)
+        self.gain = check_gain(gain)
+        self.rcond = float(rcond)
+        self.cost = JointLimitCost(
+            robot.lower if lower is None else lower, robot.upper if upper is None else upper
+        )
+        self.safeguard = LimitSafeguard(self.cost.lower, self.cost.upper)
+        self._state: Any = None
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the previous |dH/dtheta| (start of a run)."""
+        self._state = self.cost.initial_state()
+
+    def control_law(self, q: np.ndarray, x: np.ndarray, J: np.ndarray, x_d: np.ndarray) -> np.ndarray:
+        """Dtheta = W^-1/2 (J W^-1/2)^+ K e, then the safeguard."""
+        W, self._state = self.cost.input_weights(q, self._state)
+        scale = 1.0 / np.sqrt(W)
+        dq = scale * pinv_solve(J * scale, self.gain * (x_d - x), self.rcond)
+        return self.safeguard(q, dq)

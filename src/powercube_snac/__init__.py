@@ -1,0 +1,61 @@
+"""powercube-snac: single network adaptive critic redundancy resolution.
+
+>>> import powercube_snac as ps
+>>> robot = ps.powercube()
+>>> x, J = robot.kinematics([0.0] * robot.nq)
+"""
+
+from __future__ import annotations
+
+from . import paper
+from .controller import Controller, LimitSafeguard
+from .costs import Cost, JointLimitCost, QuadraticCost
+from .critic import FuzzyCritic, riccati_weights
+from .exceptions import (
+    CriticFileError,
+    FrameNotFound,
+    InvalidInputError,
+    JointLimitError,
+    NotRedundantError,
+    PowercubeSnacError,
+    RobotMismatchError,
+    SolverError,
+    SolverNotFound,
+    UnknownNameError,
+    URDFError,
+    WorkspaceError,
+)
+from .powercube import joint_limit_bounds, powercube, powercube_urdf
+from .robot import Robot
+from .snac import SNAC, pretrained
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "SNAC",
+    "Controller",
+    "Cost",
+    "CriticFileError",
+    "FrameNotFound",
+    "FuzzyCritic",
+    "InvalidInputError",
+    "JointLimitCost",
+    "JointLimitError",
+    "LimitSafeguard",
+    "NotRedundantError",
+    "PowercubeSnacError",
+    "QuadraticCost",
+    "Robot",
+    "RobotMismatchError",
+    "SolverError",
+    "SolverNotFound",
+    "URDFError",
+    "UnknownNameError",
+    "WorkspaceError",
+    "joint_limit_bounds",
+    "paper",
+    "powercube",
+    "powercube_urdf",
+    "pretrained",
+    "riccati_weights",
+]

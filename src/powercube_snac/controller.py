@@ -1,0 +1,110 @@
+"""The interface every redundancy-resolution controller shares: ``step(q, x_d) -> dtheta``."""
+
+from __future__ import annotations
+
+import abc
+from typing import ClassVar
+
+import numpy as np
+
+from .exceptions import InvalidInputError
+from .robot import Robot, as_vector
+
+
+class Controller(abc.ABC):
+    """One step of closed-loop tip positioning, dtheta(k) from theta(k) and x_d.
+
+    Subclasses implement :meth:`control_law`, the law given the kinematics;
+    :meth:`step` validates the input, asks the robot for ``(x, J)`` in one
+    Pinocchio pass and applies the law. Experiments only ever call
+    :meth:`reset` and :meth:`step`.
+
+    Attributes:
+        robot: The robot model the controller plans on.
+    """
+
+    #: Name of the controller in reports ("snac", "minimum-norm", ...).
+    name: ClassVar[str]
+
+    def __init__(self, robot: Robot) -> None:
+        """Attach the controller to a robot model."""
+        if not isinstance(robot, Robot):
+            raise InvalidInputError(f"robot must be a powercube_snac.Robot, got {type(robot).__name__}")
+        self.robot = robot
+
+    def reset(self) -> None:  # noqa: B027 - a hook: stateless controllers keep nothing
+        """Forget what previous steps left behind (call before each new run)."""
+
+    @abc.abstractmethod
+    def control_law(self, q: np.ndarray, x: np.ndarray, J: np.ndarray, x_d: np.ndarray) -> np.ndarray:
+        """dtheta(k) given the kinematics at theta(k).
+
+        Args:
+            q: Configuration theta(k) [rad], shape ``(nq,)``.
+            x: Tip position x_c(k) in the world frame [m], shape ``(3,)``.
+            J: Positional Jacobian at ``q``, shape ``(3, nq)``.
+            x_d: Desired tip position [m], shape ``(3,)``.
+
+        Returns:
+            The joint increment dtheta(k) [rad], shape ``(nq,)``.
+        """
+
+    def step(self, q: object, x_d: object) -> np.ndarray:
+        """dtheta(k) at configuration ``q`` [rad] toward the tip target ``x_d`` [m]."""
+        q = self.robot.check_configuration(q)
+        target = as_vector(x_d, 3, "target x_d")
+        x, J = self.robot._kinematics(q)
+        return self.control_law(q, x, J, target)
+
+    def __repr__(self) -> str:
+        """Show the controller and its robot."""
+        return f"{type(self).__name__}(robot={self.robot.name!r})"
+
+
+class LimitSafeguard:
+    """Clip each joint's step to ``fraction`` of its remaining way to a bound.
+
+    A joint can then approach a bound but never reach it, while the other
+    joints keep the step the law gave them. Joint-limit methods whose
+    weighting can let one step through (the first step after a joint turns
+    back toward a limit, or a large gradient step) use it.
+
+    Attributes:
+        lower: Lower joint bounds plus the margin [rad].
+        upper: Upper joint bounds minus the margin [rad].
+        fraction: Share of the remaining distance a step may cover, in (0, 1).
+        activations: Steps it had to clip so far.
+    """
+
+    def __init__(
+        self, lower: np.ndarray, upper: np.ndarray, fraction: float = 0.5, margin: float = 1e-3
+    ) -> None:
+        """Create the safeguard for the bounds ``lower + margin < q < upper - margin``.
+
+        Args:
+            lower: Lower joint bounds [rad].
+            upper: Upper joint bounds [rad].
+            fraction: Share of the remaining way a step may cover, in (0, 1).
+            margin: Clearance kept from the bounds [rad], so that a joint that
+                keeps pressing never touches a bound in floating point.
+        """
+        if not 0.0 < fraction < 1.0 or margin < 0.0:
+            raise InvalidInputError(f"need 0 < fraction < 1 and margin >= 0, got {fraction}, {margin}")
+        self.lower = np.asarray(lower, dtype=float) + margin
+        self.upper = np.asarray(upper, dtype=float) - margin
+        if not np.all(self.lower < self.upper):
+            raise InvalidInputError("the safeguard's margin leaves no room between the bounds")
+        self.fraction = float(fraction)
+        self.activations = 0
+
+    def __call__(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """Return ``dq``, or a clipped copy that keeps ``q + dq`` strictly inside the bounds.
+
+        A joint already outside may only move back inside.
+        """
+        low = np.minimum(self.fraction * (self.lower - q), 0.0)
+        high = np.maximum(self.fraction * (self.upper - q), 0.0)
+        if np.all((dq >= low) & (dq <= high)):
+            return dq
+        self.activations += 1
+        return np.clip(dq, low, high)

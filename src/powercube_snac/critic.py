@@ -1,0 +1,384 @@
+"""Takagi-Sugeno fuzzy critic: lambda_hat(k+1) = sum_i mu_i(x_c) W_i (K e) / sum_i mu_i (eq. 12).
+
+The fuzzifier input is the tip position x_c, the critic input is K e. Zones are
+Gaussians centred on a regular grid over a box; only the two nearest centres
+per axis fire (8 rules in 3-D), found by arithmetic, so an evaluation costs the
+same whatever the grid size. Positions outside the box are clamped to it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import scipy.linalg
+
+from . import paper
+from .exceptions import CriticFileError, InvalidInputError, RobotMismatchError
+from .files import write_atomically
+from .robot import as_box
+
+FORMAT = "powercube-snac-critic/1"
+#: sigma = spacing / this keeps a zone's membership at its neighbour's centre just under 5 %.
+WIDTH_DIVISOR = 2.45
+#: Corner offsets of the 8 firing rules, in the order weights are laid out.
+CORNERS = np.array([[a, b, c] for a in (0, 1) for b in (0, 1) for c in (0, 1)])
+
+
+@dataclass(frozen=True)
+class Firing:
+    """The rules that fire at some tip positions.
+
+    Attributes:
+        zones: Flat zone indices, shape ``(..., 8)``.
+        weights: Normalised memberships mu_i / sum mu, shape ``(..., 8)``.
+        clamped: Whether the position was outside the box, shape ``(...)``.
+    """
+
+    zones: np.ndarray
+    weights: np.ndarray
+    clamped: np.ndarray
+
+
+class FuzzyCritic:
+    """The SNAC critic network of Section V-A.
+
+    Attributes:
+        weights: Local costate matrices W_i, shape ``(gx, gy, gz, 3, 3)``.
+        lower: Lower corner of the zone box [m].
+        upper: Upper corner of the zone box [m].
+        grid: Centres per axis, shape ``(3,)``.
+        width: Gaussian widths sigma per axis [m].
+        feedback_gain: K; the critic input is ``K e``.
+        cost: ``{"name": ..., "params": {...}}`` of the cost it was trained for.
+        robot_identity: Hash of the kinematic chain it was trained on (``Robot.identity``).
+        robot_name: Name of that robot.
+        info: Free-form metadata (training report, seed, ...), JSON-serialisable.
+        clamped_count: Evaluations so far whose position was outside the box.
+    """
+
+    def __init__(
+        self,
+        weights: np.ndarray,
+        lower: object = paper.CUBE_LOWER,
+        upper: object = paper.CUBE_UPPER,
+        *,
+        width: object | None = None,
+        feedback_gain: float = paper.K_QUADRATIC,
+        cost: dict[str, Any] | None = None,
+        robot_identity: str = "",
+        robot_name: str = "",
+        info: dict[str, Any] | None = None,
+    ) -> None:
+        """Create a critic from its weights.
+
+        Args:
+            weights: Shape ``(gx, gy, gz, 3, 3)``, at least 2 centres per axis.
+            lower: Lower box corner [m], default the paper's cube.
+            upper: Upper box corner [m].
+            width: Gaussian sigma per axis [m]; default ``spacing / 2.45``.
+            feedback_gain: K in (0, 1].
+            cost: Name and parameters of the cost the weights belong to.
+            robot_identity: ``Robot.identity`` of the robot they belong to.
+            robot_name: Its name, for messages.
+            info: Metadata kept in the saved file.
+        """
+        weights = np.array(weights, dtype=float)
+        if weights.ndim != 5 or weights.shape[3:] != (3, 3) or min(weights.shape[:3]) < 2:
+            raise InvalidInputError(
+                f"weights must have shape (gx, gy, gz, 3, 3) with g >= 2, got {weights.shape}"
+            )
+        if not np.isfinite(weights).all():
+            raise InvalidInputError("critic weights must be finite")
+        if not 0.0 < feedback_gain <= 1.0:
+            raise InvalidInputError(f"feedback gain K must be in (0, 1], got {feedback_gain}")
+        self.lower, self.upper = as_box(lower, upper, "critic box")
+        self.grid = np.array(weights.shape[:3])
+        self.spacing = (self.upper - self.lower) / (self.grid - 1)
+        if width is None:
+            self.width = self.spacing / WIDTH_DIVISOR
+        else:
+            self.width = np.array(width, dtype=float).reshape(3)
+            if not (np.isfinite(self.width).all() and np.all(self.width > 0)):
+                raise InvalidInputError(f"widths must be positive, got {self.width}")
+        self.feedback_gain = float(feedback_gain)
+        self.cost = cost or {}
+        self.robot_identity = robot_identity
+        self.robot_name = robot_name
+        self.info = info or {}
+        self.clamped_count = 0
+        self.weights = weights
+        # Membership exponent per axis in units of the spacing: mu = exp(-a u^2).
+        self._exponent = self.spacing**2 / (2.0 * self.width**2)
+        self._inv_spacing = 1.0 / self.spacing
+        self._top = (self.grid - 1).astype(float)
+        self._last_cell = self.grid - 2
+        self._strides = np.array([self.grid[1] * self.grid[2], self.grid[2], 1])
+        self._corner_offsets = CORNERS @ self._strides
+        # Single-point fast path: Python scalars per axis, weights regrouped per cell.
+        self._axis_params = [
+            (
+                float(self.lower[j]),
+                float(self._inv_spacing[j]),
+                float(self._top[j]),
+                int(self._last_cell[j]),
+                float(self._exponent[j]),
+            )
+            for j in range(3)
+        ]
+        self.version = 0
+        self._cells_version = -1
+        self._cells = np.empty(0)
+
+    # -- construction ---------------------------------------------------------------
+    @classmethod
+    def uniform(
+        cls, W: np.ndarray, grid: int | tuple[int, int, int] = paper.GRID, **kwargs: Any
+    ) -> FuzzyCritic:
+        """A critic whose zones all hold the same 3 x 3 matrix ``W``."""
+        shape = (grid, grid, grid) if isinstance(grid, int) else tuple(grid)
+        W = np.asarray(W, dtype=float)
+        if W.shape != (3, 3):
+            raise InvalidInputError(f"W must be 3 x 3, got {W.shape}")
+        return cls(np.broadcast_to(W, (*shape, 3, 3)).copy(), **kwargs)
+
+    @property
+    def zone_count(self) -> int:
+        """Number of zones (rules)."""
+        return int(np.prod(self.grid))
+
+    @property
+    def flat_weights(self) -> np.ndarray:
+        """Writable view of the weights as ``(zones, 3, 3)``."""
+        return self.weights.reshape(-1, 3, 3)
+
+    def centres(self) -> np.ndarray:
+        """Zone centres [m], shape ``(zones, 3)``, in flat-index order."""
+        axes = [np.linspace(self.lower[j], self.upper[j], self.grid[j]) for j in range(3)]
+        return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+
+    # -- evaluation -----------------------------------------------------------------
+    def firing(self, x: np.ndarray) -> Firing:
+        """Zones and normalised memberships of the 8 rules firing at ``x`` of shape ``(..., 3)``."""
+        t = (np.asarray(x, dtype=float) - self.lower) * self._inv_spacing
+        clamped = np.any((t < 0.0) | (t > self._top), axis=-1)
+        t = np.clip(t, 0.0, self._top)
+        cell = np.minimum(t.astype(np.int64), self._last_cell)
+        u = t - cell
+        near, far = np.exp(-self._exponent * u**2), np.exp(-self._exponent * (1.0 - u) ** 2)
+        total = near + far
+        pair = np.stack([near / total, far / total], axis=-1)  # (..., 3, 2)
+        weights = (
+            pair[..., 0, :, None, None] * pair[..., 1, None, :, None] * pair[..., 2, None, None, :]
+        ).reshape(*t.shape[:-1], 8)
+        zones = (cell @ self._strides)[..., None] + self._corner_offsets
+        return Firing(zones, weights, clamped)
+
+    def costate(self, x: np.ndarray, e: np.ndarray) -> np.ndarray:
+        """lambda_hat(k+1) at tip position(s) ``x`` and error(s) ``e`` [m], eq. (12).
+
+        Works on one point (shape ``(3,)``) or a batch (``(..., 3)``). Counts
+        clamped positions in :attr:`clamped_count`.
+        """
+        firing = self.firing(x)
+        self.clamped_count += int(np.count_nonzero(firing.clamped))
+        return self.costate_from_firing(firing, e)
+
+    def costate_point(self, x: np.ndarray, e: np.ndarray) -> np.ndarray:
+        """lambda_hat(k+1) at one tip position ``x`` and error ``e`` [m]: the control hot path.
+
+        Same value as :meth:`costate` (to rounding), without its batch machinery:
+        per-axis arithmetic on Python floats finds the cell and the two
+        memberships, and one product with the cell's 8 regrouped matrices
+        (K folded in) gives lambda_hat.
+        """
+        if self._cells_version != self.version:
+            self._rebuild_cells()
+        cell, clamped = 0, False
+        pairs = []
+        for value, (low, inv, top, last, a) in zip(x.tolist(), self._axis_params):
+            t = (value - low) * inv
+            if t < 0.0:
+                t, clamped = 0.0, True
+            elif t > top:
+                t, clamped = top, True
+            i = int(t)
+            if i > last:
+                i = last
+            u = t - i
+            near, far = math.exp(-a * u * u), math.exp(-a * (1.0 - u) * (1.0 - u))
+            total = near + far
+            pairs.append((near / total, far / total))
+            cell = cell * (last + 1) + i
+        if clamped:
+            self.clamped_count += 1
+        (x0, x1), (y0, y1), (z0, z1) = pairs
+        w = np.array(
+            [
+                x0 * y0 * z0,
+                x0 * y0 * z1,
+                x0 * y1 * z0,
+                x0 * y1 * z1,
+                x1 * y0 * z0,
+                x1 * y0 * z1,
+                x1 * y1 * z0,
+                x1 * y1 * z1,
+            ]
+        )
+        return (w @ self._cells[cell]).reshape(3, 3) @ e
+
+    def _rebuild_cells(self) -> None:
+        """Regroup K W_i by cell: ``cells[c, r]`` is corner r of cell c, flattened."""
+        gx, gy, gz = (int(g) - 1 for g in self.grid)
+        W = self.feedback_gain * self.weights
+        cells = np.empty((gx, gy, gz, 8, 9))
+        for r, (a, b, c) in enumerate(CORNERS):
+            cells[:, :, :, r, :] = W[a : a + gx, b : b + gy, c : c + gz].reshape(gx, gy, gz, 9)
+        self._cells = cells.reshape(gx * gy * gz, 8, 9)
+        self._cells_version = self.version
+
+    def costate_from_firing(self, firing: Firing, e: np.ndarray) -> np.ndarray:
+        """lambda_hat for precomputed firing rules."""
+        M = np.einsum("...r,...rij->...ij", firing.weights, self.flat_weights[firing.zones])
+        return np.einsum("...ij,...j->...i", M, self.feedback_gain * np.asarray(e, dtype=float))
+
+    def update(self, firing: Firing, e: np.ndarray, residual: np.ndarray, step: np.ndarray) -> None:
+        """Gradient step on the firing zones toward ``lambda_hat + residual``.
+
+        For one sample, ``W_r += step * w_r * residual (K e)^T`` descends
+        1/2 ||lambda_d - lambda_hat||^2 (``residual = lambda_d - lambda_hat``).
+        Batches (``(B, ...)``) add their samples' steps zone by zone.
+
+        Args:
+            firing: Firing rules at the samples' positions, ``(B, 8)``.
+            e: Errors e(k), ``(B, 3)``.
+            residual: lambda_d(k+1) - lambda_hat(k+1), ``(B, 3)``.
+            step: Step size per sample, ``(B,)`` (learning rate, maybe normalised).
+        """
+        s = self.feedback_gain * np.asarray(e, dtype=float)
+        outer = (step[:, None, None] * residual[:, :, None]) * s[:, None, :]  # (B, 3, 3)
+        gradient = firing.weights[:, :, None] * outer.reshape(-1, 1, 9)  # (B, 8, 9)
+        zones = firing.zones.ravel()
+        flat = self.weights.reshape(-1, 9)
+        counts = np.bincount(zones, minlength=self.zone_count)
+        touched = np.flatnonzero(counts)
+        for c in range(9):
+            sums = np.bincount(zones, weights=gradient[:, :, c].ravel(), minlength=self.zone_count)
+            flat[touched, c] += sums[touched]
+        self.version += 1
+
+    # -- persistence ----------------------------------------------------------------
+    def save(self, path: str | Path) -> Path:
+        """Write the critic to an ``.npz`` file, atomically (temporary file + rename).
+
+        Returns:
+            The path written.
+        """
+        payload = {
+            "format": np.array(FORMAT),
+            "weights": self.weights,
+            "lower": self.lower,
+            "upper": self.upper,
+            "width": self.width,
+            "feedback_gain": np.array(self.feedback_gain),
+            "cost": np.array(json.dumps(self.cost, sort_keys=True)),
+            "robot_identity": np.array(self.robot_identity),
+            "robot_name": np.array(self.robot_name),
+            "info": np.array(json.dumps(self.info, sort_keys=True)),
+        }
+        return write_atomically(path, lambda stream: np.savez(stream, **payload))
+
+    @classmethod
+    def load(cls, path: str | Path, *, robot_identity: str | None = None) -> FuzzyCritic:
+        """Read a critic written by :meth:`save`, validating every field.
+
+        Args:
+            path: The ``.npz`` file.
+            robot_identity: If given, the ``Robot.identity`` the critic must belong to.
+
+        Raises:
+            CriticFileError: Missing, corrupt or foreign file.
+            RobotMismatchError: Trained for another kinematic chain.
+        """
+        path = Path(path)
+        if not path.is_file():
+            raise CriticFileError(str(path), "no such file; train one with `python -m powercube_snac.train`")
+        try:
+            with np.load(path, allow_pickle=False) as npz:
+                fields = {key: npz[key] for key in npz.files}
+        except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
+            raise CriticFileError(
+                str(path), f"not a readable .npz file ({exc}); retrain or re-download it"
+            ) from exc
+        missing = {
+            "format",
+            "weights",
+            "lower",
+            "upper",
+            "width",
+            "feedback_gain",
+            "cost",
+            "robot_identity",
+        } - set(fields)
+        if missing:
+            raise CriticFileError(str(path), f"missing fields {sorted(missing)}; not a powercube-snac critic")
+        if str(fields["format"]) != FORMAT:
+            raise CriticFileError(str(path), f"format {str(fields['format'])!r}, expected {FORMAT!r}")
+        try:
+            critic = cls(
+                fields["weights"],
+                fields["lower"],
+                fields["upper"],
+                width=fields["width"],
+                feedback_gain=float(fields["feedback_gain"]),
+                cost=json.loads(str(fields["cost"])),
+                robot_identity=str(fields["robot_identity"]),
+                robot_name=str(fields.get("robot_name", "")),
+                info=json.loads(str(fields.get("info", "{}"))),
+            )
+        except (InvalidInputError, ValueError, TypeError) as exc:
+            raise CriticFileError(str(path), f"invalid contents ({exc}); retrain it") from exc
+        if robot_identity is not None and critic.robot_identity != robot_identity:
+            raise RobotMismatchError(
+                f"critic {path} was trained for robot {critic.robot_name!r} (chain {critic.robot_identity}), "
+                f"not for this robot (chain {robot_identity}); train one for it with "
+                "powercube_snac.train or `python -m powercube_snac.train --urdf ...`"
+            )
+        return critic
+
+
+def riccati_weights(J: np.ndarray, R: np.ndarray, Q: np.ndarray | None = None) -> np.ndarray:
+    """Optimal critic of the linearised problem, eq. (10): W = (I + P B R^-1 B^T)^-1 P A.
+
+    With A = I and B = -J (eq. 5); P solves the discrete algebraic Riccati
+    equation (``scipy.linalg.solve_discrete_are``).
+
+    Args:
+        J: Positional Jacobian, shape ``(3, nq)``.
+        R: Diagonal of the input weight, shape ``(nq,)``.
+        Q: State weight, identity by default.
+
+    Returns:
+        W, shape ``(3, 3)``.
+    """
+    J = np.asarray(J, dtype=float)
+    R = np.asarray(R, dtype=float)
+    Q = np.eye(3) if Q is None else np.asarray(Q, dtype=float)
+    A, B = np.eye(3), -J
+    P = scipy.linalg.solve_discrete_are(A, B, Q, np.diag(R))
+    return np.linalg.solve(np.eye(3) + P @ B @ np.diag(1.0 / R) @ B.T, P @ A)
+
+
+def membership_at_neighbour(critic: FuzzyCritic) -> np.ndarray:
+    """Membership of each axis' Gaussian at the neighbouring centre (< 0.05 by default)."""
+    return np.exp(-critic._exponent)
+
+
+def width_for(spacing: float, neighbour_membership: float = paper.NEIGHBOUR_MEMBERSHIP) -> float:
+    """Largest sigma whose membership at a centre ``spacing`` away is ``neighbour_membership``."""
+    return spacing / math.sqrt(2.0 * math.log(1.0 / neighbour_membership))

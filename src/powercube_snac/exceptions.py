@@ -1,0 +1,160 @@
+"""Exceptions of powercube-snac.
+
+Every error the package raises on purpose derives from
+:class:`PowercubeSnacError`, and also from the built-in class an ordinary
+``except`` clause would expect (``ValueError``, ``KeyError``, ...). Each
+message says what went wrong and what to do about it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+
+
+class PowercubeSnacError(Exception):
+    """Base class of every exception raised by powercube-snac."""
+
+
+class URDFError(PowercubeSnacError, ValueError):
+    """A URDF file is missing, unreadable or not a URDF Pinocchio can build."""
+
+    def __init__(self, source: str, reason: str) -> None:
+        """Create the exception.
+
+        Args:
+            source: Path of the file, or a short description of the string.
+            reason: What is wrong with it and what to do.
+        """
+        self.source = source
+        self.reason = reason
+        super().__init__(f"cannot load URDF {source}: {reason}")
+
+
+class FrameNotFound(PowercubeSnacError, KeyError):
+    """The requested tip frame is not a frame of the robot model."""
+
+    def __init__(self, name: str, frames: Sequence[str]) -> None:
+        """Create the exception.
+
+        Args:
+            name: Frame that was asked for.
+            frames: Names of the frames that do exist.
+        """
+        self.name = name
+        self.frames = list(frames)
+        self.message = f"frame {name!r} is not in the robot model; pass one of: " + ", ".join(self.frames)
+        super().__init__(self.message)
+
+    def __str__(self) -> str:
+        """Return the message without the quotes KeyError adds."""
+        return self.message
+
+
+class JointLimitError(PowercubeSnacError, ValueError):
+    """A joint on the chain has no finite position limits where they are needed."""
+
+    def __init__(self, joints: Iterable[str], reason: str) -> None:
+        """Create the exception.
+
+        Args:
+            joints: Names of the offending joints.
+            reason: What is wrong and how to fix it.
+        """
+        self.joints = list(joints)
+        super().__init__(f"joints {self.joints}: {reason}")
+
+
+class InvalidInputError(PowercubeSnacError, ValueError):
+    """An argument has the wrong shape, is not finite, or is out of range."""
+
+
+class NotRedundantError(PowercubeSnacError, ValueError):
+    """The robot has too few joints to be redundant for a 3-D position task."""
+
+    def __init__(self, nq: int) -> None:
+        """Create the exception.
+
+        Args:
+            nq: Number of joints on the chain.
+        """
+        self.nq = nq
+        super().__init__(
+            f"the chain has {nq} joints; a 3-D position task needs at least 4 "
+            "to be redundant (redundancy resolution has nothing to resolve). "
+            "Pick a tip frame further down a longer chain."
+        )
+
+
+class WorkspaceError(PowercubeSnacError, ValueError):
+    """A box of tip positions is not (or hardly) reachable by the arm."""
+
+
+class CriticFileError(PowercubeSnacError, ValueError):
+    """A saved critic file is missing, corrupt or of an unknown format."""
+
+    def __init__(self, path: str, reason: str) -> None:
+        """Create the exception.
+
+        Args:
+            path: The file.
+            reason: What is wrong and what to do.
+        """
+        self.path = path
+        super().__init__(f"critic file {path}: {reason}")
+
+
+class RobotMismatchError(PowercubeSnacError, ValueError):
+    """A critic was trained for another robot (kinematic chain) or cost."""
+
+
+class TrainingDivergedError(PowercubeSnacError, ArithmeticError):
+    """Critic training produced non-finite weights (learning rate too large)."""
+
+
+class SolverNotFound(PowercubeSnacError, KeyError):
+    """A QP solver name is not installed or not known to qpsolvers."""
+
+    def __init__(self, name: str, available: Sequence[str]) -> None:
+        """Create the exception.
+
+        Args:
+            name: Solver that was asked for.
+            available: Solvers qpsolvers can use on this machine.
+        """
+        self.name = name
+        self.available = list(available)
+        self.message = (
+            f"QP solver {name!r} is not available; installed: {self.available}. "
+            f"Install it (e.g. `pip install qpsolvers[{name}]`) or pick an installed one."
+        )
+        super().__init__(self.message)
+
+    def __str__(self) -> str:
+        """Return the message without the quotes KeyError adds."""
+        return self.message
+
+
+class SolverError(PowercubeSnacError, RuntimeError):
+    """A QP solver failed to return a solution."""
+
+
+class UnknownNameError(PowercubeSnacError, KeyError):
+    """A controller, cost or experiment name is not one of the known names."""
+
+    def __init__(self, kind: str, name: str, valid: Iterable[str]) -> None:
+        """Create the exception.
+
+        Args:
+            kind: What was being named ("controller", "cost", ...).
+            name: The unknown name.
+            valid: The names that are accepted.
+        """
+        self.kind = kind
+        self.name = name
+        self.valid = sorted(valid)
+        self.message = f"unknown {kind} {name!r}; valid {kind}s: {', '.join(self.valid)}"
+        super().__init__(self.message)
+
+    def __str__(self) -> str:
+        """Return the message without the quotes KeyError adds."""
+        return self.message

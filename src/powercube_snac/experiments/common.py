@@ -1,0 +1,86 @@
+"""What every experiment shares: the simulated arm, timing, bounds and metrics."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..controller import Controller
+from ..costs import Cost, JointLimitCost
+from ..exceptions import PowercubeSnacError
+from ..robot import Robot
+from .records import Metrics, Trajectory, finite_or_none
+
+
+def experiment_bounds(robot: Robot, cost: Cost) -> tuple[np.ndarray, np.ndarray]:
+    """Joint bounds that starts respect and violations count: the cost's, else the robot's."""
+    if isinstance(cost, JointLimitCost):
+        return np.asarray(cost.lower), np.asarray(cost.upper)
+    return np.asarray(robot.lower), np.asarray(robot.upper)
+
+
+class StepFailure(Exception):
+    """The controller could not produce a usable step (the run stops and says why)."""
+
+
+def timed_step(controller: Controller, q: np.ndarray, x_d: np.ndarray, times: list[float]) -> np.ndarray:
+    """One controller step, its wall time appended to ``times`` [us].
+
+    Raises:
+        StepFailure: The controller raised one of the package's errors or
+            returned a non-finite step.
+    """
+    start = time.perf_counter()
+    try:
+        dq = controller.step(q, x_d)
+    except PowercubeSnacError as exc:
+        raise StepFailure(f"{type(exc).__name__}: {exc}") from exc
+    times.append((time.perf_counter() - start) * 1e6)
+    if not np.all(np.isfinite(dq)):
+        raise StepFailure("the controller returned a non-finite step")
+    return dq
+
+
+def move(robot: Robot, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+    """The simulated arm: theta + dtheta, stopped at the hardware limits."""
+    return np.clip(q + dq, robot.lower, robot.upper)
+
+
+def common_metrics(
+    trajectories: list[Trajectory], lower: np.ndarray, upper: np.ndarray, controller: Controller
+) -> dict[str, object]:
+    """Metrics every experiment reports: joint ranges, violations, cost, time, counters."""
+    Q = np.concatenate([t.q for t in trajectories])
+    outside = np.any((lower >= Q) | (upper <= Q), axis=1)
+    costs = np.array([t.cost for t in trajectories])
+    finite = np.isfinite(costs)
+    times = np.concatenate([t.step_us for t in trajectories])
+    notes = []
+    if not finite.all():
+        notes.append(
+            f"integral_cost is null: {int((~finite).sum())} of {len(costs)} runs reached a joint "
+            "bound, where the joint-limit cost is infinite"
+        )
+    failures = [t.failure for t in trajectories if t.failure]
+    if failures:
+        notes.append(f"{len(failures)} runs stopped early: {failures[0]}")
+    safeguard = getattr(controller, "safeguard", None)
+    critic = getattr(controller, "critic", None)
+    return {
+        "joint_min_rad": Q.min(axis=0).tolist(),
+        "joint_max_rad": Q.max(axis=0).tolist(),
+        "limit_violations": int(outside.sum()),
+        "integral_cost": finite_or_none(costs.mean()),
+        "integral_cost_finite_runs": int(finite.sum()),
+        "step_us_median": float(np.median(times)) if times.size else None,
+        "runs": len(trajectories),
+        "safeguard_activations": int(getattr(safeguard, "activations", 0)),
+        "critic_clamped_steps": int(getattr(critic, "clamped_count", 0)),
+        "notes": notes,
+    }
+
+
+def make_metrics(**values: object) -> Metrics:
+    """Build :class:`Metrics` from keyword values (a thin, typed constructor)."""
+    return Metrics(**values)  # type: ignore[arg-type]

@@ -1,0 +1,205 @@
+"""Tracking the ellipse of eq. (18) with the per-instant iteration of Section VI-A.
+
+At each instant t_k the target is fixed at x_d(t_{k+1}); the controller is
+iterated on the kinematic model from theta(t_k) until the predicted error is
+below epsilon_max (at least one iteration), and the accumulated
+dtheta(t_k) = theta(k) - theta(0) is applied to the arm.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import paper
+from ..controller import Controller
+from ..costs import Cost
+from ..exceptions import InvalidInputError
+from ..robot import Robot, as_box
+from .common import StepFailure, common_metrics, experiment_bounds, make_metrics, move, timed_step
+from .records import ExperimentResult, Trajectory
+
+#: Seed of the IK that places the PowerCube's tip at the ellipse's first point.
+#: Chosen (``python -m powercube_snac.experiments.ellipse``) so that the quadratic
+#: SNAC's theta_4 leaves (-1.25, 1.25) on the ellipse, as in the paper (Fig. 19).
+POWERCUBE_START_SEED = np.array([0.0, 0.6, 0.0, 1.2, 0.0, 0.6, 0.0])
+
+
+@dataclass(frozen=True)
+class EllipsePath:
+    """x_d(t_k) = centre + (a cos(rate k), b sin(rate k), 0), eq. (18).
+
+    Attributes:
+        centre: Centre [m].
+        radii: Semi-axes (a, b) along x and y [m].
+        rate: Angle per instant [rad].
+        instants_per_cycle: Instants in one cycle.
+    """
+
+    centre: tuple[float, float, float] = (paper.ELLIPSE_CENTRE_X, 0.0, paper.ELLIPSE_Z)
+    radii: tuple[float, float] = (paper.ELLIPSE_RADIUS, paper.ELLIPSE_RADIUS)
+    rate: float = paper.ELLIPSE_RATE
+    instants_per_cycle: int = paper.INSTANTS_PER_CYCLE
+
+    def point(self, k: int | np.ndarray) -> np.ndarray:
+        """Desired tip position(s) at instant(s) ``k`` [m]."""
+        angle = self.rate * np.asarray(k, dtype=float)
+        cx, cy, cz = self.centre
+        a, b = self.radii
+        return np.stack([cx + a * np.cos(angle), cy + b * np.sin(angle), np.full_like(angle, cz)], axis=-1)
+
+    @classmethod
+    def fitted(cls, lower: object, upper: object) -> EllipsePath:
+        """The paper's ellipse scaled into another box.
+
+        In the paper's cube the ellipse is centred, with semi-axes 0.3 of the
+        box's x and y extents; this keeps those proportions for any box.
+        """
+        lo, hi = as_box(lower, upper)
+        centre = (lo + hi) / 2.0
+        extent = hi - lo
+        return cls(
+            centre=(float(centre[0]), float(centre[1]), float(centre[2])),
+            radii=(0.3 * float(extent[0]), 0.3 * float(extent[1])),
+        )
+
+
+def ellipse_start(
+    robot: Robot, path: EllipsePath = EllipsePath(), seed_configuration: object = None
+) -> np.ndarray:
+    """A configuration whose tip is at the ellipse's first point x_d(t_0).
+
+    Args:
+        robot: The robot.
+        path: The ellipse.
+        seed_configuration: Seed of the IK; for the PowerCube by default
+            :data:`POWERCUBE_START_SEED`, for other robots the middle of the
+            joint range.
+    """
+    if seed_configuration is None:
+        if robot.nq == len(POWERCUBE_START_SEED) and robot.name == "powercube":
+            seed_configuration = POWERCUBE_START_SEED
+        else:
+            seed_configuration = (np.asarray(robot.lower) + np.asarray(robot.upper)) / 2.0
+    return robot.solve_position(path.point(0), seed_configuration)
+
+
+def iterate_instant(
+    controller: Controller,
+    q: np.ndarray,
+    x_desired: np.ndarray,
+    *,
+    epsilon_max: float,
+    max_iterations: int,
+    times: list[float],
+) -> tuple[np.ndarray, int, bool]:
+    """Steps 1-3 of Section VI-A: iterate on the model from ``q`` toward ``x_desired``.
+
+    Returns:
+        ``(theta, iterations, converged)``: the configuration to apply, the
+        iterations it took, and whether the predicted error fell below
+        ``epsilon_max`` within ``max_iterations``.
+    """
+    robot = controller.robot
+    theta = q
+    for iteration in range(1, max_iterations + 1):
+        theta = move(robot, theta, timed_step(controller, theta, x_desired, times))
+        if float(np.linalg.norm(x_desired - robot.position(theta))) < epsilon_max:
+            return theta, iteration, True
+    return theta, max_iterations, False
+
+
+def run_ellipse(
+    controller: Controller,
+    cost: Cost,
+    q0: np.ndarray,
+    *,
+    path: EllipsePath = EllipsePath(),
+    cycles: int = 1,
+    epsilon_max: float = paper.EPSILON_MAX,
+    max_iterations: int = 50,
+) -> tuple[Trajectory, np.ndarray]:
+    """Track ``cycles`` cycles of the ellipse from ``q0``.
+
+    Returns:
+        The trajectory (one row per instant) and, per instant, whether the
+        iteration converged.
+    """
+    if int(cycles) != cycles or cycles < 1 or max_iterations < 1 or not epsilon_max > 0.0:
+        raise InvalidInputError("cycles and max_iterations must be positive integers, epsilon_max positive")
+    robot = controller.robot
+    controller.reset()
+    instants = int(cycles) * path.instants_per_cycle
+    x_d = path.point(np.arange(instants + 1))
+    q = np.array(q0, dtype=float)
+    Q, X, DQ, iterations, converged, times = [q], [robot.position(q)], [], [], [], []
+    failure = None
+    for k in range(instants):
+        try:
+            theta, count, ok = iterate_instant(
+                controller, q, x_d[k + 1], epsilon_max=epsilon_max, max_iterations=max_iterations, times=times
+            )
+        except StepFailure as exc:
+            failure = str(exc)
+            break
+        DQ.append(theta - q)
+        q = theta  # the model is exact here, so the arm ends where the model predicted
+        Q.append(q)
+        X.append(robot.position(q))
+        iterations.append(count)
+        converged.append(ok)
+    q_arr, x_arr = np.array(Q), np.array(X)
+    dq_arr = np.array(DQ).reshape(-1, robot.nq)
+    steps = len(dq_arr)
+    acted_on = x_d[1 : steps + 1] - x_arr[:steps]  # the error each instant's step corrects
+    trajectory = Trajectory(
+        q=q_arr,
+        x=x_arr,
+        x_d=x_d[: steps + 1],
+        dq=dq_arr,
+        step_us=np.array(times),
+        cost=cost.trajectory_cost(q_arr[:steps], acted_on, dq_arr),
+        iterations=np.array(iterations, dtype=int),
+        failure=failure,
+    )
+    return trajectory, np.array(converged, dtype=bool)
+
+
+def ellipse(
+    controller: Controller,
+    cost: Cost,
+    *,
+    path: EllipsePath = EllipsePath(),
+    start: object = None,
+    cycles: int = 1,
+    epsilon_max: float = paper.EPSILON_MAX,
+    max_iterations: int = 50,
+) -> ExperimentResult:
+    """The ellipse experiment (Figs. 7-10, 15-19) as SPEC section 8 metrics.
+
+    Args:
+        controller: Any controller.
+        cost: Cost of the run.
+        path: The ellipse, eq. (18) by default.
+        start: Start configuration (tip at x_d(t_0)); :func:`ellipse_start` by default.
+        cycles: Cycles of 126 instants.
+        epsilon_max: Predicted-error tolerance of the iteration [m].
+        max_iterations: Cap of iterations per instant.
+    """
+    robot = controller.robot
+    q0 = ellipse_start(robot, path) if start is None else robot.check_configuration(start)
+    trajectory, converged = run_ellipse(
+        controller, cost, q0, path=path, cycles=cycles, epsilon_max=epsilon_max, max_iterations=max_iterations
+    )
+    tracking = trajectory.error_norm[1:] * 1e3
+    lower, upper = experiment_bounds(robot, cost)
+    metrics = make_metrics(
+        tracking_error_mm_max=float(tracking.max()) if tracking.size else None,
+        tracking_error_mm_rms=float(np.sqrt(np.mean(tracking**2))) if tracking.size else None,
+        iterations_per_instant_mean=float(trajectory.iterations.mean()) if tracking.size else None,
+        success_rate=float(converged.mean()) if converged.size else 0.0,
+        steps_budget=max_iterations,
+        **common_metrics([trajectory], lower, upper, controller),
+    )
+    return ExperimentResult("ellipse", cost.name, controller.name, (trajectory,), metrics)

@@ -1,0 +1,366 @@
+"""A serial chain of any URDF, seen by its tip position: q -> (x, J).
+
+Kinematics come from Pinocchio. The model is reduced to the joints that move
+the tip frame (gripper fingers, other branches are locked), so ``nq`` counts
+only the chain's joints.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from .exceptions import FrameNotFound, InvalidInputError, JointLimitError, URDFError, WorkspaceError
+
+_ONE_DOF_JOINTS = ("JointModelR", "JointModelP")  # revolute / prismatic, any axis
+_LIMIT_MAGNITUDE = 1e3  # a URDF "limit" beyond this is a placeholder for "none"
+
+
+def as_vector(value: object, size: int, name: str) -> np.ndarray:
+    """Return ``value`` as a finite float vector of length ``size``.
+
+    Raises:
+        InvalidInputError: Wrong shape, or a NaN or infinite entry.
+    """
+    try:
+        vector = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"{name} must be a vector of {size} numbers") from exc
+    if vector.shape != (size,):
+        raise InvalidInputError(f"{name} must have shape ({size},), got {vector.shape}")
+    # One dot product is the cheapest finiteness check of a short vector.
+    if not math.isfinite(float(vector @ vector)):
+        raise InvalidInputError(f"{name} must be finite, got {vector.tolist()}")
+    return vector
+
+
+def as_box(lower: object, upper: object, name: str = "box") -> tuple[np.ndarray, np.ndarray]:
+    """Return an axis-aligned box of tip positions as two 3-vectors [m].
+
+    Raises:
+        InvalidInputError: Wrong shape, non-finite, or not lower < upper.
+    """
+    lo, hi = as_vector(lower, 3, f"{name} lower corner"), as_vector(upper, 3, f"{name} upper corner")
+    if not np.all(lo < hi):
+        raise InvalidInputError(f"{name} needs lower < upper on every axis, got {lo} and {hi}")
+    return lo, hi
+
+
+class Robot:
+    """Tip-position kinematics of a serial chain, computed by Pinocchio.
+
+    Build it with :meth:`from_urdf` (or :func:`powercube_snac.powercube`).
+
+    Attributes:
+        name: Robot name.
+        tip: Name of the tip frame.
+        model: The reduced Pinocchio model (only the chain's joints).
+        nq: Number of joints on the chain.
+        joint_names: Names of those joints, base first.
+        lower: Lower position limits [rad] (or [m] for prismatic joints).
+        upper: Upper position limits [rad].
+        velocity_limit: Speed limits [rad/s].
+    """
+
+    def __init__(self, model: pin.Model, tip: str, *, name: str | None = None) -> None:
+        """Wrap a Pinocchio model whose joints all move the tip frame.
+
+        Args:
+            model: Pinocchio model of a fixed-base serial chain.
+            tip: Tip frame name.
+            name: Robot name, the model's by default.
+        """
+        if not model.existFrame(tip):
+            raise FrameNotFound(tip, [frame.name for frame in model.frames])
+        self.model = model
+        self.data = model.createData()
+        self.tip = tip
+        self.name = name or model.name
+        self._frame_id = model.getFrameId(tip)
+        self.nq = model.nq
+        self.joint_names = [str(n) for n in list(model.names)[1:]]
+        self.lower = _read_only(model.lowerPositionLimit)
+        self.upper = _read_only(model.upperPositionLimit)
+        self.velocity_limit = _read_only(model.velocityLimit)
+        self._check_joints()
+        self.identity = self._identity()
+
+    # -- construction ---------------------------------------------------------------
+    @classmethod
+    def from_urdf(
+        cls,
+        path: str | Path,
+        tip: str,
+        *,
+        name: str | None = None,
+        locked: Mapping[str, float] | None = None,
+    ) -> Robot:
+        """Load the chain from the URDF's root to frame ``tip``.
+
+        Args:
+            path: URDF file.
+            tip: Frame whose origin is the tool tip (a link or joint name).
+            name: Robot name, the URDF's by default.
+            locked: Positions of joints off the chain (default: their neutral
+                position); they do not move the tip anyway.
+
+        Returns:
+            The robot.
+
+        Raises:
+            URDFError: Missing or malformed file.
+            FrameNotFound: ``tip`` is not a frame (the message lists them).
+            JointLimitError: A chain joint is continuous, multi-DOF or unlimited.
+        """
+        path = Path(path)
+        if not path.is_file():
+            raise URDFError(str(path), "no such file; check the path")
+        try:
+            model = pin.buildModelFromUrdf(str(path))
+        except Exception as exc:  # Pinocchio raises bare RuntimeError/ValueError
+            raise URDFError(str(path), f"Pinocchio could not parse it ({exc}); fix the XML") from exc
+        return cls._from_full_model(model, tip, name=name, locked=locked)
+
+    @classmethod
+    def from_urdf_string(
+        cls,
+        xml: str,
+        tip: str,
+        *,
+        name: str | None = None,
+        locked: Mapping[str, float] | None = None,
+    ) -> Robot:
+        """Like :meth:`from_urdf`, from the URDF text itself."""
+        try:
+            model = pin.buildModelFromXML(xml)
+        except Exception as exc:
+            raise URDFError("<string>", f"Pinocchio could not parse it ({exc}); fix the XML") from exc
+        return cls._from_full_model(model, tip, name=name, locked=locked)
+
+    @classmethod
+    def _from_full_model(
+        cls,
+        model: pin.Model,
+        tip: str,
+        *,
+        name: str | None,
+        locked: Mapping[str, float] | None,
+    ) -> Robot:
+        if not model.existFrame(tip):
+            raise FrameNotFound(tip, [frame.name for frame in model.frames])
+        frame = model.frames[model.getFrameId(tip)]
+        if frame.parentJoint == 0:
+            raise InvalidInputError(
+                f"frame {tip!r} is fixed to the world: no joint moves it. "
+                "Pick a frame on the arm (after its last joint)."
+            )
+        chain = set(model.supports[frame.parentJoint])
+        reference = pin.neutral(model)
+        for joint_name, value in (locked or {}).items():
+            if not model.existJointName(joint_name):
+                raise InvalidInputError(f"locked joint {joint_name!r} is not in the model")
+            joint = model.joints[model.getJointId(joint_name)]
+            reference[joint.idx_q] = float(value)
+        to_lock = [j for j in range(1, model.njoints) if j not in chain]
+        reduced = pin.buildReducedModel(model, to_lock, reference) if to_lock else model
+        reduced.name = model.name
+        return cls(reduced, tip, name=name)
+
+    def _check_joints(self) -> None:
+        bad = [
+            f"{n} ({j.shortname()})"
+            for n, j in zip(self.joint_names, list(self.model.joints)[1:])
+            if j.nq != 1 or j.nv != 1 or not j.shortname().startswith(_ONE_DOF_JOINTS)
+        ]
+        if bad:
+            raise JointLimitError(
+                bad,
+                "only revolute and prismatic joints with position limits are supported "
+                "on the chain; make continuous joints 'revolute' with <limit lower upper>, "
+                "or lock them",
+            )
+        unlimited = [
+            n
+            for n, lo, hi in zip(self.joint_names, self.lower, self.upper)
+            if not (
+                math.isfinite(lo) and math.isfinite(hi) and -_LIMIT_MAGNITUDE < lo < hi < _LIMIT_MAGNITUDE
+            )
+        ]
+        if unlimited:
+            raise JointLimitError(
+                unlimited, "need finite position limits lower < upper; add <limit lower upper> in the URDF"
+            )
+
+    def _identity(self) -> str:
+        """Hash the chain's kinematics: limits and (x, J) at fixed configurations."""
+        rng = np.random.default_rng(20240611)
+        digest = hashlib.sha256(f"{self.nq}".encode())
+        digest.update(np.round(np.concatenate([self.lower, self.upper]), 6).tobytes())
+        for _ in range(8):
+            q = rng.uniform(self.lower, self.upper)
+            x, J = self._kinematics(q)
+            digest.update(np.round(np.concatenate([x, J.ravel()]), 7).tobytes())
+        return digest.hexdigest()[:16]
+
+    # -- kinematics -----------------------------------------------------------------
+    def check_configuration(self, q: object) -> np.ndarray:
+        """Return ``q`` as a finite vector of shape ``(nq,)`` or raise :class:`InvalidInputError`."""
+        return as_vector(q, self.nq, "configuration q")
+
+    def kinematics(self, q: object) -> tuple[np.ndarray, np.ndarray]:
+        """Tip position and positional Jacobian in one Pinocchio pass.
+
+        Args:
+            q: Joint configuration, shape ``(nq,)`` [rad].
+
+        Returns:
+            ``(x, J)``: tip position in the world frame [m], shape ``(3,)``, and
+            the world-aligned 3 x nq Jacobian of that point [m/rad].
+        """
+        return self._kinematics(self.check_configuration(q))
+
+    def _kinematics(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`kinematics` without input validation (hot path)."""
+        model, data, frame_id = self.model, self.data, self._frame_id
+        pin.computeJointJacobians(model, data, q)
+        x = pin.updateFramePlacement(model, data, frame_id).translation.copy()
+        J = pin.getFrameJacobian(model, data, frame_id, pin.LOCAL_WORLD_ALIGNED)[:3]
+        return x, J
+
+    def position(self, q: object) -> np.ndarray:
+        """Tip position in the world frame [m] at configuration ``q`` [rad]."""
+        return self._position(self.check_configuration(q))
+
+    def _position(self, q: np.ndarray) -> np.ndarray:
+        pin.forwardKinematics(self.model, self.data, q)
+        return pin.updateFramePlacement(self.model, self.data, self._frame_id).translation.copy()
+
+    def positions(self, configurations: np.ndarray) -> np.ndarray:
+        """Tip positions [m], shape ``(n, 3)``, of configurations of shape ``(n, nq)``."""
+        Q = self._check_batch(configurations)
+        model, data, frame_id = self.model, self.data, self._frame_id
+        out = np.empty((len(Q), 3))
+        for i, q in enumerate(Q):
+            pin.forwardKinematics(model, data, q)
+            out[i] = pin.updateFramePlacement(model, data, frame_id).translation
+        return out
+
+    def kinematics_batch(self, configurations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`kinematics` for ``(n, nq)`` configurations: ``(n, 3)`` and ``(n, 3, nq)``."""
+        Q = self._check_batch(configurations)
+        X, J = np.empty((len(Q), 3)), np.empty((len(Q), 3, self.nq))
+        self._kinematics_into(Q, X, J)
+        return X, J
+
+    def _kinematics_into(self, Q: np.ndarray, X: np.ndarray, J: np.ndarray) -> None:
+        model, data, frame_id = self.model, self.data, self._frame_id
+        world = pin.LOCAL_WORLD_ALIGNED
+        for i, q in enumerate(Q):
+            pin.computeJointJacobians(model, data, q)
+            X[i] = pin.updateFramePlacement(model, data, frame_id).translation
+            J[i] = pin.getFrameJacobian(model, data, frame_id, world)[:3]
+
+    def _check_batch(self, configurations: object) -> np.ndarray:
+        Q = np.asarray(configurations, dtype=float)
+        if Q.ndim != 2 or Q.shape[1] != self.nq:
+            raise InvalidInputError(f"configurations must have shape (n, {self.nq}), got {Q.shape}")
+        if not np.isfinite(Q).all():
+            raise InvalidInputError("configurations must be finite")
+        return Q
+
+    def solve_position(
+        self, x_target: object, q_seed: object, *, tolerance: float = 1e-10, max_iterations: int = 200
+    ) -> np.ndarray:
+        """A configuration near ``q_seed`` whose tip is at ``x_target`` (Newton steps, for set-up).
+
+        Damped minimum-norm Newton iterations, clipped to the joint limits.
+        This sets up experiments (start configurations); it is not a controller.
+
+        Raises:
+            WorkspaceError: The target was not reached (unreachable, or the seed is poor).
+        """
+        target = as_vector(x_target, 3, "x_target")
+        q = self.check_configuration(q_seed).copy()
+        for _ in range(max_iterations):
+            x, J = self._kinematics(q)
+            error = target - x
+            if float(np.linalg.norm(error)) < tolerance:
+                return q
+            step = J.T @ np.linalg.solve(J @ J.T + 1e-12 * np.eye(3), error)
+            q = np.clip(q + step, self.lower, self.upper)
+        raise WorkspaceError(
+            f"could not place the tip of {self.name} at {target.tolist()} [m] from the given seed "
+            f"(left {np.linalg.norm(target - self._position(q)):.2e} m away); the point is out of "
+            "reach or the seed is poor, try another"
+        )
+
+    # -- sampling -------------------------------------------------------------------
+    def sample_configurations(
+        self,
+        n: int,
+        box_lower: object,
+        box_upper: object,
+        *,
+        seed: int | np.random.Generator = 0,
+        joint_lower: object | None = None,
+        joint_upper: object | None = None,
+        max_draws: int | None = None,
+    ) -> np.ndarray:
+        """Draw configurations uniformly in joint space whose tip lies in a box.
+
+        Rejection sampling: joint vectors uniform in ``[joint_lower, joint_upper]``
+        (the joint limits by default), kept when Pinocchio puts the tip inside
+        ``[box_lower, box_upper]``.
+
+        Args:
+            n: Number of configurations.
+            box_lower: Lower corner of the box [m].
+            box_upper: Upper corner of the box [m].
+            seed: Seed or generator; the same seed gives the same draws.
+            joint_lower: Lower joint bounds of the draws [rad].
+            joint_upper: Upper joint bounds of the draws [rad].
+            max_draws: Give up after this many draws (default ``20000 * n + 10**6``).
+
+        Returns:
+            Array of shape ``(n, nq)``.
+
+        Raises:
+            WorkspaceError: Too few draws land in the box (it is outside, or on
+                the edge of, the reachable workspace).
+        """
+        if int(n) != n or n < 1:
+            raise InvalidInputError(f"n must be a positive integer, got {n}")
+        n = int(n)
+        lo, hi = as_box(box_lower, box_upper)
+        q_lo = self.lower if joint_lower is None else as_vector(joint_lower, self.nq, "joint_lower")
+        q_hi = self.upper if joint_upper is None else as_vector(joint_upper, self.nq, "joint_upper")
+        rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+        budget = max_draws if max_draws is not None else 20000 * n + 10**6
+        accepted: list[np.ndarray] = []
+        found = draws = 0
+        while found < n:
+            if draws >= budget:
+                raise WorkspaceError(
+                    f"only {found} of {draws} random configurations of {self.name} put the tip "
+                    f"in the box {lo.tolist()} .. {hi.tolist()} [m]; the box is outside or at the "
+                    "edge of the reachable workspace. Move or enlarge it (see Robot.workspace_box)."
+                )
+            chunk = min(4096, budget - draws)
+            Q = rng.uniform(q_lo, q_hi, size=(chunk, self.nq))
+            X = self.positions(Q)
+            keep = Q[np.all((lo <= X) & (hi >= X), axis=1)]
+            accepted.append(keep)
+            found += len(keep)
+            draws += chunk
+        return np.concatenate(accepted)[:n]
+
+
+def _read_only(values: np.ndarray) -> np.ndarray:
+    array = np.array(values, dtype=float)
+    array.setflags(write=False)
+    return array

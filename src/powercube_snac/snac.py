@@ -1,0 +1,132 @@
+"""The SNAC controller: dtheta(k) = R^-1 J^T lambda_hat(k+1), eq. (13).
+
+No pseudoinverse and no matrix inverse: R is diagonal, so R^-1 is a division.
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .controller import Controller, LimitSafeguard
+from .costs import Cost, JointLimitCost, cost_from_params
+from .critic import FuzzyCritic
+from .exceptions import RobotMismatchError, UnknownNameError
+from .robot import Robot
+
+#: Critics shipped with the package, trained with the paper's budget.
+PRETRAINED = {"quadratic": "quadratic.npz", "joint-limit": "joint-limit.npz"}
+
+
+class SNAC(Controller):
+    """Single network adaptive critic redundancy resolution (Sections IV-V).
+
+    Attributes:
+        critic: The TS-fuzzy critic.
+        cost: The cost whose R weighs the step.
+        safeguard: Step limiter keeping joints inside the joint-limit cost's
+            bounds (``None`` for the quadratic cost); ``safeguard.activations``
+            counts the steps it shortened.
+    """
+
+    name = "snac"
+
+    def __init__(
+        self, robot: Robot, critic: FuzzyCritic, cost: Cost | None = None, *, safeguard: bool = True
+    ) -> None:
+        """Create the controller.
+
+        Args:
+            robot: Robot model to plan on; must be the one the critic was trained for.
+            critic: Trained (or Riccati-initialised) critic.
+            cost: Cost to weigh the step with; by default the critic's own.
+            safeguard: With a joint-limit cost, shorten the rare step that would
+                cover more than half the way to a bound (see ``LimitSafeguard``).
+        """
+        super().__init__(robot)
+        if critic.robot_identity and critic.robot_identity != robot.identity:
+            raise RobotMismatchError(
+                f"critic was trained for robot {critic.robot_name!r} (chain {critic.robot_identity}), "
+                f"not for {robot.name!r} (chain {robot.identity}); train a critic for this robot"
+            )
+        if cost is None:
+            cost = cost_from_params(critic.cost["name"], robot.nq, critic.cost["params"])
+        if cost.nq != robot.nq:
+            raise RobotMismatchError(f"cost is for {cost.nq} joints, robot has {robot.nq}")
+        if critic.cost and critic.cost.get("name") != cost.name:
+            raise RobotMismatchError(
+                f"critic was trained for the {critic.cost.get('name')!r} cost, not {cost.name!r}; "
+                "load the matching critic"
+            )
+        self.critic = critic
+        self.cost = cost
+        self.safeguard = (
+            LimitSafeguard(cost.lower, cost.upper) if safeguard and isinstance(cost, JointLimitCost) else None
+        )
+        constant = getattr(cost, "R_gain", None)
+        self._inv_R = None if constant is None else np.full(robot.nq, 1.0 / constant)
+        self._cost_state: Any = None
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the previous step (the joint-limit cost's |dH/dtheta| memory)."""
+        self._cost_state = self.cost.initial_state()
+
+    @property
+    def cost_state(self) -> Any:
+        """What the cost remembers of the previous step (``None`` if stateless)."""
+        return self._cost_state
+
+    def control_law(self, q: np.ndarray, x: np.ndarray, J: np.ndarray, x_d: np.ndarray) -> np.ndarray:
+        """Dtheta = R^-1 J^T lambda_hat(x_c, K e), eq. (13)."""
+        lam = self.critic.costate_point(x, x_d - x)
+        if self._inv_R is not None:
+            return (lam @ J) * self._inv_R
+        R, self._cost_state = self.cost.input_weights(q, self._cost_state)
+        dq = (lam @ J) / R
+        return dq if self.safeguard is None else self.safeguard(q, dq)
+
+    # -- persistence ----------------------------------------------------------------
+    def save(self, path: str | Path) -> Path:
+        """Save the critic, its cost and the robot's identity to ``path`` (.npz, atomic)."""
+        self.critic.cost = {"name": self.cost.name, "params": self.cost.params()}
+        self.critic.robot_identity = self.robot.identity
+        self.critic.robot_name = self.robot.name
+        return self.critic.save(path)
+
+    @classmethod
+    def load(cls, path: str | Path, robot: Robot, **kwargs: Any) -> SNAC:
+        """Load a controller saved by :meth:`save` for ``robot``.
+
+        Raises:
+            CriticFileError: Missing or corrupt file.
+            RobotMismatchError: The critic belongs to another robot.
+        """
+        return cls(robot, FuzzyCritic.load(path, robot_identity=robot.identity), **kwargs)
+
+
+def pretrained_path(name: str) -> Path:
+    """Path of a shipped critic (``"quadratic"`` or ``"joint-limit"``)."""
+    if name not in PRETRAINED:
+        raise UnknownNameError("pretrained critic", name, PRETRAINED)
+    return Path(str(resources.files("powercube_snac") / "data" / PRETRAINED[name]))
+
+
+def pretrained(name: str, robot: Robot | None = None) -> SNAC:
+    """The shipped SNAC for the PowerCube, trained with the paper's budget.
+
+    Args:
+        name: ``"quadratic"`` (R = I, K = 0.5) or ``"joint-limit"``
+            (R(theta) of eq. 16 with theta_4 in (-1.25, 1.25), K = 0.1).
+        robot: The PowerCube model to attach (built if omitted).
+
+    Regenerate the files with ``python -m powercube_snac.train --cost NAME --out ...``
+    (see the README); they are rebuilt bit for bit.
+    """
+    from .powercube import powercube
+
+    path = pretrained_path(name)
+    return SNAC.load(path, robot if robot is not None else powercube())

@@ -1,0 +1,110 @@
+"""Train a SNAC critic: ``python -m powercube_snac.train --cost quadratic --out critic.npz``.
+
+The PowerCube is the default robot; ``--urdf PATH --tip FRAME`` trains for any
+serial arm. The shipped critics are regenerated, bit for bit, by::
+
+    python -m powercube_snac.train --cost quadratic --out src/powercube_snac/data/quadratic.npz
+    python -m powercube_snac.train --cost joint-limit --out src/powercube_snac/data/joint-limit.npz
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from . import paper
+from .exceptions import PowercubeSnacError
+from .robot import Robot
+from .training import TrainingConfig, train
+
+_DEFAULTS = TrainingConfig()
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command-line interface."""
+    parser = argparse.ArgumentParser(
+        prog="python -m powercube_snac.train", description="Train a SNAC critic (paper Section V-C)."
+    )
+    parser.add_argument("--urdf", type=Path, help="URDF of the robot (default: the PowerCube)")
+    parser.add_argument("--tip", help="tip frame of the URDF robot")
+    parser.add_argument("--cost", default="quadratic", choices=("quadratic", "joint-limit"))
+    parser.add_argument("--targets", type=int, default=paper.TRAINING_TARGETS, help="random targets [500000]")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--grid", type=int, default=paper.GRID, help="Gaussian centres per axis [5]")
+    parser.add_argument(
+        "--K", type=float, default=None, help="feedback gain (0.5 quadratic, 0.1 joint-limit)"
+    )
+    parser.add_argument("--learning-rate", type=float, default=_DEFAULTS.learning_rate)
+    parser.add_argument("--normalized", action="store_true", help="normalised (NLMS) gradient steps")
+    parser.add_argument("--batch", type=int, default=_DEFAULTS.batch, help="episodes in lock step")
+    parser.add_argument(
+        "--cube",
+        type=float,
+        nargs=6,
+        metavar=("XMIN", "YMIN", "ZMIN", "XMAX", "YMAX", "ZMAX"),
+        help="box of the critic [m] (default: the paper's cube, or one sampled in the arm's workspace)",
+    )
+    parser.add_argument("--out", type=Path, help="write the critic here (.npz)")
+    parser.add_argument("--report", type=Path, help="write the training report here (.json)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return parser
+
+
+def load_robot(urdf: Path | None, tip: str | None) -> Robot:
+    """The PowerCube, or the chain of ``urdf`` ending at ``tip``."""
+    from .exceptions import InvalidInputError
+    from .powercube import powercube
+
+    if urdf is None:
+        if tip is not None:
+            raise InvalidInputError("--tip needs --urdf")
+        return powercube()
+    if tip is None:
+        raise InvalidInputError("--urdf needs --tip FRAME (the frame whose origin is the tool tip)")
+    return Robot.from_urdf(urdf, tip=tip)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    try:
+        robot = load_robot(args.urdf, args.tip)
+        cube = None if args.cube is None else (args.cube[:3], args.cube[3:])
+        snac = train(
+            robot,
+            args.cost,
+            cube=cube,
+            targets=args.targets,
+            seed=args.seed,
+            grid=args.grid,
+            K=args.K,
+            learning_rate=args.learning_rate,
+            normalized=args.normalized,
+            batch=args.batch,
+            progress=not args.no_progress,
+        )
+        report = snac.critic.info["training"]
+        if args.out is not None:
+            snac.save(args.out)
+        if args.report is not None:
+            from .files import write_text_atomically
+
+            write_text_atomically(args.report, json.dumps(report, indent=2) + "\n")
+    except PowercubeSnacError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(
+        f"{robot.name} {args.cost}: {report['episodes']} targets, {report['steps']} steps in "
+        f"{report['seconds']:.1f} s ({report['episodes'] / report['seconds']:.0f} targets/s); "
+        f"held-out costate residual {report['residual_before']:.4f} -> {report['residual_after']:.4f}; "
+        f"{100 * report['reached']:.1f} % of episodes reached {1e3 * report['config']['epsilon_e']:.1f} mm"
+        + (f"; wrote {args.out}" if args.out else "")
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,505 @@
+"""Training the SNAC critic (Section V-C), vectorised across episodes.
+
+The paper's rule, per step k of an episode toward target x_d:
+
+1. lambda_hat(k+1) = critic(x_c(k), K e(k));  dtheta(k) = R^-1 J^T lambda_hat(k+1)
+2. move, then lambda_d(k+1) = Q e(k+1) + critic(x_c(k+1), K e(k+1))   (eq. 9, A = I)
+3. a gradient step on the firing W_i toward lambda_d(k+1)
+
+An episode ends at ||e|| < epsilon_e = 0.5 mm or after N_max = 50 steps; targets
+come from growing balls S_i around x_f0, and training moves to S_{i+1} when the
+relative costate residual of a pass of N_D targets is below epsilon_lambda.
+
+Batching: ``batch`` episodes advance in lock step and the updates of one step
+are summed zone by zone before they are applied, so an episode sees the
+weights as of the previous lock step. With ``batch=1`` this is the paper's
+sequential rule exactly; for small learning rates the sum is the same update
+to first order.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+from . import paper
+from .costs import Cost, JointLimitCost, QuadraticCost
+from .critic import Firing, FuzzyCritic, riccati_weights
+from .exceptions import InvalidInputError, NotRedundantError, TrainingDivergedError, UnknownNameError
+from .robot import Robot, as_box
+from .snac import SNAC
+
+#: Numerical floor of the NLMS normaliser.
+_NLMS_FLOOR = 1e-18
+
+
+@dataclass(frozen=True)
+class TrainingConfig:
+    """Every setting of a training run (saved with the critic).
+
+    Attributes:
+        targets: Total random targets (the paper: 500 000).
+        seed: Seed of every random draw.
+        learning_rate: Gradient step (the paper: 0.01).
+        normalized: Divide each sample's step by ||d lambda_hat / d W||^2
+            (normalised LMS), which makes the step independent of the error's
+            size in metres. ``False`` is the plain gradient of the paper.
+        epsilon_e: Episode accuracy [m].
+        n_max: Step cap of an episode.
+        zones: Number of target balls S_i (the last covers the whole box).
+        targets_per_pass: N_D, targets per pass over a ball.
+        epsilon_lambda: Relative residual below which training moves to the next ball.
+        batch: Episodes advanced in lock step.
+        pool: Random start configurations drawn once (starts are picked from them).
+        held_out: Size of the fixed held-out set the report measures.
+    """
+
+    targets: int = paper.TRAINING_TARGETS
+    seed: int = 0
+    learning_rate: float = paper.LEARNING_RATE
+    normalized: bool = True
+    epsilon_e: float = paper.EPSILON_E
+    n_max: int = paper.N_MAX
+    zones: int = 5
+    targets_per_pass: int = 2000
+    epsilon_lambda: float = 0.3
+    batch: int = 256
+    pool: int = 50_000
+    held_out: int = 2000
+
+    def check(self) -> None:
+        """Raise :class:`InvalidInputError` for unusable settings."""
+        for name in ("targets", "n_max", "zones", "targets_per_pass", "batch", "pool", "held_out"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, np.integer)) or value < 1:
+                raise InvalidInputError(f"{name} must be a positive integer, got {value!r}")
+        if not self.learning_rate > 0.0 or not self.epsilon_e > 0.0 or not self.epsilon_lambda > 0.0:
+            raise InvalidInputError("learning_rate, epsilon_e and epsilon_lambda must be positive")
+
+
+@dataclass(frozen=True)
+class TrainingReport:
+    """What a training run did and how well.
+
+    Attributes:
+        config: The settings.
+        residual_before: Relative costate residual of the Riccati-initialised
+            critic on the held-out set.
+        residual_after: The same for the trained critic.
+        episodes: Targets trained on.
+        steps: Closed-loop steps (weight updates) taken.
+        reached: Share of episodes that reached epsilon_e.
+        seconds: Wall time [s].
+        passes: Per pass: ball radius [m], targets, residual, reached share.
+    """
+
+    config: TrainingConfig
+    residual_before: float
+    residual_after: float
+    episodes: int
+    steps: int
+    reached: float
+    seconds: float
+    passes: list[dict[str, float]] = field(default_factory=list)
+
+    def to_json(self) -> dict[str, Any]:
+        """The report as plain JSON types."""
+        out = asdict(self)
+        out["config"] = asdict(self.config)
+        return out
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> TrainingReport:
+        """Rebuild a report saved with :meth:`to_json`."""
+        return cls(**{**data, "config": TrainingConfig(**data["config"])})
+
+
+def make_cost(robot: Robot, cost: str | Cost, feedback_gain: float | None = None) -> Cost:
+    """The cost ``"quadratic"`` or ``"joint-limit"`` for ``robot`` (or ``cost`` itself).
+
+    The joint-limit cost uses theta_4 in (-1.25, 1.25) on the PowerCube (eq. 20)
+    and the URDF limits on any other robot.
+    """
+    if isinstance(cost, Cost):
+        return cost
+    if cost == QuadraticCost.name:
+        return QuadraticCost(robot.nq, feedback_gain=feedback_gain or paper.K_QUADRATIC)
+    if cost == JointLimitCost.name:
+        from .powercube import is_powercube, joint_limit_bounds
+
+        lower, upper = joint_limit_bounds(robot) if is_powercube(robot) else (robot.lower, robot.upper)
+        return JointLimitCost(lower, upper, feedback_gain=feedback_gain or paper.K_JOINT_LIMIT)
+    raise UnknownNameError("cost", str(cost), (QuadraticCost.name, JointLimitCost.name))
+
+
+def cost_bounds(robot: Robot, cost: Cost) -> tuple[np.ndarray, np.ndarray]:
+    """Joint bounds random starts must respect under ``cost``."""
+    if isinstance(cost, JointLimitCost):
+        return np.asarray(cost.lower), np.asarray(cost.upper)
+    return np.asarray(robot.lower), np.asarray(robot.upper)
+
+
+def initial_critic(
+    robot: Robot,
+    cost: Cost,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    *,
+    grid: int,
+    starts: np.ndarray,
+    centre: np.ndarray | None = None,
+) -> FuzzyCritic:
+    """The critic with every zone at the Riccati optimum of the centre zone, eq. (10).
+
+    The linearisation point theta_f0 puts the tip at ``centre`` (the box centre
+    by default): the pool start nearest to it, moved onto it by Newton steps.
+    """
+    x_f0 = (lower + upper) / 2.0 if centre is None else np.asarray(centre, dtype=float)
+    nearest = starts[np.argmin(np.linalg.norm(robot.positions(starts[:512]) - x_f0, axis=1))]
+    theta_f0 = robot.solve_position(x_f0, nearest)
+    _, J = robot.kinematics(theta_f0)
+    R, _ = cost.input_weights(theta_f0, cost.initial_state())
+    W = riccati_weights(J, np.asarray(R))
+    return FuzzyCritic.uniform(
+        W,
+        grid=grid,
+        lower=lower,
+        upper=upper,
+        feedback_gain=cost.feedback_gain,
+        cost={"name": cost.name, "params": cost.params()},
+        robot_identity=robot.identity,
+        robot_name=robot.name,
+        info={"theta_f0": theta_f0.tolist(), "x_f0": x_f0.tolist()},
+    )
+
+
+class _Batch:
+    """Episodes advanced in lock step: configurations, targets, kinematics, state."""
+
+    def __init__(self, robot: Robot, cost: Cost, size: int) -> None:
+        self.robot, self.cost = robot, cost
+        self.q = np.zeros((size, robot.nq))
+        self.x_d = np.zeros((size, 3))
+        self.x = np.zeros((size, 3))
+        self.J = np.zeros((size, 3, robot.nq))
+        self.k = np.zeros(size, dtype=int)
+        self.pass_id = np.full(size, -1)
+        self.active = np.zeros(size, dtype=bool)
+        self.state = cost.initial_state((size,))
+
+    def start(self, slots: np.ndarray, q0: np.ndarray, x_d: np.ndarray, pass_id: int) -> None:
+        self.q[slots], self.x_d[slots] = q0, x_d
+        self.k[slots] = 0
+        self.pass_id[slots] = pass_id
+        self.active[slots] = True
+        if self.state is not None:
+            self.state[slots] = np.nan
+        X, J = np.empty((len(slots), 3)), np.empty((len(slots), 3, self.robot.nq))
+        self.robot._kinematics_into(q0, X, J)
+        self.x[slots], self.J[slots] = X, J
+
+
+def _weights(cost: Cost, q: np.ndarray, state: Any) -> tuple[np.ndarray, Any]:
+    R, new_state = cost.input_weights(q, state)
+    return np.broadcast_to(R, q.shape), new_state
+
+
+def nlms_step(learning_rate: float, weights: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Normalised step lr / ||d lambda_hat / d W||^2 = lr / (sum_r w_r^2 ||s||^2), per sample."""
+    return learning_rate / np.maximum(np.sum(weights**2, axis=1) * np.sum(s**2, axis=1), _NLMS_FLOOR)
+
+
+@dataclass
+class _Transition:
+    """One lock step of a batch of episodes: steps 3-7 of Section V-C."""
+
+    firing: Firing
+    e: np.ndarray
+    lam: np.ndarray
+    q_next: np.ndarray
+    x_next: np.ndarray
+    J_next: np.ndarray
+    e_next: np.ndarray
+    lam_d: np.ndarray
+    state: Any
+
+
+def _transition(
+    robot: Robot,
+    critic: FuzzyCritic,
+    cost: Cost,
+    q: np.ndarray,
+    x: np.ndarray,
+    J: np.ndarray,
+    x_d: np.ndarray,
+    state: Any,
+) -> _Transition:
+    e = x_d - x
+    firing = critic.firing(x)
+    lam = critic.costate_from_firing(firing, e)
+    R, state = _weights(cost, q, state)
+    q_next = np.clip(q + np.einsum("bij,bi->bj", J, lam) / R, robot.lower, robot.upper)
+    if not np.isfinite(q_next).all():
+        raise TrainingDivergedError(
+            "the critic's weights blew up (non-finite steps); lower the learning rate or use normalized=True"
+        )
+    x_next, J_next = np.empty_like(x), np.empty_like(J)
+    robot._kinematics_into(q_next, x_next, J_next)
+    e_next = x_d - x_next
+    lam_d = e_next + critic.costate(x_next, e_next)  # eq. (9) with A = I, Q = I
+    return _Transition(firing, e, lam, q_next, x_next, J_next, e_next, lam_d, state)
+
+
+def costate_residual(
+    robot: Robot,
+    critic: FuzzyCritic,
+    cost: Cost,
+    q0: np.ndarray,
+    x_d: np.ndarray,
+    *,
+    epsilon_e: float,
+    n_max: int,
+) -> float:
+    """Relative costate residual sum ||lambda_d - lambda_hat|| / sum ||lambda_d|| on closed-loop episodes.
+
+    From each start ``q0`` toward its target, the critic's own closed loop runs
+    (without learning) until epsilon_e or n_max steps, as in training; the
+    residual of every step counts. This is the residual of the costate
+    equation (9) along the controller's path, which training drives down.
+    """
+    q = np.array(q0, dtype=float)
+    x, J = robot.kinematics_batch(q)
+    state = cost.initial_state((len(q),))
+    active = np.ones(len(q), dtype=bool)
+    residual = target = 0.0
+    for _ in range(n_max):
+        live = np.flatnonzero(active)
+        if not live.size:
+            break
+        sub_state = None if state is None else state[live]
+        t = _transition(robot, critic, cost, q[live], x[live], J[live], x_d[live], sub_state)
+        residual += float(np.linalg.norm(t.lam_d - t.lam, axis=1).sum())
+        target += float(np.linalg.norm(t.lam_d, axis=1).sum())
+        q[live], x[live], J[live] = t.q_next, t.x_next, t.J_next
+        if state is not None:
+            state[live] = t.state
+        active[live] = np.linalg.norm(t.e_next, axis=1) >= epsilon_e
+    return residual / max(target, 1e-300)
+
+
+def held_out_set(
+    robot: Robot, lower: np.ndarray, upper: np.ndarray, cost: Cost, n: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """A fixed set of (start, target) pairs in the box, the same for every training seed."""
+    rng = np.random.default_rng(20_240_611)
+    q_lo, q_hi = cost_bounds(robot, cost)
+    q = robot.sample_configurations(n, lower, upper, seed=rng, joint_lower=q_lo, joint_upper=q_hi)
+    return q, rng.uniform(lower, upper, size=(n, 3))
+
+
+def train(
+    robot: Robot,
+    cost: str | Cost = "quadratic",
+    *,
+    cube: tuple[object, object] | None = None,
+    targets: int = paper.TRAINING_TARGETS,
+    seed: int = 0,
+    grid: int = paper.GRID,
+    K: float | None = None,
+    progress: bool | None = None,
+    callback: Callable[[int, int], None] | None = None,
+    **settings: Any,
+) -> SNAC:
+    """Train a SNAC controller for any robot (Section V-C).
+
+    Args:
+        robot: The robot (``powercube()`` or ``Robot.from_urdf``).
+        cost: ``"quadratic"``, ``"joint-limit"`` or a :class:`Cost`.
+        cube: Box ``(lower, upper)`` [m] of the critic's zones, targets and
+            starts. ``None``: the paper's cube for the PowerCube, else
+            :func:`powercube_snac.workspace.workspace_box`.
+        targets: Random targets to train on (the paper: 500 000).
+        seed: Seed; the same seed gives the same weights, bit for bit.
+        grid: Gaussian centres per axis.
+        K: Feedback gain; 0.5 (quadratic) or 0.1 (joint-limit) by default.
+        progress: Show a progress bar (default: when stderr is a terminal).
+        callback: Called as ``callback(done, total)`` after each finished target.
+        **settings: Further :class:`TrainingConfig` fields.
+
+    Returns:
+        The trained controller; ``snac.critic.info["training"]`` holds the
+        :class:`TrainingReport`.
+
+    Raises:
+        NotRedundantError: Fewer than 4 joints.
+        InvalidInputError: A non-positive budget or another bad setting.
+        WorkspaceError: The box is outside the reachable workspace.
+    """
+    if robot.nq < 4:
+        raise NotRedundantError(robot.nq)
+    config = TrainingConfig(targets=targets, seed=seed, **settings)
+    config.check()
+    if int(grid) != grid or grid < 2:
+        raise InvalidInputError(f"grid must be an integer >= 2, got {grid}")
+    the_cost = make_cost(robot, cost, K)
+    lower, upper = _training_box(robot, cube, seed)
+    started = time.perf_counter()
+    rng = np.random.default_rng(config.seed)
+    q_lo, q_hi = cost_bounds(robot, the_cost)
+    pool = robot.sample_configurations(
+        min(config.pool, config.targets), lower, upper, seed=rng, joint_lower=q_lo, joint_upper=q_hi
+    )
+    critic = initial_critic(robot, the_cost, lower, upper, grid=int(grid), starts=pool)
+    held_q, held_xd = held_out_set(robot, lower, upper, the_cost, config.held_out)
+    measure = {"epsilon_e": config.epsilon_e, "n_max": config.n_max}
+    before = costate_residual(robot, critic, the_cost, held_q, held_xd, **measure)
+    stats = _run(robot, critic, the_cost, config, pool, rng, lower, upper, progress, callback)
+    after = costate_residual(robot, critic, the_cost, held_q, held_xd, **measure)
+    report = TrainingReport(
+        config=config,
+        residual_before=before,
+        residual_after=after,
+        seconds=time.perf_counter() - started,
+        **stats,
+    )
+    critic.info["training"] = report.to_json()
+    critic.info["box"] = {"lower": lower.tolist(), "upper": upper.tolist()}
+    return SNAC(robot, critic, the_cost)
+
+
+def _training_box(
+    robot: Robot, cube: tuple[object, object] | None, seed: int
+) -> tuple[np.ndarray, np.ndarray]:
+    if cube is not None:
+        return as_box(*cube, name="training cube")
+    from .powercube import is_powercube
+
+    if is_powercube(robot):
+        return paper.CUBE_LOWER.copy(), paper.CUBE_UPPER.copy()
+    from .workspace import workspace_box
+
+    return workspace_box(robot, seed=seed)
+
+
+def _ball_targets(
+    rng: np.random.Generator, n: int, lower: np.ndarray, upper: np.ndarray, centre: np.ndarray, radius: float
+) -> np.ndarray:
+    """``n`` targets uniform in the box intersected with the ball S_i (rejection)."""
+    out: list[np.ndarray] = []
+    found = 0
+    while found < n:
+        points = rng.uniform(lower, upper, size=(4 * n, 3))
+        keep = points[np.linalg.norm(points - centre, axis=1) < radius]
+        out.append(keep)
+        found += len(keep)
+    return np.concatenate(out)[:n]
+
+
+def _run(
+    robot: Robot,
+    critic: FuzzyCritic,
+    cost: Cost,
+    config: TrainingConfig,
+    pool: np.ndarray,
+    rng: np.random.Generator,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    progress: bool | None,
+    callback: Callable[[int, int], None] | None,
+) -> dict[str, Any]:
+    """The training loop; returns the counters of :class:`TrainingReport`."""
+    from tqdm import tqdm
+
+    centre = np.asarray(critic.info["x_f0"])
+    corners = np.array(
+        [[lo if bit == 0 else hi for bit, lo, hi in zip(b, lower, upper)] for b in np.ndindex(2, 2, 2)]
+    )
+    radius_max = float(np.max(np.linalg.norm(corners - centre, axis=1))) * (1.0 + 1e-9)
+    radii = [radius_max * (i + 1) / config.zones for i in range(config.zones)]
+    # A ball other than the last may use at most this many targets before moving on.
+    zone_cap = max(config.targets_per_pass, config.targets // (2 * max(config.zones - 1, 1)))
+    batch = _Batch(robot, cost, min(config.batch, config.targets))
+    if progress is None:
+        progress = sys.stderr.isatty()
+    bar = tqdm(total=config.targets, unit="target", disable=not progress, desc=f"training {cost.name}")
+    zone, zone_used, issued, done, steps, reached = 0, 0, 0, 0, 0, 0
+    pass_id, pass_issued = 0, 0
+    pass_targets: np.ndarray = _ball_targets(rng, config.targets_per_pass, lower, upper, centre, radii[0])
+    residual_sum: dict[int, float] = {0: 0.0}
+    target_sum: dict[int, float] = {0: 0.0}
+    finished: dict[int, list[int]] = {0: [0, 0]}  # pass -> [episodes, reached]
+    passes: list[dict[str, float]] = []
+    K, lr = critic.feedback_gain, config.learning_rate
+    while done < config.targets:
+        free = np.flatnonzero(~batch.active)
+        room = min(len(free), config.targets - issued, config.targets_per_pass - pass_issued)
+        if room > 0:
+            slots = free[:room]
+            starts = pool[rng.integers(0, len(pool), size=room)]
+            batch.start(slots, starts, pass_targets[pass_issued : pass_issued + room], pass_id)
+            issued += room
+            pass_issued += room
+        live = np.flatnonzero(batch.active)
+        sub_state = None if batch.state is None else batch.state[live]
+        t = _transition(
+            robot, critic, cost, batch.q[live], batch.x[live], batch.J[live], batch.x_d[live], sub_state
+        )
+        residual = t.lam_d - t.lam
+        step = nlms_step(lr, t.firing.weights, K * t.e) if config.normalized else np.full(len(live), lr)
+        critic.update(t.firing, t.e, residual, step)
+        steps += len(live)
+        ids = batch.pass_id[live]
+        for p in np.unique(ids):
+            sel = ids == p
+            residual_sum[p] += float(np.linalg.norm(residual[sel], axis=1).sum())
+            target_sum[p] += float(np.linalg.norm(t.lam_d[sel], axis=1).sum())
+        batch.q[live], batch.x[live], batch.J[live] = t.q_next, t.x_next, t.J_next
+        if batch.state is not None:
+            batch.state[live] = t.state
+        batch.k[live] += 1
+        ok = np.linalg.norm(t.e_next, axis=1) < config.epsilon_e
+        end = ok | (batch.k[live] >= config.n_max)
+        if end.any():
+            ended = live[end]
+            batch.active[ended] = False
+            for p, good in zip(batch.pass_id[ended], ok[end]):
+                finished[p][0] += 1
+                finished[p][1] += int(good)
+            count = int(end.sum())
+            done += count
+            reached += int(ok[end].sum())
+            bar.update(count)
+            if callback is not None:
+                callback(done, config.targets)
+        # A pass is over when all its targets finished: judge it, pick the next ball.
+        if pass_issued == config.targets_per_pass and finished[pass_id][0] == config.targets_per_pass:
+            res = residual_sum[pass_id] / max(target_sum[pass_id], 1e-300)
+            passes.append(
+                {
+                    "zone": zone + 1,
+                    "radius": radii[zone],
+                    "targets": config.targets_per_pass,
+                    "residual": res,
+                    "reached": finished[pass_id][1] / config.targets_per_pass,
+                }
+            )
+            bar.set_postfix(zone=f"{zone + 1}/{config.zones}", residual=f"{res:.3f}")
+            zone_used += config.targets_per_pass
+            if zone < config.zones - 1 and (res < config.epsilon_lambda or zone_used >= zone_cap):
+                zone, zone_used = zone + 1, 0
+            pass_id += 1
+            pass_issued = 0
+            residual_sum[pass_id], target_sum[pass_id], finished[pass_id] = 0.0, 0.0, [0, 0]
+            pass_targets = _ball_targets(rng, config.targets_per_pass, lower, upper, centre, radii[zone])
+    bar.close()
+    return {
+        "episodes": done,
+        "steps": steps,
+        "reached": reached / max(done, 1),
+        "passes": passes,
+    }
