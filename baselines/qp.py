@@ -16,7 +16,7 @@ from powercube_snac.robot import Robot
 from .minimum_norm import check_gain
 
 #: Tolerances for OSQP on the scaled problem (see ``QP.build_problem``).
-OSQP_OPTIONS = {"eps_abs": 1e-7, "eps_rel": 1e-7, "polish": False, "max_iter": 20000}
+OSQP_OPTIONS = {"eps_abs": 1e-7, "eps_rel": 1e-7, "max_iter": 20000, "raise_error": False}
 
 
 #: Backends that take a sparse P (qpsolvers converts, and warns, otherwise).

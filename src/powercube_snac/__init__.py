@@ -7,7 +7,7 @@
 
 from __future__ import annotations
 
-from . import paper
+from . import baselines, paper
 from .controller import Controller, LimitSafeguard
 from .costs import Cost, JointLimitCost, QuadraticCost
 from .critic import FuzzyCritic, riccati_weights
@@ -52,6 +52,7 @@ __all__ = [
     "URDFError",
     "UnknownNameError",
     "WorkspaceError",
+    "baselines",
     "joint_limit_bounds",
     "paper",
     "powercube",

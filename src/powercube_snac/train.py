@@ -37,7 +37,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--K", type=float, default=None, help="feedback gain (0.5 quadratic, 0.1 joint-limit)"
     )
-    parser.add_argument("--learning-rate", type=float, default=_DEFAULTS.learning_rate)
+    parser.add_argument(
+        "--learning-rate",
+        type=float,
+        default=None,
+        help="step on W [0.2 / K^2: 0.8 quadratic, 20 joint-limit]",
+    )
     parser.add_argument("--normalized", action="store_true", help="normalised (NLMS) gradient steps")
     parser.add_argument("--batch", type=int, default=_DEFAULTS.batch, help="episodes in lock step")
     parser.add_argument(

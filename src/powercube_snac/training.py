@@ -34,6 +34,8 @@ from .exceptions import InvalidInputError, NotRedundantError, TrainingDivergedEr
 from .robot import Robot, as_box
 from .snac import SNAC
 
+#: Learning rate of the effective gain K W; the step on W is this / K^2.
+GAIN_LEARNING_RATE = 0.2
 #: Numerical floor of the NLMS normaliser.
 _NLMS_FLOOR = 1e-18
 
@@ -45,7 +47,11 @@ class TrainingConfig:
     Attributes:
         targets: Total random targets (the paper: 500 000).
         seed: Seed of every random draw.
-        learning_rate: Gradient step (the paper: 0.01).
+        learning_rate: Gradient step on W; ``None`` (default) takes
+            ``GAIN_LEARNING_RATE / K^2``, so the effective costate gain K W learns
+            at the same rate whatever K (0.8 for the quadratic cost, 20 for the
+            joint-limit cost). The paper's 0.01 moves the weights little in
+            metres (see the README).
         normalized: Divide each sample's step by ||d lambda_hat / d W||^2
             (normalised LMS), which makes the step independent of the error's
             size in metres. ``False`` is the plain gradient of the paper.
@@ -61,8 +67,8 @@ class TrainingConfig:
 
     targets: int = paper.TRAINING_TARGETS
     seed: int = 0
-    learning_rate: float = paper.LEARNING_RATE
-    normalized: bool = True
+    learning_rate: float | None = None
+    normalized: bool = False
     epsilon_e: float = paper.EPSILON_E
     n_max: int = paper.N_MAX
     zones: int = 5
@@ -78,8 +84,16 @@ class TrainingConfig:
             value = getattr(self, name)
             if not isinstance(value, (int, np.integer)) or value < 1:
                 raise InvalidInputError(f"{name} must be a positive integer, got {value!r}")
-        if not self.learning_rate > 0.0 or not self.epsilon_e > 0.0 or not self.epsilon_lambda > 0.0:
-            raise InvalidInputError("learning_rate, epsilon_e and epsilon_lambda must be positive")
+        if self.learning_rate is not None and not self.learning_rate > 0.0:
+            raise InvalidInputError(f"learning_rate must be positive, got {self.learning_rate}")
+        if not self.epsilon_e > 0.0 or not self.epsilon_lambda > 0.0:
+            raise InvalidInputError("epsilon_e and epsilon_lambda must be positive")
+
+    def step_size(self, feedback_gain: float) -> float:
+        """The learning rate on W for a critic with gain K (see ``learning_rate``)."""
+        if self.learning_rate is not None:
+            return self.learning_rate
+        return GAIN_LEARNING_RATE / feedback_gain**2
 
 
 @dataclass(frozen=True)
@@ -95,6 +109,7 @@ class TrainingReport:
         steps: Closed-loop steps (weight updates) taken.
         reached: Share of episodes that reached epsilon_e.
         seconds: Wall time [s].
+        learning_rate: The step on W actually used.
         passes: Per pass: ball radius [m], targets, residual, reached share.
     """
 
@@ -105,6 +120,7 @@ class TrainingReport:
     steps: int
     reached: float
     seconds: float
+    learning_rate: float
     passes: list[dict[str, float]] = field(default_factory=list)
 
     def to_json(self) -> dict[str, Any]:
@@ -434,7 +450,8 @@ def _run(
     target_sum: dict[int, float] = {0: 0.0}
     finished: dict[int, list[int]] = {0: [0, 0]}  # pass -> [episodes, reached]
     passes: list[dict[str, float]] = []
-    K, lr = critic.feedback_gain, config.learning_rate
+    K = critic.feedback_gain
+    lr = config.step_size(K)
     while done < config.targets:
         free = np.flatnonzero(~batch.active)
         room = min(len(free), config.targets - issued, config.targets_per_pass - pass_issued)
@@ -499,6 +516,7 @@ def _run(
     bar.close()
     return {
         "episodes": done,
+        "learning_rate": lr,
         "steps": steps,
         "reached": reached / max(done, 1),
         "passes": passes,

@@ -20,10 +20,12 @@ from ..robot import Robot, as_box
 from .common import StepFailure, common_metrics, experiment_bounds, make_metrics, move, timed_step
 from .records import ExperimentResult, Trajectory
 
-#: Seed of the IK that places the PowerCube's tip at the ellipse's first point.
-#: Chosen (``python -m powercube_snac.experiments.ellipse``) so that the quadratic
-#: SNAC's theta_4 leaves (-1.25, 1.25) on the ellipse, as in the paper (Fig. 19).
-POWERCUBE_START_SEED = np.array([0.0, 0.6, 0.0, 1.2, 0.0, 0.6, 0.0])
+#: Start of the PowerCube on the ellipse (tip at x_d(t_0)), printed by
+#: ``python -m powercube_snac.experiments.start_search``: the quadratic SNAC's
+#: theta_4 then spans (1.035, 1.529) rad, the paper's (1.04, 1.53) (Fig. 19),
+#: leaving (-1.25, 1.25) as in the paper; every joint starts inside the
+#: joint-limit bounds.
+POWERCUBE_START = np.array([-0.567101, 1.250298, 0.479484, 1.056556, -2.626786, -1.10721, 0.593887])
 
 
 @dataclass(frozen=True)
@@ -73,13 +75,15 @@ def ellipse_start(
     Args:
         robot: The robot.
         path: The ellipse.
-        seed_configuration: Seed of the IK; for the PowerCube by default
-            :data:`POWERCUBE_START_SEED`, for other robots the middle of the
-            joint range.
+        seed_configuration: Seed of the IK; for the PowerCube on the paper's
+            ellipse by default :data:`POWERCUBE_START`, for other robots the
+            middle of the joint range.
     """
+    from ..powercube import is_powercube
+
     if seed_configuration is None:
-        if robot.nq == len(POWERCUBE_START_SEED) and robot.name == "powercube":
-            seed_configuration = POWERCUBE_START_SEED
+        if is_powercube(robot) and path == EllipsePath():
+            seed_configuration = POWERCUBE_START
         else:
             seed_configuration = (np.asarray(robot.lower) + np.asarray(robot.upper)) / 2.0
     return robot.solve_position(path.point(0), seed_configuration)

@@ -1,0 +1,165 @@
+"""Compare SNAC with the classic baselines: ``python -m powercube_snac.compare``.
+
+Runs every experiment (fixed target, random targets, ellipse) under both costs
+with every controller on the PowerCube, prints one table per experiment with
+the paper's figure beside ours, and optionally writes the JSON of SPEC
+section 8 (``--json``) and figures (``--plots``). ``--urdf PATH --tip FRAME``
+runs the same comparison on another arm.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from . import paper
+from .comparison import EXPERIMENTS, Comparison, Settings, run_comparison
+from .controllers import CONTROLLER_NAMES, SnacFactory
+from .costs import Cost
+from .exceptions import PowercubeSnacError
+from .experiments import EllipsePath
+from .files import write_text_atomically
+from .robot import Robot
+from .snac import SNAC, pretrained
+from .training import make_cost, train
+
+COST_NAMES = ("quadratic", "joint-limit")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command-line interface."""
+    parser = argparse.ArgumentParser(
+        prog="python -m powercube_snac.compare",
+        description="SNAC against Moore-Penrose, damped least squares, nullspace gradient, "
+        "weighted least norm and QP: accuracy, integral cost, joint limits, speed.",
+    )
+    parser.add_argument("--experiments", nargs="+", default=list(EXPERIMENTS), choices=list(EXPERIMENTS))
+    parser.add_argument("--costs", nargs="+", default=list(COST_NAMES), choices=COST_NAMES)
+    parser.add_argument("--controllers", nargs="+", default=list(CONTROLLER_NAMES), choices=CONTROLLER_NAMES)
+    parser.add_argument("--seed", type=int, default=0, help="seed of starts and targets [0]")
+    parser.add_argument("--runs", type=int, help="runs per positioning experiment [50; 5 with --quick]")
+    parser.add_argument("--steps", type=int, help="steps per positioning run [150; 60 with --quick]")
+    parser.add_argument("--quick", action="store_true", help="a fast smoke run")
+    parser.add_argument(
+        "--json", type=Path, metavar="FILE", help="write the results as JSON (SPEC section 8)"
+    )
+    parser.add_argument("--plots", type=Path, metavar="DIR", help="write PNG figures into DIR")
+    parser.add_argument("--urdf", type=Path, help="another robot: its URDF (default: the PowerCube)")
+    parser.add_argument("--tip", help="tip frame of the --urdf robot")
+    parser.add_argument(
+        "--critic",
+        type=Path,
+        action="append",
+        default=[],
+        metavar="FILE",
+        help="trained critic for the --urdf robot (repeat for both costs)",
+    )
+    parser.add_argument(
+        "--train-targets",
+        type=int,
+        default=50_000,
+        help="budget of the critic trained on the fly for a --urdf robot without --critic [50000]",
+    )
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return parser
+
+
+def _settings(args: argparse.Namespace, box: tuple[np.ndarray, np.ndarray] | None) -> Settings:
+    runs = args.runs if args.runs is not None else (5 if args.quick else 50)
+    steps = args.steps if args.steps is not None else (60 if args.quick else 150)
+    if box is None:
+        return Settings(seed=args.seed, runs=runs, steps=steps)
+    lower, upper = box
+    centre = (lower + upper) / 2.0
+    return Settings(
+        seed=args.seed,
+        runs=runs,
+        steps=steps,
+        box=box,
+        fixed_target=centre,
+        ellipse=EllipsePath.fitted(lower, upper),
+    )
+
+
+def _snac_factory(
+    robot: Robot, args: argparse.Namespace
+) -> tuple[SnacFactory, tuple[np.ndarray, np.ndarray] | None]:
+    """How to get the SNAC for each cost, and the box of the experiments (``None``: the paper's)."""
+    if args.urdf is None:
+        return (lambda cost: pretrained(cost.name, robot)), None
+    loaded = {snac.cost.name: snac for snac in (SNAC.load(path, robot) for path in args.critic)}
+    trained: dict[str, SNAC] = {}
+
+    def factory(cost: Cost) -> SNAC:
+        if cost.name in loaded:
+            return SNAC.load(args.critic[list(loaded).index(cost.name)], robot)
+        if cost.name not in trained:
+            trained[cost.name] = train(
+                robot, cost, targets=args.train_targets, seed=args.seed, progress=not args.no_progress
+            )
+        snac = trained[cost.name]
+        return SNAC(robot, snac.critic, snac.cost)
+
+    if loaded:
+        critic = next(iter(loaded.values())).critic
+        return factory, (critic.lower, critic.upper)
+    from .workspace import workspace_box
+
+    return factory, workspace_box(robot, seed=args.seed)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    from tqdm import tqdm
+
+    from .report import render
+    from .train import load_robot
+
+    try:
+        robot = load_robot(args.urdf, args.tip)
+        factory, box = _snac_factory(robot, args)
+        settings = _settings(args, box)
+        costs = [make_cost(robot, name) for name in args.costs]
+        total = len(args.experiments) * len(costs) * len(args.controllers)
+        bar = tqdm(total=total, disable=args.no_progress, unit="run", desc="compare")
+
+        def step(label: str) -> None:
+            bar.set_postfix_str(label)
+            bar.update(1)
+
+        comparison: Comparison = run_comparison(
+            robot,
+            costs,
+            snac=factory,
+            experiments=args.experiments,
+            controllers=args.controllers,
+            settings=settings,
+            progress=step,
+        )
+        bar.close()
+    except PowercubeSnacError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(render(comparison))
+    if args.json is not None:
+        write_text_atomically(args.json, json.dumps(comparison.to_json(), indent=1) + "\n")
+        print(f"\nwrote {args.json}")
+    if args.plots is not None:
+        from .plots import write_plots
+
+        for path in write_plots(comparison, args.plots):
+            print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
+
+
+__all__ = ["COST_NAMES", "build_parser", "main", "paper"]

@@ -1,0 +1,176 @@
+"""Run every experiment x cost x controller on one robot (the engine of ``compare``)."""
+
+from __future__ import annotations
+
+import platform
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from . import paper
+from .controller import Controller
+from .controllers import CONTROLLER_NAMES, SnacFactory, build_controller
+from .costs import Cost
+from .exceptions import UnknownNameError
+from .experiments import EllipsePath, ExperimentResult, ellipse, fixed_target, random_targets
+from .robot import Robot
+
+
+@dataclass(frozen=True)
+class Settings:
+    """What the experiments are run with.
+
+    Attributes:
+        seed: Seed of every random start and target.
+        runs: Random starts (fixed target) and start-target pairs (random targets).
+        steps: Steps of a positioning run.
+        cycles: Ellipse cycles.
+        box: Box of starts and targets [m] (the critic's box).
+        fixed_target: Target of the fixed-target experiment [m].
+        ellipse: The ellipse.
+        ellipse_start: Start configuration of the ellipse (``None``: IK, see ``ellipse_start``).
+    """
+
+    seed: int = 0
+    runs: int = 50
+    steps: int = 150
+    cycles: int = 1
+    box: tuple[np.ndarray, np.ndarray] = (paper.CUBE_LOWER, paper.CUBE_UPPER)
+    fixed_target: np.ndarray = field(default_factory=lambda: paper.FIXED_TARGET.copy())
+    ellipse: EllipsePath = field(default_factory=EllipsePath)
+    ellipse_start: np.ndarray | None = None
+
+
+#: An experiment: (controller, cost, settings) -> result.
+Experiment = Callable[[Controller, Cost, Settings], ExperimentResult]
+
+
+def _fixed(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult:
+    return fixed_target(
+        controller, cost, target=s.fixed_target, starts=s.runs, steps=s.steps, seed=s.seed, box=s.box
+    )
+
+
+def _random(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult:
+    return random_targets(controller, cost, runs=s.runs, steps=s.steps, seed=s.seed, box=s.box)
+
+
+def _ellipse(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult:
+    return ellipse(controller, cost, path=s.ellipse, start=s.ellipse_start, cycles=s.cycles)
+
+
+#: Experiments by name, in report order. Other modules may register more.
+EXPERIMENTS: dict[str, Experiment] = {
+    "fixed-target": _fixed,
+    "random-targets": _random,
+    "ellipse": _ellipse,
+}
+
+
+@dataclass
+class Comparison:
+    """Results of a comparison run.
+
+    Attributes:
+        robot: Robot name.
+        settings: The settings used.
+        results: One result per experiment x cost x controller.
+        meta: Machine, versions and the like.
+    """
+
+    robot: str
+    settings: Settings
+    results: list[ExperimentResult] = field(default_factory=list)
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def find(self, experiment: str, cost: str, controller: str) -> ExperimentResult | None:
+        """The result of one experiment x cost x controller, if it was run."""
+        for result in self.results:
+            if (result.experiment, result.cost, result.controller) == (experiment, cost, controller):
+                return result
+        return None
+
+    def to_json(self) -> dict[str, Any]:
+        """The SPEC section 8 JSON document."""
+        return {
+            "robot": self.robot,
+            "results": [result.to_json() for result in self.results],
+            "settings": {
+                "seed": self.settings.seed,
+                "runs": self.settings.runs,
+                "steps": self.settings.steps,
+                "cycles": self.settings.cycles,
+                "box": [np.asarray(b).tolist() for b in self.settings.box],
+            },
+            "paper": [
+                {"experiment": e, "cost": c, "figures": figures} for (e, c), figures in paper.FIGURES.items()
+            ],
+            "meta": self.meta,
+        }
+
+
+def check_names(kind: str, names: Sequence[str], valid: Sequence[str]) -> list[str]:
+    """Return ``names`` if every one is valid, else raise :class:`UnknownNameError`."""
+    for name in names:
+        if name not in valid:
+            raise UnknownNameError(kind, name, valid)
+    return list(names)
+
+
+def machine() -> dict[str, Any]:
+    """Where the comparison ran (for the report)."""
+    import pinocchio
+    import scipy
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as stream:
+            cpu = next(line.split(":", 1)[1].strip() for line in stream if line.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    import os
+
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+        "pinocchio": pinocchio.__version__,
+    }
+
+
+def run_comparison(
+    robot: Robot,
+    costs: Sequence[Cost],
+    *,
+    snac: SnacFactory | None,
+    experiments: Sequence[str] = tuple(EXPERIMENTS),
+    controllers: Sequence[str] = CONTROLLER_NAMES,
+    settings: Settings = Settings(),
+    progress: Callable[[str], None] | None = None,
+) -> Comparison:
+    """Run ``experiments`` x ``costs`` x ``controllers``.
+
+    Args:
+        robot: The robot.
+        costs: The costs (each gives its own SNAC and the baselines' bounds).
+        snac: Builds the SNAC for a cost (``None`` to run baselines only).
+        experiments: Names in :data:`EXPERIMENTS`.
+        controllers: Names in :data:`CONTROLLER_NAMES`.
+        settings: Runs, seed, box, ellipse.
+        progress: Called with a label after each run.
+    """
+    check_names("experiment", experiments, tuple(EXPERIMENTS))
+    check_names("controller", controllers, CONTROLLER_NAMES)
+    comparison = Comparison(robot.name, settings, meta=machine())
+    for experiment in experiments:
+        for cost in costs:
+            for name in controllers:
+                controller = build_controller(name, robot, cost, snac)
+                comparison.results.append(EXPERIMENTS[experiment](controller, cost, settings))
+                if progress is not None:
+                    progress(f"{experiment} / {cost.name} / {name}")
+    return comparison

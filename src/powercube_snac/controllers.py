@@ -1,0 +1,63 @@
+"""Every controller of the comparison, built by name for a robot and a cost.
+
+The SNAC needs a critic trained for the robot and cost; the caller passes a
+``snac`` factory (the shipped critics for the PowerCube, a file or a fresh
+training run for another arm). The baselines get the joint bounds of the
+joint-limit cost where they use bounds, and the quadratic cost's K otherwise.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from . import paper
+from .baselines import QP, DampedLeastSquares, MinimumNorm, NullspaceGradient, WeightedLeastNorm
+from .controller import Controller
+from .costs import Cost, JointLimitCost
+from .exceptions import UnknownNameError
+from .robot import Robot
+from .snac import SNAC
+
+#: Builds the SNAC for a cost.
+SnacFactory = Callable[[Cost], SNAC]
+
+
+def _bounds(robot: Robot, cost: Cost) -> dict[str, object]:
+    if isinstance(cost, JointLimitCost):
+        return {"lower": cost.lower, "upper": cost.upper}
+    return {"lower": robot.lower, "upper": robot.upper}
+
+
+_BUILDERS: dict[str, Callable[[Robot, Cost], Controller]] = {
+    MinimumNorm.name: lambda robot, cost: MinimumNorm(robot, gain=paper.K_QUADRATIC),
+    DampedLeastSquares.name: lambda robot, cost: DampedLeastSquares(robot, gain=paper.K_QUADRATIC),
+    NullspaceGradient.name: lambda robot, cost: NullspaceGradient(
+        robot,
+        gain=paper.K_QUADRATIC,
+        **_bounds(robot, cost),  # type: ignore[arg-type]
+    ),
+    WeightedLeastNorm.name: lambda robot, cost: WeightedLeastNorm(
+        robot,
+        gain=paper.K_QUADRATIC,
+        **_bounds(robot, cost),  # type: ignore[arg-type]
+    ),
+    QP.name: lambda robot, cost: QP(robot, gain=paper.K_QUADRATIC, **_bounds(robot, cost)),  # type: ignore[arg-type]
+}
+
+#: Names of the controllers, in report order.
+CONTROLLER_NAMES: tuple[str, ...] = (SNAC.name, *_BUILDERS)
+
+
+def build_controller(name: str, robot: Robot, cost: Cost, snac: SnacFactory | None = None) -> Controller:
+    """The controller ``name`` for ``robot`` under ``cost``.
+
+    Raises:
+        UnknownNameError: ``name`` is not one of :data:`CONTROLLER_NAMES`.
+    """
+    if name == SNAC.name:
+        if snac is None:
+            raise UnknownNameError("controller", name, _BUILDERS)
+        return snac(cost)
+    if name not in _BUILDERS:
+        raise UnknownNameError("controller", name, CONTROLLER_NAMES)
+    return _BUILDERS[name](robot, cost)

@@ -1,0 +1,141 @@
+"""Figures of a comparison (matplotlib, written as PNG files)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .comparison import Comparison
+from .files import write_atomically
+
+
+def _pyplot() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig: Any, path: Path) -> Path:
+    write_atomically(path, lambda stream: fig.savefig(stream, format="png", dpi=120, bbox_inches="tight"))
+    _pyplot().close(fig)
+    return path
+
+
+def positioning_errors(comparison: Comparison, experiment: str, cost: str, path: Path) -> Path | None:
+    """Median positioning error vs step per controller, quartiles shaded (paper Figs. 3, 5, 11, 13)."""
+    results = [r for r in comparison.results if (r.experiment, r.cost) == (experiment, cost)]
+    if not results:
+        return None
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for result in results:
+        length = min(len(t.error_norm) for t in result.trajectories)
+        errors = np.array([t.error_norm[:length] for t in result.trajectories]) * 1e3
+        low, median, high = np.percentile(errors, [25, 50, 75], axis=0)
+        steps = np.arange(length)
+        (line,) = ax.semilogy(steps, np.maximum(median, 1e-6), label=result.controller)
+        ax.fill_between(
+            steps, np.maximum(low, 1e-6), np.maximum(high, 1e-6), color=line.get_color(), alpha=0.15
+        )
+    ax.axhline(0.1, color="k", lw=0.8, ls=":", label="0.1 mm")
+    ax.set(xlabel="step k", ylabel="||e|| [mm] (median, quartiles)", title=f"{experiment}, {cost} cost")
+    ax.set_ylim(1e-4, None)
+    ax.legend(fontsize=8)
+    ax.grid(True, which="both", alpha=0.3)
+    return _save(fig, path)
+
+
+def ellipse_tracking(
+    comparison: Comparison, cost: str, path: Path, experiment: str = "ellipse"
+) -> Path | None:
+    """The ellipse in 3-D and the tracking error over time (paper Figs. 7, 8, 15, 16)."""
+    results = [r for r in comparison.results if (r.experiment, r.cost) == (experiment, cost)]
+    if not results:
+        return None
+    plt = _pyplot()
+    fig = plt.figure(figsize=(12, 4.8))
+    ax3 = fig.add_subplot(1, 2, 1, projection="3d")
+    ax = fig.add_subplot(1, 2, 2)
+    desired = results[0].trajectories[0].x_d
+    ax3.plot(*desired.T, "k--", lw=1, label="desired")
+    for result in results:
+        t = result.trajectories[0]
+        ax3.plot(*t.x.T, lw=1, label=result.controller)
+        ax.plot(np.arange(1, len(t.error_norm)), t.error_norm[1:] * 1e3, lw=1, label=result.controller)
+    ax3.set(xlabel="x [m]", ylabel="y [m]", zlabel="z [m]", title=f"{experiment}, {cost} cost")
+    ax3.legend(fontsize=7)
+    ax.set(xlabel="instant k", ylabel="tracking error [mm]", title="tracking error")
+    ax.legend(fontsize=8)
+    ax.grid(True, alpha=0.3)
+    return _save(fig, path)
+
+
+def theta4(
+    comparison: Comparison, path: Path, experiment: str = "ellipse", bound: float = 1.25
+) -> Path | None:
+    """theta_4 on the ellipse with and without joint-limit avoidance (paper Fig. 19)."""
+    results = [r for r in comparison.results if r.experiment == experiment]
+    if not results:
+        return None
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for result in results:
+        style = "-" if result.controller == "snac" else ":"
+        ax.plot(result.trajectories[0].q[:, 3], style, lw=1.2, label=f"{result.controller} ({result.cost})")
+    for sign in (1, -1):
+        ax.axhline(sign * bound, color="r", lw=0.8, ls="--")
+    ax.set(
+        xlabel="instant k", ylabel="theta_4 [rad]", title=f"theta_4 on the {experiment} (bound +-{bound} rad)"
+    )
+    ax.legend(fontsize=7)
+    ax.grid(True, alpha=0.3)
+    return _save(fig, path)
+
+
+def step_times(comparison: Comparison, path: Path) -> Path | None:
+    """Median time per controller step, per cost (all experiments pooled)."""
+    if not comparison.results:
+        return None
+    plt = _pyplot()
+    costs = list(dict.fromkeys(r.cost for r in comparison.results))
+    controllers = list(dict.fromkeys(r.controller for r in comparison.results))
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    width = 0.8 / len(costs)
+    for i, cost in enumerate(costs):
+        medians = []
+        for name in controllers:
+            times = [
+                t.step_us
+                for r in comparison.results
+                if (r.cost, r.controller) == (cost, name)
+                for t in r.trajectories
+            ]
+            medians.append(float(np.median(np.concatenate(times))) if times else 0.0)
+        ax.bar(np.arange(len(controllers)) + i * width, medians, width, label=cost)
+    ax.set_xticks(np.arange(len(controllers)) + width * (len(costs) - 1) / 2, controllers, rotation=20)
+    ax.set(ylabel="median step time [us]", yscale="log", title="time per controller step (this run)")
+    ax.legend()
+    ax.grid(True, axis="y", alpha=0.3)
+    return _save(fig, path)
+
+
+def write_plots(comparison: Comparison, directory: str | Path) -> list[Path]:
+    """Every figure the comparison supports, into ``directory``."""
+    directory = Path(directory)
+    written: list[Path | None] = []
+    pairs = dict.fromkeys((r.experiment, r.cost) for r in comparison.results)
+    for experiment, cost in pairs:
+        if experiment in ("fixed-target", "random-targets"):
+            written.append(
+                positioning_errors(comparison, experiment, cost, directory / f"{experiment}_{cost}.png")
+            )
+        elif experiment == "ellipse":
+            written.append(ellipse_tracking(comparison, cost, directory / f"ellipse_{cost}.png"))
+    written.append(theta4(comparison, directory / "theta4.png"))
+    written.append(step_times(comparison, directory / "step_time.png"))
+    return [p for p in written if p is not None]

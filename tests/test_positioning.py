@@ -1,0 +1,137 @@
+"""Positioning experiments, run for every baseline: accuracy, limits, records."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import powercube_snac as ps
+from powercube_snac.controllers import build_controller
+from powercube_snac.experiments import fixed_target, random_targets, run_positioning
+
+BASELINES = ["minimum-norm", "damped-least-squares", "nullspace-gradient", "weighted-least-norm", "qp"]
+LIMIT_AWARE = ["nullspace-gradient", "weighted-least-norm", "qp"]
+
+
+def pinned(robot: ps.Robot, cost: ps.Cost, q: np.ndarray, share: float = 0.05) -> bool:
+    """Whether some joint ends within ``share`` of its range of a bound (a local minimum at a limit)."""
+    from powercube_snac.experiments.common import experiment_bounds
+
+    lower, upper = experiment_bounds(robot, cost)
+    return bool(np.any(np.minimum(q - lower, upper - q) < share * (upper - lower)))
+
+
+@pytest.mark.parametrize("name", BASELINES)
+@pytest.mark.parametrize("cost_name", ["quadratic", "joint-limit"])
+def test_baselines_reach_random_targets(
+    name: str, cost_name: str, robot: ps.Robot, request: pytest.FixtureRequest
+) -> None:
+    cost = request.getfixturevalue(cost_name.replace("-", "_"))
+    controller = build_controller(name, robot, cost)
+    result = random_targets(controller, cost, runs=20, steps=150, seed=1)
+    # Most runs reach 0.1 mm; theta_4 in (-1.25, 1.25) puts some targets out of reach from some starts.
+    assert result.metrics.success_rate >= (0.95 if cost_name == "quadratic" else 0.75)
+    for trajectory in result.trajectories:
+        if trajectory.first_step_below(1e-4) is None:
+            # The only excuse: a joint pinned at a bound, a local minimum every local method shares.
+            assert pinned(robot, cost, trajectory.q[-1]), trajectory.q[-1]
+        else:
+            assert trajectory.error_norm[-1] < 1e-4
+
+
+@pytest.mark.parametrize("name", LIMIT_AWARE)
+@pytest.mark.parametrize("cost_name", ["quadratic", "joint-limit"])
+def test_limit_aware_baselines_stay_inside(
+    name: str, cost_name: str, robot: ps.Robot, request: pytest.FixtureRequest
+) -> None:
+    cost = request.getfixturevalue(cost_name.replace("-", "_"))
+    controller = build_controller(name, robot, cost)
+    for result in (
+        fixed_target(controller, cost, starts=15, steps=100, seed=2),
+        random_targets(controller, cost, runs=15, steps=100, seed=2),
+    ):
+        assert result.metrics.limit_violations == 0
+        lower, upper = (cost.lower, cost.upper) if cost_name == "joint-limit" else (robot.lower, robot.upper)
+        Q = np.concatenate([t.q for t in result.trajectories])
+        assert np.all((lower < Q) & (upper > Q))
+
+
+def test_minimum_norm_presses_on_the_limits(robot: ps.Robot, joint_limit: ps.JointLimitCost) -> None:
+    result = fixed_target(
+        build_controller("minimum-norm", robot, joint_limit), joint_limit, starts=15, steps=100
+    )
+    assert result.metrics.limit_violations > 0
+    assert result.metrics.integral_cost is None and result.metrics.notes
+
+
+def test_record_and_metrics(robot: ps.Robot, quadratic: ps.QuadraticCost) -> None:
+    controller = build_controller("minimum-norm", robot, quadratic)
+    result = fixed_target(controller, quadratic, starts=6, steps=40, seed=3)
+    t = result.trajectories[0]
+    assert (
+        t.q.shape == (41, 7) and t.x.shape == (41, 3) and t.dq.shape == (40, 7) and t.step_us.shape == (40,)
+    )
+    np.testing.assert_allclose(t.x_d, np.broadcast_to(ps.paper.FIXED_TARGET, (41, 3)))
+    np.testing.assert_allclose(t.q[1:], np.clip(t.q[:-1] + t.dq, robot.lower, robot.upper))
+    np.testing.assert_allclose(t.x, robot.positions(t.q))
+    expected = quadratic.trajectory_cost(t.q[:-1], t.e[:-1], t.dq)
+    assert t.cost == pytest.approx(expected)
+    m = result.metrics
+    reached = [r.first_step_below(1e-4) for r in result.trajectories]
+    steps = np.array([np.inf if k is None else k for k in reached])
+    assert m.steps_to_accuracy_median == (np.median(steps) if np.isfinite(np.median(steps)) else None)
+    assert m.success_rate == np.isfinite(steps).mean()
+    assert m.runs == 6 and m.steps_budget == 40
+    assert m.integral_cost == pytest.approx(np.mean([r.cost for r in result.trajectories]))
+    json = m.to_json()
+    assert {
+        "steps_to_0.1mm_median",
+        "steps_to_0.1mm_max",
+        "error_after_10_steps_mm_median",
+        "success_rate",
+        "tracking_error_mm_max",
+        "tracking_error_mm_rms",
+        "iterations_per_instant_mean",
+        "joint_min_rad",
+        "joint_max_rad",
+        "limit_violations",
+        "integral_cost",
+        "step_us_median",
+    } <= set(json)
+    assert json["tracking_error_mm_max"] is None
+
+
+def test_same_seed_same_runs(robot: ps.Robot, quadratic: ps.QuadraticCost) -> None:
+    controller = build_controller("damped-least-squares", robot, quadratic)
+    a = random_targets(controller, quadratic, runs=4, steps=20, seed=9)
+    b = random_targets(controller, quadratic, runs=4, steps=20, seed=9)
+    for ta, tb in zip(a.trajectories, b.trajectories):
+        np.testing.assert_array_equal(ta.q, tb.q)
+
+
+def test_unreachable_target_is_reported_not_raised(robot: ps.Robot, quadratic: ps.QuadraticCost) -> None:
+    controller = build_controller("minimum-norm", robot, quadratic)
+    result = fixed_target(controller, quadratic, target=[1.5, 0.0, 0.4], starts=3, steps=30)
+    assert result.metrics.success_rate == 0.0
+    assert result.metrics.steps_to_accuracy_median is None and result.metrics.steps_to_accuracy_max is None
+
+
+def test_solver_failure_ends_the_run_with_a_reason(robot: ps.Robot, quadratic: ps.QuadraticCost) -> None:
+    controller = ps.baselines.QP(robot, solver_options={"max_iter": 1, "eps_abs": 1e-12, "eps_rel": 1e-12})
+    trajectory = run_positioning(
+        controller,
+        quadratic,
+        robot.sample_configurations(1, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER, seed=0)[0],
+        ps.paper.FIXED_TARGET,
+        steps=10,
+    )
+    assert trajectory.failure is not None and "SolverError" in trajectory.failure
+    assert len(trajectory.dq) < 10
+
+
+def test_bad_arguments(robot: ps.Robot, quadratic: ps.QuadraticCost) -> None:
+    controller = build_controller("minimum-norm", robot, quadratic)
+    with pytest.raises(ps.InvalidInputError, match="steps"):
+        run_positioning(controller, quadratic, np.zeros(7), ps.paper.FIXED_TARGET, steps=0)
+    with pytest.raises(ps.InvalidInputError, match="positive integer"):
+        random_targets(controller, quadratic, runs=0)
