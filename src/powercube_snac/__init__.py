@@ -21,6 +21,7 @@ from .exceptions import (
     RobotMismatchError,
     SolverError,
     SolverNotFound,
+    TrainingDivergedError,
     UnknownNameError,
     URDFError,
     WorkspaceError,
@@ -28,6 +29,7 @@ from .exceptions import (
 from .powercube import joint_limit_bounds, powercube, powercube_urdf
 from .robot import Robot
 from .snac import SNAC, pretrained
+from .training import train
 
 __version__ = "0.1.0"
 
@@ -49,6 +51,7 @@ __all__ = [
     "RobotMismatchError",
     "SolverError",
     "SolverNotFound",
+    "TrainingDivergedError",
     "URDFError",
     "UnknownNameError",
     "WorkspaceError",
@@ -59,4 +62,5 @@ __all__ = [
     "powercube_urdf",
     "pretrained",
     "riccati_weights",
+    "train",
 ]

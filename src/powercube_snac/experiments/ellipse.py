@@ -22,10 +22,10 @@ from .records import ExperimentResult, Trajectory
 
 #: Start of the PowerCube on the ellipse (tip at x_d(t_0)), printed by
 #: ``python -m powercube_snac.experiments.start_search``: the quadratic SNAC's
-#: theta_4 then spans (1.035, 1.529) rad, the paper's (1.04, 1.53) (Fig. 19),
-#: leaving (-1.25, 1.25) as in the paper; every joint starts inside the
-#: joint-limit bounds.
-POWERCUBE_START = np.array([-0.567101, 1.250298, 0.479484, 1.056556, -2.626786, -1.10721, 0.593887])
+#: theta_4 then spans (1.042, 1.541) rad, near the paper's (1.04, 1.53) (Fig. 19),
+#: leaving (-1.25, 1.25) as in the paper, and no joint touches a hardware
+#: limit; every joint starts inside the joint-limit bounds.
+POWERCUBE_START = np.array([2.562996, -1.271759, -2.142655, 1.042215, -0.533277, 1.128925, 5.129447])
 
 
 @dataclass(frozen=True)

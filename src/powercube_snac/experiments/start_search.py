@@ -1,12 +1,13 @@
 """How the PowerCube's ellipse start was chosen: ``python -m powercube_snac.experiments.start_search``.
 
 The paper does not give its start configuration, only that on the ellipse the
-quadratic-cost critic moves theta_4 through (1.04, 1.53) rad (Fig. 19). This
-search IKs seeded random configurations onto the ellipse's first point, keeps
-those inside the joint-limit bounds (theta_4 in (-1.25, 1.25), 0.05 rad
-clearance), runs the shipped quadratic SNAC over one cycle from each, and
-picks the start whose theta_4 range is closest to the paper's. Nothing else
-(tracking error, iterations) enters the choice.
+quadratic-cost critic moves theta_4 through (1.04, 1.53) rad (Fig. 19), on a
+real arm (which stops at its hardware limits). This search IKs seeded random
+configurations onto the ellipse's first point, keeps those inside the
+joint-limit bounds (theta_4 in (-1.25, 1.25), 0.05 rad clearance), runs the
+shipped quadratic SNAC over one cycle from each, drops the runs that touch a
+hardware limit of Table II, and picks the start whose theta_4 range is closest
+to the paper's. Nothing else (tracking error, iterations) enters the choice.
 """
 
 from __future__ import annotations
@@ -51,6 +52,8 @@ def search_start(
         if not np.all((q0 > lower + clearance) & (q0 < upper - clearance)):
             continue
         trajectory, _ = run_ellipse(snac, cost, q0, path=path)
+        if np.any((trajectory.q <= robot.lower) | (trajectory.q >= robot.upper)):
+            continue
         theta4 = (float(trajectory.q[:, 3].min()), float(trajectory.q[:, 3].max()))
         score = abs(theta4[0] - PAPER_THETA4_RANGE[0]) + abs(theta4[1] - PAPER_THETA4_RANGE[1])
         if best is None or score < best[0]:
