@@ -10,9 +10,18 @@ import pytest
 from powercube_snac.compare import main
 
 SPEC_METRICS = {
-    "steps_to_0.1mm_median", "steps_to_0.1mm_max", "error_after_10_steps_mm_median", "success_rate",
-    "tracking_error_mm_max", "tracking_error_mm_rms", "iterations_per_instant_mean", "joint_min_rad",
-    "joint_max_rad", "limit_violations", "integral_cost", "step_us_median",
+    "steps_to_0.1mm_median",
+    "steps_to_0.1mm_max",
+    "error_after_10_steps_mm_median",
+    "success_rate",
+    "tracking_error_mm_max",
+    "tracking_error_mm_rms",
+    "iterations_per_instant_mean",
+    "joint_min_rad",
+    "joint_max_rad",
+    "limit_violations",
+    "integral_cost",
+    "step_us_median",
 }
 
 
@@ -24,8 +33,20 @@ def quick_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, Path, str
 
     buffer = io.StringIO()
     with contextlib.redirect_stdout(buffer):
-        status = main(["--quick", "--runs", "3", "--steps", "30", "--no-progress",
-                       "--json", str(out / "results.json"), "--plots", str(out / "plots")])
+        status = main(
+            [
+                "--quick",
+                "--runs",
+                "3",
+                "--steps",
+                "30",
+                "--no-progress",
+                "--json",
+                str(out / "results.json"),
+                "--plots",
+                str(out / "plots"),
+            ]
+        )
     assert status == 0
     return json.loads((out / "results.json").read_text()), out / "plots", buffer.getvalue()
 
@@ -35,7 +56,14 @@ def test_json_follows_spec_section_8(quick_run: tuple[dict, Path, str]) -> None:
     assert document["robot"] == "powercube"
     rows = document["results"]
     experiments = {"fixed-target", "random-targets", "ellipse"}
-    controllers = {"snac", "minimum-norm", "damped-least-squares", "nullspace-gradient", "weighted-least-norm", "qp"}
+    controllers = {
+        "snac",
+        "minimum-norm",
+        "damped-least-squares",
+        "nullspace-gradient",
+        "weighted-least-norm",
+        "qp",
+    }
     assert {(r["experiment"], r["cost"], r["controller"]) for r in rows} >= {
         (e, c, n) for e in experiments for c in ("quadratic", "joint-limit") for n in controllers
     }

@@ -58,8 +58,9 @@ def test_untrained_critic_misses_what_the_trained_one_reaches(results: dict) -> 
     robot = ps.powercube()
     cost = make_cost(robot, "quadratic")
     starts = robot.sample_configurations(64, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER, seed=0)
-    untrained = ps.SNAC(robot, initial_critic(robot, cost, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER, grid=5,
-                                              starts=starts))
+    untrained = ps.SNAC(
+        robot, initial_critic(robot, cost, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER, grid=5, starts=starts)
+    )
     before = fixed_target(untrained, cost, starts=RUNS).metrics
     after = results["fixed-target", "quadratic"].metrics
     # The Riccati start is K = 0.5 times too timid: it never gets near 0.1 mm in 20 (or 40) steps.
@@ -97,8 +98,11 @@ def test_ellipse_quadratic_iterations_and_theta4(results: dict) -> None:
     assert m.limit_violations == 0  # and no joint touches a hardware limit
 
 
-@pytest.mark.xfail(strict=True, reason="measured 9.2 mm max (6.4 mm rms): one iteration per instant leaves "
-                   "up to epsilon_max = 1 cm, and the critic's step is the optimum's, not more aggressive")
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured 9.2 mm max (6.4 mm rms): one iteration per instant leaves "
+    "up to epsilon_max = 1 cm, and the critic's step is the optimum's, not more aggressive",
+)
 def test_ellipse_quadratic_within_7_5_mm(results: dict) -> None:
     assert results["ellipse", "quadratic"].metrics.tracking_error_mm_max <= 7.5
 
@@ -109,9 +113,12 @@ def test_ellipse_joint_limit_keeps_theta4_inside(results: dict) -> None:
     assert m.limit_violations == 0
 
 
-@pytest.mark.xfail(strict=True, reason="measured 10 mm and ~4 iterations per instant (one instant of 126 "
-                   "stalls at the 50-iteration cap with joint 6 near its bound): the step that takes ~50 steps "
-                   "to 0.1 mm (f ~ 0.85 per step) needs ~4 iterations per 7.5 mm instant to stay under 1 cm")
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured 10 mm and ~4 iterations per instant (one instant of 126 "
+    "stalls at the 50-iteration cap with joint 6 near its bound): the step that takes ~50 steps "
+    "to 0.1 mm (f ~ 0.85 per step) needs ~4 iterations per 7.5 mm instant to stay under 1 cm",
+)
 def test_ellipse_joint_limit_within_8_mm_and_1_6_iterations(results: dict) -> None:
     m = results["ellipse", "joint-limit"].metrics
     assert m.tracking_error_mm_max <= 8.0 and m.iterations_per_instant_mean <= 1.6

@@ -34,14 +34,14 @@ _BUILDERS: dict[str, Callable[[Robot, Cost], Controller]] = {
     NullspaceGradient.name: lambda robot, cost: NullspaceGradient(
         robot,
         gain=paper.K_QUADRATIC,
-        **_bounds(robot, cost),  # type: ignore[arg-type]
+        **_bounds(robot, cost),
     ),
     WeightedLeastNorm.name: lambda robot, cost: WeightedLeastNorm(
         robot,
         gain=paper.K_QUADRATIC,
-        **_bounds(robot, cost),  # type: ignore[arg-type]
+        **_bounds(robot, cost),
     ),
-    QP.name: lambda robot, cost: QP(robot, gain=paper.K_QUADRATIC, **_bounds(robot, cost)),  # type: ignore[arg-type]
+    QP.name: lambda robot, cost: QP(robot, gain=paper.K_QUADRATIC, **_bounds(robot, cost)),
 }
 
 #: Names of the controllers, in report order.

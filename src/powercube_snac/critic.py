@@ -133,7 +133,7 @@ class FuzzyCritic:
         ]
         self.version = 0
         self._cells_version = -1
-        self._cells = np.empty(0)
+        self._cells: np.ndarray = np.empty((0, 8, 9))
 
     # -- construction ---------------------------------------------------------------
     @classmethod

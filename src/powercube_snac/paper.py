@@ -6,6 +6,8 @@ Everything the code uses as a default and everything the reports print as
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 #: Training and experiment cube, corners (0.2, -0.25, 0.0) and (0.7, 0.25, 0.3) [m].
@@ -45,7 +47,7 @@ SAMPLING_PERIOD = 0.2  # [s]
 EPSILON_MAX = 0.01  # predicted-error tolerance of the per-instant iteration [m]
 
 #: The paper's reported figures, keyed as the compare report's rows are.
-FIGURES = {
+FIGURES: dict[tuple[str, str], dict[str, Any]] = {
     ("fixed-target", "quadratic"): {"steps_to_0.1mm_median": 20},
     ("random-targets", "quadratic"): {
         "steps_to_0.1mm_median": 20,

@@ -372,10 +372,15 @@ def train(
     )
     critic = initial_critic(robot, the_cost, lower, upper, grid=int(grid), starts=pool)
     held_q, held_xd = held_out_set(robot, lower, upper, the_cost, config.held_out)
-    measure = {"epsilon_e": config.epsilon_e, "n_max": config.n_max}
-    before = costate_residual(robot, critic, the_cost, held_q, held_xd, **measure)
+
+    def measure() -> float:
+        return costate_residual(
+            robot, critic, the_cost, held_q, held_xd, epsilon_e=config.epsilon_e, n_max=config.n_max
+        )
+
+    before = measure()
     stats = _run(robot, critic, the_cost, config, pool, rng, lower, upper, progress, callback)
-    after = costate_residual(robot, critic, the_cost, held_q, held_xd, **measure)
+    after = measure()
     report = TrainingReport(
         config=config,
         residual_before=before,

@@ -137,7 +137,11 @@ def run_ellipse(
     instants = int(cycles) * path.instants_per_cycle
     x_d = path.point(np.arange(instants + 1))
     q = np.array(q0, dtype=float)
-    Q, X, DQ, iterations, converged, times = [q], [robot.position(q)], [], [], [], []
+    Q, X = [q], [robot.position(q)]
+    DQ: list[np.ndarray] = []
+    iterations: list[int] = []
+    converged: list[bool] = []
+    times: list[float] = []
     failure = None
     for k in range(instants):
         try:
@@ -197,11 +201,12 @@ def ellipse(
         controller, cost, q0, path=path, cycles=cycles, epsilon_max=epsilon_max, max_iterations=max_iterations
     )
     tracking = trajectory.error_norm[1:] * 1e3
+    iterations = trajectory.iterations if trajectory.iterations is not None else np.zeros(0)
     lower, upper = experiment_bounds(robot, cost)
     metrics = make_metrics(
         tracking_error_mm_max=float(tracking.max()) if tracking.size else None,
         tracking_error_mm_rms=float(np.sqrt(np.mean(tracking**2))) if tracking.size else None,
-        iterations_per_instant_mean=float(trajectory.iterations.mean()) if tracking.size else None,
+        iterations_per_instant_mean=float(iterations.mean()) if tracking.size else None,
         success_rate=float(converged.mean()) if converged.size else 0.0,
         steps_budget=max_iterations,
         **common_metrics([trajectory], lower, upper, controller),

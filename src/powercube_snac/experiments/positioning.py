@@ -30,7 +30,9 @@ def run_positioning(
     robot = controller.robot
     controller.reset()
     q = np.array(q0, dtype=float)
-    Q, X, DQ, times = [q], [robot.position(q)], [], []
+    Q, X = [q], [robot.position(q)]
+    DQ: list[np.ndarray] = []
+    times: list[float] = []
     failure = None
     for _ in range(steps):
         try:
