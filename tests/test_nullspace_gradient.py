@@ -22,7 +22,7 @@ def test_self_motion_is_in_the_null_space_and_not_zero(seed: int) -> None:
     q = rng.uniform(LOWER * 0.8, UPPER * 0.8)
     q[3] = rng.uniform(0.6, 1.0)  # theta_4 well off centre: grad H is clearly non-zero
     x_d = ROBOT.position(q) + rng.normal(size=3) * 1e-3
-    x, J = ROBOT.kinematics(q)
+    _, J = ROBOT.kinematics(q)
     nsg = NullspaceGradient(ROBOT, lower=LOWER, upper=UPPER)
     null_part = nsg.step(q, x_d) - MinimumNorm(ROBOT).step(q, x_d)
     assert nsg.safeguard.activations == 0
