@@ -158,3 +158,11 @@ class UnknownNameError(PowercubeSnacError, KeyError):
     def __str__(self) -> str:
         """Return the message without the quotes KeyError adds."""
         return self.message
+
+
+class VisionError(PowercubeSnacError, ValueError):
+    """A camera cannot see a point (behind it or outside its image), or views cannot be triangulated."""
+
+
+class ExperimentNotApplicable(PowercubeSnacError, ValueError):
+    """An experiment cannot run with this robot or controller (the comparison skips it and says why)."""
