@@ -1,0 +1,145 @@
+"""``snac-online``: a SNAC whose critic keeps learning from measured transitions.
+
+Section VII-A of the paper ends: "This performance can be further improved by
+updating the critic in real time." This controller does that. It plans like
+:class:`SNAC` (eq. 13) and remembers the critic evaluation behind its latest
+step; when the experiment reports where the tip was *measured* after that step
+was applied (:meth:`OnlineSNAC.observe`), it forms the costate target of
+eq. (9) from the measurement,
+
+    lambda_d(k+1) = Q e(k+1) + lambda_hat(k+2),   e(k+1) = x_d - x_measured,
+
+with lambda_hat(k+2) the critic at (x_measured, K e(k+1)) and Q = I, and takes
+one normalised gradient step (NLMS) of the firing W_i toward it with
+:meth:`FuzzyCritic.update`. ``x_d`` is the target the controller pursues from
+the measured state on, so e(k+1) is the error it will actually act on next.
+
+The critic is a private copy: the shipped (or passed) critic is never changed.
+With the joint-limit cost the :class:`LimitSafeguard` of :class:`SNAC` stays in
+place. Nothing here is random: the same measurements give the same weights.
+
+Why NLMS and not the training's plain gradient: with errors of a few
+millimetres the plain step 0.2 / K^2 moves lambda_hat by about 1e-5 of the
+residual per update, so a 126-instant run would learn nothing. The normalised
+step ``learning_rate / (sum_r w_r^2 max(||K e||, K error_floor)^2)`` removes the
+share ``learning_rate`` of the residual at the sample itself; the floor keeps
+errors smaller than the measurement noise from producing huge steps.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from .costs import Cost
+from .critic import FuzzyCritic
+from .exceptions import InvalidInputError
+from .robot import Robot, as_vector
+from .snac import SNAC
+
+#: NLMS share of the residual removed per update (averages the noise over ~10 instants).
+DEFAULT_LEARNING_RATE = 0.1
+#: Error below which the NLMS normaliser stops shrinking [m] (about the default rig's noise).
+DEFAULT_ERROR_FLOOR = 5e-3
+
+
+@runtime_checkable
+class OnlineLearner(Protocol):
+    """A controller that learns from where the tip was measured after its last step."""
+
+    def observe(self, x_measured: np.ndarray, x_d: np.ndarray) -> float | None:
+        """Learn from the measured tip position ``x_measured`` [m], pursuing ``x_d`` [m] next."""
+
+
+class OnlineSNAC(SNAC):
+    """SNAC with online critic adaptation from measured transitions (eq. 9).
+
+    Attributes:
+        critic: The private, adapting copy of the critic.
+        learning_rate: NLMS share of the residual removed per update, in (0, 1].
+        error_floor: Floor of ||e|| in the NLMS normaliser [m].
+        updates: Critic updates so far.
+        residuals: Relative residual ||lambda_d - lambda_hat|| / ||lambda_d|| of each update.
+    """
+
+    name = "snac-online"
+
+    def __init__(
+        self,
+        robot: Robot,
+        critic: FuzzyCritic,
+        cost: Cost | None = None,
+        *,
+        learning_rate: float = DEFAULT_LEARNING_RATE,
+        error_floor: float = DEFAULT_ERROR_FLOOR,
+        safeguard: bool = True,
+    ) -> None:
+        """Create the controller on a copy of ``critic``.
+
+        Args:
+            robot: Robot model to plan on (the critic's robot).
+            critic: Trained critic; it is copied, never changed.
+            cost: Cost weighing the step; the critic's by default.
+            learning_rate: NLMS share of the residual removed per update, in (0, 1].
+            error_floor: Floor of ||e|| in the normaliser [m], positive.
+            safeguard: Keep the joint-limit safeguard (see :class:`SNAC`).
+        """
+        if not (math.isfinite(learning_rate) and 0.0 < learning_rate <= 1.0):
+            raise InvalidInputError(f"learning_rate must be in (0, 1], got {learning_rate}")
+        if not (math.isfinite(error_floor) and error_floor > 0.0):
+            raise InvalidInputError(f"error_floor must be positive [m], got {error_floor}")
+        self._pending: tuple[np.ndarray, np.ndarray] | None = None
+        super().__init__(robot, copy.deepcopy(critic), cost, safeguard=safeguard)
+        self.learning_rate = float(learning_rate)
+        self.error_floor = float(error_floor)
+        self.updates = 0
+        self.residuals: list[float] = []
+
+    @classmethod
+    def from_snac(cls, snac: SNAC, **kwargs: float) -> OnlineSNAC:
+        """The online version of a SNAC controller (same robot, cost and critic, copied)."""
+        return cls(snac.robot, snac.critic, snac.cost, safeguard=snac.safeguard is not None, **kwargs)
+
+    def reset(self) -> None:
+        """Forget the last step (the learned weights stay: they are the point)."""
+        super().reset()
+        self._pending = None
+
+    def control_law(self, q: np.ndarray, x: np.ndarray, J: np.ndarray, x_d: np.ndarray) -> np.ndarray:
+        """Dtheta of eq. (13); remembers the critic input (x_c, e) for :meth:`observe`."""
+        dq = super().control_law(q, x, J, x_d)
+        self._pending = (np.array(x, dtype=float), np.array(x_d - x, dtype=float))
+        return dq
+
+    def observe(self, x_measured: np.ndarray, x_d: np.ndarray) -> float | None:
+        """One eq. (9) update from the tip measured after the last step was applied.
+
+        Args:
+            x_measured: Measured tip position x_c(k+1) [m].
+            x_d: Target pursued from there [m]; e(k+1) = x_d - x_measured.
+
+        Returns:
+            The relative residual before the update, or ``None`` when no step
+            was taken since the last observation (nothing to learn from).
+        """
+        x_next = as_vector(x_measured, 3, "measured tip position")
+        e_next = as_vector(x_d, 3, "target x_d") - x_next
+        if self._pending is None:
+            return None
+        x, e = self._pending
+        self._pending = None
+        critic = self.critic
+        firing = critic.firing(x[None])
+        lam = critic.costate_from_firing(firing, e[None])
+        lam_d = e_next + critic.costate(x_next[None], e_next[None])  # eq. (9), A = I, Q = I
+        residual = lam_d - lam
+        s = critic.feedback_gain * max(float(np.linalg.norm(e)), self.error_floor)
+        step = self.learning_rate / (float(np.sum(firing.weights**2)) * s * s)
+        critic.update(firing, e[None], residual, np.array([step]))
+        self.updates += 1
+        relative = float(np.linalg.norm(residual) / max(float(np.linalg.norm(lam_d)), 1e-300))
+        self.residuals.append(relative)
+        return relative
