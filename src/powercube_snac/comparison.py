@@ -13,8 +13,9 @@ from . import paper
 from .controller import Controller
 from .controllers import CONTROLLER_NAMES, SnacFactory, build_controller
 from .costs import Cost
-from .exceptions import UnknownNameError
+from .exceptions import ExperimentNotApplicable, UnknownNameError
 from .experiments import EllipsePath, ExperimentResult, ellipse, fixed_target, random_targets
+from .experiments.stereo import StereoSetup, stereo_ellipse
 from .robot import Robot
 
 
@@ -31,6 +32,7 @@ class Settings:
         fixed_target: Target of the fixed-target experiment [m].
         ellipse: The ellipse.
         ellipse_start: Start configuration of the ellipse (``None``: IK, see ``ellipse_start``).
+        stereo: Rig, real arm and prediction of the stereo-ellipse experiment.
     """
 
     seed: int = 0
@@ -41,6 +43,7 @@ class Settings:
     fixed_target: np.ndarray = field(default_factory=lambda: paper.FIXED_TARGET.copy())
     ellipse: EllipsePath = field(default_factory=EllipsePath)
     ellipse_start: np.ndarray | None = None
+    stereo: StereoSetup = field(default_factory=StereoSetup)
 
 
 #: An experiment: (controller, cost, settings) -> result.
@@ -61,12 +64,24 @@ def _ellipse(controller: Controller, cost: Cost, s: Settings) -> ExperimentResul
     return ellipse(controller, cost, path=s.ellipse, start=s.ellipse_start, cycles=s.cycles)
 
 
+def _stereo(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult:
+    return stereo_ellipse(
+        controller, cost, setup=s.stereo, seed=s.seed, path=s.ellipse, start=s.ellipse_start, cycles=s.cycles
+    )
+
+
 #: Experiments by name, in report order. Other modules may register more.
 EXPERIMENTS: dict[str, Experiment] = {
     "fixed-target": _fixed,
     "random-targets": _random,
     "ellipse": _ellipse,
+    "stereo-ellipse": _stereo,
 }
+
+#: Controllers only some experiments can drive (name -> those experiments); skipped elsewhere.
+#: snac-online learns from measured transitions, which only stereo-ellipse provides; elsewhere
+#: it would be the frozen snac under another name.
+CONTROLLER_EXPERIMENTS: dict[str, tuple[str, ...]] = {"snac-online": ("stereo-ellipse",)}
 
 
 @dataclass
@@ -78,12 +93,14 @@ class Comparison:
         settings: The settings used.
         results: One result per experiment x cost x controller.
         meta: Machine, versions and the like.
+        skipped: Experiment x cost x controller runs not made, each with the reason.
     """
 
     robot: str
     settings: Settings
     results: list[ExperimentResult] = field(default_factory=list)
     meta: dict[str, Any] = field(default_factory=dict)
+    skipped: list[str] = field(default_factory=list)
 
     def find(self, experiment: str, cost: str, controller: str) -> ExperimentResult | None:
         """The result of one experiment x cost x controller, if it was run."""
@@ -103,7 +120,9 @@ class Comparison:
                 "steps": self.settings.steps,
                 "cycles": self.settings.cycles,
                 "box": [np.asarray(b).tolist() for b in self.settings.box],
+                "stereo": self.settings.stereo.to_json(),
             },
+            "skipped": self.skipped,
             "paper": [
                 {"experiment": e, "cost": c, "figures": figures} for (e, c), figures in paper.FIGURES.items()
             ],
@@ -169,8 +188,16 @@ def run_comparison(
     for experiment in experiments:
         for cost in costs:
             for name in controllers:
-                controller = build_controller(name, robot, cost, snac)
-                comparison.results.append(EXPERIMENTS[experiment](controller, cost, settings))
+                label = f"{experiment} / {cost.name} / {name}"
+                only = CONTROLLER_EXPERIMENTS.get(name)
+                if only is not None and experiment not in only:
+                    comparison.skipped.append(f"{label}: {name} runs only in {', '.join(only)}")
+                else:
+                    controller = build_controller(name, robot, cost, snac)
+                    try:
+                        comparison.results.append(EXPERIMENTS[experiment](controller, cost, settings))
+                    except ExperimentNotApplicable as exc:
+                        comparison.skipped.append(f"{label}: {exc}")
                 if progress is not None:
-                    progress(f"{experiment} / {cost.name} / {name}")
+                    progress(label)
     return comparison

@@ -15,6 +15,7 @@ from .baselines import QP, DampedLeastSquares, MinimumNorm, NullspaceGradient, W
 from .controller import Controller
 from .costs import Cost, JointLimitCost
 from .exceptions import UnknownNameError
+from .online import OnlineSNAC
 from .robot import Robot
 from .snac import SNAC
 
@@ -45,7 +46,7 @@ _BUILDERS: dict[str, Callable[[Robot, Cost], Controller]] = {
 }
 
 #: Names of the controllers, in report order.
-CONTROLLER_NAMES: tuple[str, ...] = (SNAC.name, *_BUILDERS)
+CONTROLLER_NAMES: tuple[str, ...] = (SNAC.name, OnlineSNAC.name, *_BUILDERS)
 
 
 def build_controller(name: str, robot: Robot, cost: Cost, snac: SnacFactory | None = None) -> Controller:
@@ -54,10 +55,11 @@ def build_controller(name: str, robot: Robot, cost: Cost, snac: SnacFactory | No
     Raises:
         UnknownNameError: ``name`` is not one of :data:`CONTROLLER_NAMES`.
     """
-    if name == SNAC.name:
+    if name in (SNAC.name, OnlineSNAC.name):
         if snac is None:
             raise UnknownNameError("controller", name, _BUILDERS)
-        return snac(cost)
+        # snac-online learns on a copy of the critic: the factory's SNAC is never changed.
+        return snac(cost) if name == SNAC.name else OnlineSNAC.from_snac(snac(cost))
     if name not in _BUILDERS:
         raise UnknownNameError("controller", name, CONTROLLER_NAMES)
     return _BUILDERS[name](robot, cost)

@@ -124,6 +124,62 @@ def step_times(comparison: Comparison, path: Path) -> Path | None:
     return _save(fig, path)
 
 
+def vision_space(
+    comparison: Comparison, cost: str, path: Path, experiment: str = "stereo-ellipse"
+) -> Path | None:
+    """The tip's measured centroids in both images, desired path dashed (paper Figs. 24, 29)."""
+    results = [
+        r
+        for r in comparison.results
+        if (r.experiment, r.cost) == (experiment, cost) and hasattr(r.trajectories[0], "pixels")
+    ]
+    if not results:
+        return None
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
+    desired = results[0].trajectories[0].desired_pixels  # type: ignore[attr-defined]
+    for camera, ax in enumerate(axes):
+        ax.plot(desired[:, camera, 0], desired[:, camera, 1], "k--", lw=1, label="desired")
+        for result in results:
+            uv = result.trajectories[0].pixels[:, camera]  # type: ignore[attr-defined]
+            ax.plot(uv[:, 0], uv[:, 1], lw=0.8, marker=".", ms=2, label=result.controller)
+        name = ("left", "right")[camera]
+        ax.set(
+            xlabel=f"u_{camera + 1} [px]", ylabel=f"v_{camera + 1} [px]", title=f"{name} camera, {cost} cost"
+        )
+        ax.invert_yaxis()  # image rows grow downward
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=7)
+    return _save(fig, path)
+
+
+def stereo_errors(
+    comparison: Comparison, cost: str, path: Path, experiment: str = "stereo-ellipse"
+) -> Path | None:
+    """Tracking error over time against the true tip and as the cameras see it (paper Figs. 21, 25)."""
+    results = [
+        r
+        for r in comparison.results
+        if (r.experiment, r.cost) == (experiment, cost) and hasattr(r.trajectories[0], "measured")
+    ]
+    if not results:
+        return None
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5), sharey=True)
+    for result in results:
+        t = result.trajectories[0]
+        k = np.arange(1, len(t.error_norm))
+        axes[0].plot(k, t.error_norm[1:] * 1e3, lw=1, label=result.controller)
+        axes[1].plot(k, t.camera_error_norm[1:] * 1e3, lw=1, label=result.controller)  # type: ignore[attr-defined]
+    axes[0].set(xlabel="instant k", ylabel="||x_d - x|| [mm]", title=f"true tip, {cost} cost")
+    axes[1].set(xlabel="instant k", title="as the cameras measure it")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=7)
+    return _save(fig, path)
+
+
 def write_plots(comparison: Comparison, directory: str | Path) -> list[Path]:
     """Every figure the comparison supports, into ``directory``."""
     directory = Path(directory)
@@ -136,6 +192,10 @@ def write_plots(comparison: Comparison, directory: str | Path) -> list[Path]:
             )
         elif experiment == "ellipse":
             written.append(ellipse_tracking(comparison, cost, directory / f"ellipse_{cost}.png"))
+        elif experiment == "stereo-ellipse":
+            written.append(vision_space(comparison, cost, directory / f"stereo-ellipse_vision_{cost}.png"))
+            written.append(stereo_errors(comparison, cost, directory / f"stereo-ellipse_error_{cost}.png"))
     written.append(theta4(comparison, directory / "theta4.png"))
+    written.append(theta4(comparison, directory / "theta4_stereo-ellipse.png", experiment="stereo-ellipse"))
     written.append(step_times(comparison, directory / "step_time.png"))
     return [p for p in written if p is not None]

@@ -62,8 +62,26 @@ _TRACKING: list[Column] = [
     ("step [us]", lambda r: _number(r.metrics.step_us_median, 1)),
 ]
 
+
+def _metric(result: ExperimentResult, name: str, digits: int = 2) -> str:
+    return _number(getattr(result.metrics, name, None), digits)
+
+
+#: Stereo-ellipse: tracking against the true tip, then what the cameras saw and the model's error.
+_STEREO: list[Column] = [
+    *_TRACKING[:3],
+    ("camera rms [mm]", lambda r: _metric(r, "camera_tracking_error_mm_rms")),
+    ("vision rms [mm]", lambda r: _metric(r, "vision_error_mm_rms")),
+    ("model error max [mm]", lambda r: _metric(r, "model_error_mm_max")),
+    *_TRACKING[3:],
+]
+
 #: Columns of each experiment's table; experiments not listed use the tracking columns.
-COLUMNS: dict[str, list[Column]] = {"fixed-target": _POSITIONING, "random-targets": _POSITIONING}
+COLUMNS: dict[str, list[Column]] = {
+    "fixed-target": _POSITIONING,
+    "random-targets": _POSITIONING,
+    "stereo-ellipse": _STEREO,
+}
 
 
 def table(rows: Sequence[Sequence[str]], header: Sequence[str]) -> str:
@@ -93,4 +111,6 @@ def render(comparison: Comparison) -> str:
         f"robot {comparison.robot}; seed {comparison.settings.seed}; {comparison.settings.runs} runs of "
         f"{comparison.settings.steps} steps; machine: {meta.get('cpu', '?')} ({meta.get('cores', '?')} cores)"
     )
-    return "\n\n".join([head, *[experiment_table(comparison, e) for e in experiments]])
+    skipped = "".join(f"\n  {line}" for line in comparison.skipped)
+    tail = [f"skipped:{skipped}"] if skipped else []
+    return "\n\n".join([head, *[experiment_table(comparison, e) for e in experiments], *tail])
