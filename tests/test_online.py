@@ -40,7 +40,7 @@ def test_the_shipped_critic_is_never_changed(shipped: ps.SNAC, robot: ps.Robot) 
     for _ in range(5):
         q = q + online.step(q, X_D)
         online.observe(robot.position(q) + 0.003, X_D)
-    assert online.updates == 5 and online.critic.version == 5
+    assert online.updates + online.rejected == 5 and online.critic.version == online.updates > 0
     assert not np.array_equal(online.critic.weights, before)
     np.testing.assert_array_equal(shipped.critic.weights, before)
     assert shipped.critic.version == version
@@ -133,3 +133,27 @@ def test_bad_measurements_are_rejected(shipped: ps.SNAC) -> None:
     online = OnlineSNAC.from_snac(shipped)
     with pytest.raises(ps.InvalidInputError, match="measured tip position must be finite"):
         online.observe([np.nan, 0.0, 0.0], X_D)
+
+
+def symmetric_eigenvalues(W: np.ndarray) -> np.ndarray:
+    return np.linalg.eigvalsh(W + np.swapaxes(W, -1, -2))
+
+
+def test_shipped_critics_are_monotone(robot: ps.Robot) -> None:
+    """Every shipped W_i has a positive definite symmetric part, as the Riccati critic of eq. (10)."""
+    for name in ("quadratic", "joint-limit"):
+        assert symmetric_eigenvalues(ps.pretrained(name, robot).critic.flat_weights).min() > 0.0
+
+
+def test_an_update_that_breaks_monotonicity_is_refused(shipped: ps.SNAC, robot: ps.Robot) -> None:
+    online = OnlineSNAC.from_snac(shipped, learning_rate=1.0)
+    x = np.array([0.45, 0.02, 0.15])
+    q = robot.solve_position(x, np.full(robot.nq, 0.3))
+    e = np.array([0.01, 0.0, 0.0])
+    online.control_law(q, x, robot.kinematics(q)[1], x + e)
+    before = online.critic.weights.copy()
+    # The tip measured far behind, against the error: lambda_d points against e.
+    online.observe(x - np.array([2.0, 0.0, 0.0]), x - np.array([2.1, 0.0, 0.0]))
+    assert online.rejected == 1 and online.updates == 0
+    np.testing.assert_array_equal(online.critic.weights, before)
+    assert len(online.residuals) == 1  # the residual is still recorded

@@ -10,7 +10,7 @@ import pytest
 
 import powercube_snac as ps
 from powercube_snac.comparison import EXPERIMENTS, Settings, run_comparison
-from powercube_snac.experiments import ellipse
+from powercube_snac.experiments import ExperimentResult, ellipse
 from powercube_snac.experiments.stereo import StereoSetup, StereoTrajectory, stereo_ellipse
 from powercube_snac.online import OnlineSNAC
 from powercube_snac.real_arm import KinematicError
@@ -69,7 +69,7 @@ def test_online_adaptation_lowers_the_tracking_error_by_a_fifth(
     """snac-online against the frozen critic, same seed, default rig and model error."""
     fixed = stereo_ellipse(frozen(cost, robot), costs[cost], seed=0).metrics
     adapted = stereo_ellipse(online(cost, robot), costs[cost], seed=0).metrics
-    assert adapted.online_updates == 126
+    assert adapted.online_updates + adapted.online_rejected == 126 and adapted.online_updates > 60
     assert adapted.tracking_error_mm_rms <= 0.8 * fixed.tracking_error_mm_rms
     if cost == "joint-limit":
         for metrics in (fixed, adapted):
@@ -204,3 +204,26 @@ def test_compare_cli_accepts_the_stereo_experiment(tmp_path: Path) -> None:
         ("stereo-ellipse", "snac"),
         ("stereo-ellipse", "snac-online"),
     ]
+
+
+def cycle_rms(result: ExperimentResult, cycles: int) -> list[float]:
+    error = result.trajectories[0].error_norm[1:] * 1e3
+    return [float(np.sqrt(np.mean(chunk**2))) for chunk in np.split(error, cycles)]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("cost", COSTS)
+def test_online_adaptation_keeps_improving_over_laps(
+    robot: ps.Robot, costs: dict[str, ps.Cost], cost: str
+) -> None:
+    """Three laps: no late breakdown, every W_i stays monotone, theta_4 stays inside its bound."""
+    controller = online(cost, robot)
+    adapted = stereo_ellipse(controller, costs[cost], cycles=3)
+    fixed = stereo_ellipse(frozen(cost, robot), costs[cost], cycles=3)
+    laps, fixed_laps = cycle_rms(adapted, 3), cycle_rms(fixed, 3)
+    assert laps[2] < laps[0] and max(laps) <= 0.8 * min(fixed_laps)
+    W = controller.critic.flat_weights
+    assert np.linalg.eigvalsh(W + np.swapaxes(W, 1, 2)).min() > 0.0
+    if cost == "joint-limit":
+        assert adapted.metrics.limit_violations == 0
+        assert adapted.metrics.joint_max_rad[3] < 1.25 and adapted.metrics.joint_min_rad[3] > -1.25

@@ -23,7 +23,9 @@ millimetres the plain step 0.2 / K^2 moves lambda_hat by about 1e-5 of the
 residual per update, so a 126-instant run would learn nothing. The normalised
 step ``learning_rate / (sum_r w_r^2 max(||K e||, K error_floor)^2)`` removes the
 share ``learning_rate`` of the residual at the sample itself; the floor keeps
-errors smaller than the measurement noise from producing huge steps.
+errors smaller than the measurement noise from producing huge steps. An update
+that would leave a W_i without a positive definite symmetric part is refused
+(:meth:`OnlineSNAC.observe` says why).
 """
 
 from __future__ import annotations
@@ -62,6 +64,8 @@ class OnlineSNAC(SNAC):
         learning_rate: NLMS share of the residual removed per update, in (0, 1].
         error_floor: Floor of ||e|| in the NLMS normaliser [m].
         updates: Critic updates so far.
+        rejected: Updates refused because a W_i would have lost its positive
+            definite symmetric part (see :meth:`observe`).
         residuals: Relative residual ||lambda_d - lambda_hat|| / ||lambda_d|| of each update.
     """
 
@@ -96,6 +100,7 @@ class OnlineSNAC(SNAC):
         self.learning_rate = float(learning_rate)
         self.error_floor = float(error_floor)
         self.updates = 0
+        self.rejected = 0
         self.residuals: list[float] = []
 
     @classmethod
@@ -117,6 +122,16 @@ class OnlineSNAC(SNAC):
     def observe(self, x_measured: np.ndarray, x_d: np.ndarray) -> float | None:
         """One eq. (9) update from the tip measured after the last step was applied.
 
+        The update is refused (and counted in :attr:`rejected`) if it would
+        leave a firing W_i whose symmetric part is not positive definite. On
+        the linearised problem the critic of eq. (10) is
+        W = (I + P B R^-1 B^T)^-1 P = (P^-1 + J R^-1 J^T)^-1, symmetric positive
+        definite, so e^T lambda_hat > 0: the predicted costate never points
+        against the error; every shipped W_i has a positive definite symmetric
+        part too. A W_i without one can turn lambda_hat against the error, and
+        the per-instant iteration on the model then stalls in its zone (seen
+        in the second lap of the joint-limit run before this check).
+
         Args:
             x_measured: Measured tip position x_c(k+1) [m].
             x_d: Target pursued from there [m]; e(k+1) = x_d - x_measured.
@@ -136,10 +151,23 @@ class OnlineSNAC(SNAC):
         lam = critic.costate_from_firing(firing, e[None])
         lam_d = e_next + critic.costate(x_next[None], e_next[None])  # eq. (9), A = I, Q = I
         residual = lam_d - lam
-        s = critic.feedback_gain * max(float(np.linalg.norm(e)), self.error_floor)
-        step = self.learning_rate / (float(np.sum(firing.weights**2)) * s * s)
-        critic.update(firing, e[None], residual, np.array([step]))
-        self.updates += 1
+        size = critic.feedback_gain * max(float(np.linalg.norm(e)), self.error_floor)
+        step = self.learning_rate / (float(np.sum(firing.weights**2)) * size * size)
         relative = float(np.linalg.norm(residual) / max(float(np.linalg.norm(lam_d)), 1e-300))
         self.residuals.append(relative)
+        if not _stays_monotone(critic, firing.zones[0], firing.weights[0], step * np.outer(residual[0], e)):
+            self.rejected += 1
+            return relative
+        critic.update(firing, e[None], residual, np.array([step]))
+        self.updates += 1
         return relative
+
+
+def _stays_monotone(critic: FuzzyCritic, zones: np.ndarray, weights: np.ndarray, change: np.ndarray) -> bool:
+    """Whether every firing W_i keeps a positive definite symmetric part after the update.
+
+    ``change`` is ``step * residual (e)^T``; zone r moves by ``w_r K change``
+    (the gradient of :meth:`FuzzyCritic.update`).
+    """
+    W = critic.flat_weights[zones] + (critic.feedback_gain * weights)[:, None, None] * change
+    return bool(np.all(np.linalg.eigvalsh(W + np.swapaxes(W, 1, 2)) > 0.0))

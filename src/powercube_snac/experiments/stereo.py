@@ -145,6 +145,7 @@ class StereoMetrics(Metrics):
         model_error_mm_max: Max ||x_true - FK(theta)|| along the run, the model's error [mm].
         prediction: How the measurement entered the iteration.
         online_updates: Critic updates of an online learner (0 for the others).
+        online_rejected: Its updates refused to keep every W_i monotone (see ``OnlineSNAC.observe``).
     """
 
     camera_tracking_error_mm_max: float | None = None
@@ -153,6 +154,7 @@ class StereoMetrics(Metrics):
     model_error_mm_max: float | None = None
     prediction: str = ""
     online_updates: int = 0
+    online_rejected: int = 0
 
 
 def _timed_law(
@@ -387,6 +389,7 @@ def stereo_ellipse(
         model_error_mm_max=_max(model_mm),
         prediction=setup.prediction,
         online_updates=int(getattr(controller, "updates", 0)),
+        online_rejected=int(getattr(controller, "rejected", 0)),
         **common_metrics([trajectory], lower, upper, controller),  # type: ignore[arg-type]
     )
     return ExperimentResult("stereo-ellipse", cost.name, controller.name, (trajectory,), metrics)
