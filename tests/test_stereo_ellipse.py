@@ -211,7 +211,6 @@ def cycle_rms(result: ExperimentResult, cycles: int) -> list[float]:
     return [float(np.sqrt(np.mean(chunk**2))) for chunk in np.split(error, cycles)]
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("cost", COSTS)
 def test_online_adaptation_keeps_improving_over_laps(
     robot: ps.Robot, costs: dict[str, ps.Cost], cost: str
@@ -227,3 +226,19 @@ def test_online_adaptation_keeps_improving_over_laps(
     if cost == "joint-limit":
         assert adapted.metrics.limit_violations == 0
         assert adapted.metrics.joint_max_rad[3] < 1.25 and adapted.metrics.joint_min_rad[3] > -1.25
+
+
+def test_comparison_skips_stereo_on_other_robots(panda: ps.Robot) -> None:
+    comparison = run_comparison(
+        panda,
+        [ps.QuadraticCost(panda.nq)],
+        snac=None,
+        experiments=["stereo-ellipse"],
+        controllers=["minimum-norm"],
+        settings=Settings(),
+    )
+    assert comparison.results == []
+    assert len(comparison.skipped) == 1
+    assert comparison.skipped[0].startswith(
+        "stereo-ellipse / quadratic / minimum-norm: stereo-ellipse simulates"
+    )
