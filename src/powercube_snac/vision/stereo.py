@@ -13,7 +13,7 @@ x = 1.5 m, y = -0.5 m (left) and +0.5 m (right), looking at the cube's centre
 (0.45, 0, 0.15) m; 45 deg horizontal field of view (f = 386.3 px), principal
 point at the image centre, square pixels. They stand 1.44 m from the cube's
 centre, where a pixel spans 3.7 mm; the whole cube of the paper (and so the
-ellipse of eq. 18) is in both images with at least 23 px to spare.
+ellipse of eq. 18) is in both images with at least 22 px to spare.
 Centroid noise 0.5 px (standard deviation per coordinate).
 """
 
