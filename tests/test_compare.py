@@ -72,7 +72,7 @@ def test_json_follows_spec_section_8(quick_run: tuple[dict, Path, str]) -> None:
         m = row["metrics"]
         assert len(m["joint_min_rad"]) == len(m["joint_max_rad"]) == 7
         assert isinstance(m["limit_violations"], int) and m["step_us_median"] > 0
-        if row["experiment"] == "ellipse":
+        if row["experiment"] in ("ellipse", "stereo-ellipse"):
             assert m["steps_to_0.1mm_median"] is None and m["tracking_error_mm_max"] is not None
         else:
             assert m["tracking_error_mm_max"] is None and m["error_after_10_steps_mm_median"] is not None

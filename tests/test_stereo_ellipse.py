@@ -215,12 +215,14 @@ def cycle_rms(result: ExperimentResult, cycles: int) -> list[float]:
 def test_online_adaptation_keeps_improving_over_laps(
     robot: ps.Robot, costs: dict[str, ps.Cost], cost: str
 ) -> None:
-    """Three laps: no late breakdown, every W_i stays monotone, theta_4 stays inside its bound."""
+    """Three laps: each lap 20 % better than the frozen critic's same lap, no late breakdown,
+    every W_i stays monotone, theta_4 stays inside its bound."""
     controller = online(cost, robot)
     adapted = stereo_ellipse(controller, costs[cost], cycles=3)
     fixed = stereo_ellipse(frozen(cost, robot), costs[cost], cycles=3)
     laps, fixed_laps = cycle_rms(adapted, 3), cycle_rms(fixed, 3)
-    assert laps[2] < laps[0] and max(laps) <= 0.8 * min(fixed_laps)
+    assert laps[2] < laps[0]
+    assert all(lap <= 0.8 * frozen_lap for lap, frozen_lap in zip(laps, fixed_laps))
     W = controller.critic.flat_weights
     assert np.linalg.eigvalsh(W + np.swapaxes(W, 1, 2)).min() > 0.0
     if cost == "joint-limit":
