@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import platform
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -13,6 +12,7 @@ from . import paper
 from .controller import Controller
 from .controllers import CONTROLLER_NAMES, SnacFactory, build_controller
 from .costs import Cost
+from .environment import describe_environment
 from .exceptions import ExperimentNotApplicable, UnknownNameError
 from .experiments import EllipsePath, ExperimentResult, ellipse, fixed_target, random_targets
 from .experiments.stereo import StereoSetup, stereo_ellipse
@@ -140,25 +140,7 @@ def check_names(kind: str, names: Sequence[str], valid: Sequence[str]) -> list[s
 
 def machine() -> dict[str, Any]:
     """Where the comparison ran (for the report)."""
-    import pinocchio
-    import scipy
-
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as stream:
-            cpu = next(line.split(":", 1)[1].strip() for line in stream if line.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
-    import os
-
-    return {
-        "cpu": cpu,
-        "cores": os.cpu_count(),
-        "python": platform.python_version(),
-        "numpy": np.__version__,
-        "scipy": scipy.__version__,
-        "pinocchio": pinocchio.__version__,
-    }
+    return dict(describe_environment())
 
 
 def run_comparison(

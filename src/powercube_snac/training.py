@@ -30,6 +30,7 @@ import numpy as np
 from . import paper
 from .costs import Cost, JointLimitCost, QuadraticCost
 from .critic import Firing, FuzzyCritic, riccati_weights
+from .environment import describe_environment
 from .exceptions import InvalidInputError, NotRedundantError, TrainingDivergedError, UnknownNameError
 from .robot import Robot, as_box
 from .snac import SNAC
@@ -390,6 +391,7 @@ def train(
     )
     critic.info["training"] = report.to_json()
     critic.info["box"] = {"lower": lower.tolist(), "upper": upper.tolist()}
+    critic.info["environment"] = describe_environment()
     return SNAC(robot, critic, the_cost)
 
 
