@@ -8,6 +8,7 @@ from typing import ClassVar
 import numpy as np
 
 from .exceptions import InvalidInputError
+from .kernels import get_kernel
 from .robot import Robot, as_vector
 
 
@@ -72,12 +73,20 @@ class LimitSafeguard:
     Attributes:
         lower: Lower joint bounds plus the margin [rad].
         upper: Upper joint bounds minus the margin [rad].
+        bounds: ``lower`` and ``upper`` stacked, ``(2, nq)`` (what the kernels read).
         fraction: Share of the remaining distance a step may cover, in (0, 1).
+        kernel: The hot-path backend that clips (``powercube_snac.kernels``).
         activations: Steps it had to clip so far.
     """
 
     def __init__(
-        self, lower: np.ndarray, upper: np.ndarray, fraction: float = 0.5, margin: float = 1e-3
+        self,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        fraction: float = 0.5,
+        margin: float = 1e-3,
+        *,
+        kernel: str = "auto",
     ) -> None:
         """Create the safeguard for the bounds ``lower + margin < q < upper - margin``.
 
@@ -87,6 +96,7 @@ class LimitSafeguard:
             fraction: Share of the remaining way a step may cover, in (0, 1).
             margin: Clearance kept from the bounds [rad], so that a joint that
                 keeps pressing never touches a bound in floating point.
+            kernel: Backend name (``"auto"``: the compiled one if built).
         """
         if not 0.0 < fraction < 1.0 or margin < 0.0:
             raise InvalidInputError(f"need 0 < fraction < 1 and margin >= 0, got {fraction}, {margin}")
@@ -94,7 +104,11 @@ class LimitSafeguard:
         self.upper = np.asarray(upper, dtype=float) - margin
         if not np.all(self.lower < self.upper):
             raise InvalidInputError("the safeguard's margin leaves no room between the bounds")
+        self.bounds = np.stack([self.lower, self.upper])
+        self.bounds.setflags(write=False)
         self.fraction = float(fraction)
+        self.kernel = get_kernel(kernel)
+        self._clip = self.kernel.clip_step
         self.activations = 0
 
     def __call__(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
@@ -102,9 +116,7 @@ class LimitSafeguard:
 
         A joint already outside may only move back inside.
         """
-        low = np.minimum(self.fraction * (self.lower - q), 0.0)
-        high = np.maximum(self.fraction * (self.upper - q), 0.0)
-        if np.all((dq >= low) & (dq <= high)):
-            return dq
-        self.activations += 1
-        return np.clip(dq, low, high)
+        out = self._clip(self.bounds, self.fraction, q, dq)
+        if out is not dq:
+            self.activations += 1
+        return out

@@ -21,6 +21,7 @@ import scipy.linalg
 from . import paper
 from .exceptions import CriticFileError, InvalidInputError, RobotMismatchError
 from .files import write_atomically
+from .kernels import numpy_ as numpy_kernel
 from .robot import as_box
 
 FORMAT = "powercube-snac-critic/1"
@@ -60,6 +61,8 @@ class FuzzyCritic:
         robot_name: Name of that robot.
         info: Free-form metadata (training report, seed, ...), JSON-serialisable.
         clamped_count: Evaluations so far whose position was outside the box.
+        version: Bumped by every :meth:`update`; bump it after editing
+            :attr:`weights` in place, so the hot path regroups them.
     """
 
     def __init__(
@@ -120,20 +123,13 @@ class FuzzyCritic:
         self._last_cell = self.grid - 2
         self._strides = np.array([self.grid[1] * self.grid[2], self.grid[2], 1])
         self._corner_offsets = CORNERS @ self._strides
-        # Single-point fast path: Python scalars per axis, weights regrouped per cell.
-        self._axis_params = [
-            (
-                float(self.lower[j]),
-                float(self._inv_spacing[j]),
-                float(self._top[j]),
-                int(self._last_cell[j]),
-                float(self._exponent[j]),
-            )
-            for j in range(3)
-        ]
+        # Single-point hot path (powercube_snac.kernels): the per-axis numbers in
+        # one vector, and the weights regrouped per cell (see kernel_inputs).
+        self._kernel_params = np.concatenate([self.lower, self._inv_spacing, self._top, self._exponent])
+        self._kernel_params.setflags(write=False)
         self.version = 0
         self._cells_version = -1
-        self._cells = np.empty(0)
+        self._cells: np.ndarray = np.empty((0, 8, 9))
 
     # -- construction ---------------------------------------------------------------
     @classmethod
@@ -190,47 +186,30 @@ class FuzzyCritic:
         return self.costate_from_firing(firing, e)
 
     def costate_point(self, x: np.ndarray, e: np.ndarray) -> np.ndarray:
-        """lambda_hat(k+1) at one tip position ``x`` and error ``e`` [m]: the control hot path.
+        """lambda_hat(k+1) at one tip position ``x`` and error ``e`` [m], without batch machinery.
 
-        Same value as :meth:`costate` (to rounding), without its batch machinery:
-        per-axis arithmetic on Python floats finds the cell and the two
-        memberships, and one product with the cell's 8 regrouped matrices
-        (K folded in) gives lambda_hat.
+        Same value as :meth:`costate` (to rounding): per-axis arithmetic on
+        Python floats finds the cell and the two memberships, and one product
+        with the cell's 8 regrouped matrices (K folded in) gives lambda_hat
+        (``powercube_snac.kernels.numpy_.costate``). Counts clamping.
+        """
+        params, cells = self.kernel_inputs()
+        lam, clamped = numpy_kernel.costate(params, cells, np.asarray(x, dtype=float), e)
+        if clamped:
+            self.clamped_count += 1
+        return lam
+
+    def kernel_inputs(self) -> tuple[np.ndarray, np.ndarray]:
+        """What a hot-path kernel needs: ``(params, cells)`` for the current weights.
+
+        ``params`` is ``[lower, 1 / spacing, cells per axis, exponent]`` (3 each),
+        ``cells[c, r]`` the flattened ``K W`` of corner r of cell c, rebuilt
+        whenever :attr:`version` changed since the last call (so training and
+        online updates through :meth:`update` are always seen).
         """
         if self._cells_version != self.version:
             self._rebuild_cells()
-        cell, clamped = 0, False
-        pairs = []
-        for value, (low, inv, top, last, a) in zip(x.tolist(), self._axis_params):
-            t = (value - low) * inv
-            if t < 0.0:
-                t, clamped = 0.0, True
-            elif t > top:
-                t, clamped = top, True
-            i = int(t)
-            if i > last:
-                i = last
-            u = t - i
-            near, far = math.exp(-a * u * u), math.exp(-a * (1.0 - u) * (1.0 - u))
-            total = near + far
-            pairs.append((near / total, far / total))
-            cell = cell * (last + 1) + i
-        if clamped:
-            self.clamped_count += 1
-        (x0, x1), (y0, y1), (z0, z1) = pairs
-        w = np.array(
-            [
-                x0 * y0 * z0,
-                x0 * y0 * z1,
-                x0 * y1 * z0,
-                x0 * y1 * z1,
-                x1 * y0 * z0,
-                x1 * y0 * z1,
-                x1 * y1 * z0,
-                x1 * y1 * z1,
-            ]
-        )
-        return (w @ self._cells[cell]).reshape(3, 3) @ e
+        return self._kernel_params, self._cells
 
     def _rebuild_cells(self) -> None:
         """Regroup K W_i by cell: ``cells[c, r]`` is corner r of cell c, flattened."""

@@ -158,3 +158,24 @@ class UnknownNameError(PowercubeSnacError, KeyError):
     def __str__(self) -> str:
         """Return the message without the quotes KeyError adds."""
         return self.message
+
+
+class KernelNotBuiltError(PowercubeSnacError, ImportError):
+    """A hot-path backend was asked for by name but was not built with the package."""
+
+    def __init__(self, name: str, reason: str) -> None:
+        """Create the exception.
+
+        Args:
+            name: The backend asked for (``"compiled"``).
+            reason: Why its import failed.
+        """
+        super().__init__(
+            f"the {name!r} kernel is not built ({reason}). It is compiled by `pip install .` "
+            "(or `pip install -e .`) when a C compiler and the Python headers are present "
+            "(Debian/Ubuntu: `apt-get install gcc python3-dev`); install them and reinstall "
+            "powercube-snac, or use kernel='auto' or kernel='numpy' (same results, slower)."
+        )
+        # ImportError.__init__ resets ``name``, so set it afterwards.
+        self.name = name
+        self.reason = reason

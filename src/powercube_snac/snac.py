@@ -15,6 +15,7 @@ from .controller import Controller, LimitSafeguard
 from .costs import Cost, JointLimitCost, cost_from_params
 from .critic import FuzzyCritic
 from .exceptions import RobotMismatchError, UnknownNameError
+from .kernels import get_kernel
 from .robot import Robot
 
 #: Critics shipped with the package, trained with the paper's budget.
@@ -35,7 +36,13 @@ class SNAC(Controller):
     name = "snac"
 
     def __init__(
-        self, robot: Robot, critic: FuzzyCritic, cost: Cost | None = None, *, safeguard: bool = True
+        self,
+        robot: Robot,
+        critic: FuzzyCritic,
+        cost: Cost | None = None,
+        *,
+        safeguard: bool = True,
+        kernel: str = "auto",
     ) -> None:
         """Create the controller.
 
@@ -45,6 +52,13 @@ class SNAC(Controller):
             cost: Cost to weigh the step with; by default the critic's own.
             safeguard: With a joint-limit cost, shorten the rare step that would
                 cover more than half the way to a bound (see ``LimitSafeguard``).
+            kernel: Backend of the step (``powercube_snac.kernels``): ``"auto"``
+                (the compiled one if built), ``"numpy"`` or ``"compiled"``; all
+                give the same steps to rounding.
+
+        Raises:
+            UnknownNameError: ``kernel`` is not a backend name.
+            KernelNotBuiltError: ``kernel="compiled"`` but the extension was not built.
         """
         super().__init__(robot)
         if critic.robot_identity and critic.robot_identity != robot.identity:
@@ -63,11 +77,18 @@ class SNAC(Controller):
             )
         self.critic = critic
         self.cost = cost
+        self.kernel = get_kernel(kernel)
         self.safeguard = (
-            LimitSafeguard(cost.lower, cost.upper) if safeguard and isinstance(cost, JointLimitCost) else None
+            LimitSafeguard(cost.lower, cost.upper, kernel=self.kernel.name)
+            if safeguard and isinstance(cost, JointLimitCost)
+            else None
         )
+        self._law = self.kernel.snac_law
         constant = getattr(cost, "R_gain", None)
-        self._inv_R = None if constant is None else np.full(robot.nq, 1.0 / constant)
+        self._R = None if constant is None else np.full(robot.nq, float(constant))
+        # The joint-limit cost's R(theta) through the same backend; any other cost: its own method.
+        self._table = cost.kernel_table if isinstance(cost, JointLimitCost) else None
+        self._weights = self.kernel.joint_limit_weights
         self._cost_state: Any = None
         self.reset()
 
@@ -81,13 +102,26 @@ class SNAC(Controller):
         return self._cost_state
 
     def control_law(self, q: np.ndarray, x: np.ndarray, J: np.ndarray, x_d: np.ndarray) -> np.ndarray:
-        """Dtheta = R^-1 J^T lambda_hat(x_c, K e), eq. (13)."""
-        lam = self.critic.costate_point(x, x_d - x)
-        if self._inv_R is not None:
-            return (lam @ J) * self._inv_R
-        R, self._cost_state = self.cost.input_weights(q, self._cost_state)
-        dq = (lam @ J) / R
-        return dq if self.safeguard is None else self.safeguard(q, dq)
+        """Dtheta = R^-1 J^T lambda_hat(x_c, K e), eq. (13), in one kernel call.
+
+        The critic's current weights are used (``FuzzyCritic.kernel_inputs``);
+        a tip outside the critic's box is counted in ``critic.clamped_count``.
+        """
+        critic = self.critic
+        params, cells = critic.kernel_inputs()
+        if self._R is not None:
+            dq, clamped = self._law(params, cells, x, x_d, J, self._R)
+        else:
+            if self._table is not None:
+                R, self._cost_state = self._weights(self._table, q, self._cost_state)
+            else:
+                R, self._cost_state = self.cost.input_weights(q, self._cost_state)
+            dq, clamped = self._law(params, cells, x, x_d, J, R)
+            if self.safeguard is not None:
+                dq = self.safeguard(q, dq)
+        if clamped:
+            critic.clamped_count += 1
+        return dq
 
     # -- persistence ----------------------------------------------------------------
     def save(self, path: str | Path) -> Path:

@@ -6,8 +6,9 @@ from typing import Any
 
 import numpy as np
 
-from .. import paper
+from .. import kernels, paper
 from ..exceptions import InvalidInputError
+from ..kernels import numpy_ as numpy_kernel
 from .cost import Cost, InputWeights
 
 #: Joints at or past a limit are evaluated this fraction of their range inside it.
@@ -25,6 +26,9 @@ class JointLimitCost(Cost):
     Attributes:
         lower: Lower joint bounds theta_min [rad].
         upper: Upper joint bounds theta_max [rad].
+        kernel_table: Read-only ``(6, nq)`` rows the kernels' helpers read:
+            lower, upper, (upper - lower)^2 / 4, upper + lower, and the bounds
+            a hair inside, where joints at or past a limit are evaluated.
     """
 
     name = "joint-limit"
@@ -58,12 +62,11 @@ class JointLimitCost(Cost):
         self.upper.setflags(write=False)
         span = upper - lower
         self._quarter_span_sq = 0.25 * span**2
-        self._mid_sum = upper + lower
-        self._inner_lower = lower + _EDGE * span
-        self._inner_upper = upper - _EDGE * span
-
-    def _inside(self, q: np.ndarray) -> np.ndarray:
-        return np.clip(q, self._inner_lower, self._inner_upper)
+        # Rows read by the kernels' joint-limit helpers (see kernel_table).
+        self.kernel_table = np.stack(
+            [lower, upper, self._quarter_span_sq, upper + lower, lower + _EDGE * span, upper - _EDGE * span]
+        )
+        self.kernel_table.setflags(write=False)
 
     def criterion(self, q: np.ndarray) -> np.ndarray:
         """Zghal's H(theta), eq. (14), summed over the last axis (``inf`` past a limit)."""
@@ -73,22 +76,29 @@ class JointLimitCost(Cost):
         return np.where(self.within_limits(q), H, np.inf)
 
     def gradient(self, q: np.ndarray) -> np.ndarray:
-        """dH/dtheta, shape of ``q``; joints at or past a limit are taken just inside it."""
-        q = self._inside(np.asarray(q, dtype=float))
-        product = (self.upper - q) * (q - self.lower)
-        return self._quarter_span_sq * (2.0 * q - self._mid_sum) / product**2
+        """dH/dtheta, shape of ``q``; joints at or past a limit are taken just inside it.
+
+        One configuration goes through the fastest built kernel
+        (``powercube_snac.kernels.DEFAULT``), shared by every joint-limit method.
+        """
+        q = np.asarray(q, dtype=float)
+        if q.ndim == 1:
+            return kernels.DEFAULT.joint_limit_gradient(self.kernel_table, q)
+        return numpy_kernel.joint_limit_gradient(self.kernel_table, q)
 
     def initial_state(self, batch: tuple[int, ...] = ()) -> np.ndarray:
         """No previous step yet: ``NaN`` for every joint."""
         return np.full((*batch, self.nq), np.nan)
 
     def input_weights(self, q: np.ndarray, state: Any) -> InputWeights:
-        """R(theta) of eq. (16) and the |dH/dtheta| the next step compares against."""
-        magnitude = np.abs(self.gradient(q))
-        previous = self.initial_state(np.shape(q)[:-1]) if state is None else state
-        # "not shrinking" is true for NaN, so the first step penalises every joint.
-        growing = ~(magnitude < previous)
-        return InputWeights(np.where(growing, 1.0 + magnitude, 1.0), magnitude)
+        """R(theta) of eq. (16) and the |dH/dtheta| the next step compares against.
+
+        ``state`` is the previous |dH/dtheta| (or ``None``); a joint whose
+        |dH/dtheta| did not shrink is penalised, so the first step penalises all.
+        """
+        q = np.asarray(q, dtype=float)
+        kernel = kernels.DEFAULT if q.ndim == 1 else numpy_kernel
+        return InputWeights(*kernel.joint_limit_weights(self.kernel_table, q, state))
 
     def within_limits(self, q: np.ndarray) -> np.ndarray:
         """Whether every joint is strictly inside (lower, upper), over the last axis."""

@@ -1,0 +1,27 @@
+"""Build script for the optional compiled hot path (everything else is in pyproject.toml).
+
+The extension is ``optional``: without a C compiler the build warns, skips it,
+and the package runs on its pure-numpy kernel (``powercube_snac.kernels``).
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy
+from setuptools import Extension, setup
+
+# No fused multiply-add: the compiled kernel must round exactly like numpy.
+_FLAGS = [] if sys.platform == "win32" else ["-ffp-contract=off"]
+
+setup(
+    ext_modules=[
+        Extension(
+            "powercube_snac.kernels._snac",
+            ["src/powercube_snac/kernels/_snac.c"],
+            include_dirs=[numpy.get_include()],
+            extra_compile_args=_FLAGS,
+            optional=True,
+        )
+    ]
+)

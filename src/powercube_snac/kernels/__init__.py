@@ -1,0 +1,67 @@
+"""Backends of the per-step hot path, picked by name like qpsolvers' solvers.
+
+``"numpy"`` is always there; ``"compiled"`` (a small C extension) when the
+package was built with a C compiler. ``"auto"`` picks the compiled one if it
+is built. Both give the same numbers to rounding (tests/test_kernels.py).
+
+>>> from powercube_snac.kernels import available_kernels, get_kernel
+>>> "numpy" in available_kernels
+True
+>>> get_kernel("auto").name in available_kernels
+True
+"""
+
+from __future__ import annotations
+
+from ..exceptions import KernelNotBuiltError, UnknownNameError
+from . import numpy_
+from .kernel import Kernel
+
+#: Every backend name, built or not, and ``"auto"``.
+KERNEL_NAMES: tuple[str, ...] = ("auto", "numpy", "compiled")
+
+#: Built backends by name.
+KERNELS: dict[str, Kernel] = {"numpy": numpy_.KERNEL}
+
+#: Why the compiled backend is missing (``None`` when it is built).
+compiled_import_error: str | None = None
+
+try:
+    from . import compiled_
+except ImportError as exc:  # built without a C compiler: the numpy path serves
+    compiled_import_error = str(exc)
+else:
+    KERNELS["compiled"] = compiled_.KERNEL
+
+#: Names of the backends that can be used here, the preferred one first.
+available_kernels: list[str] = sorted(KERNELS, key=lambda name: name != "compiled")
+
+
+def get_kernel(name: str = "auto") -> Kernel:
+    """The backend ``name``: ``"auto"`` (compiled if built, else numpy), ``"numpy"`` or ``"compiled"``.
+
+    Raises:
+        UnknownNameError: ``name`` is none of :data:`KERNEL_NAMES`.
+        KernelNotBuiltError: ``"compiled"`` was asked for but not built.
+    """
+    if name == "auto":
+        return KERNELS[available_kernels[0]]
+    if name not in KERNEL_NAMES:
+        raise UnknownNameError("kernel", name, KERNEL_NAMES)
+    if name not in KERNELS:
+        raise KernelNotBuiltError(name, compiled_import_error or "unknown reason")
+    return KERNELS[name]
+
+
+#: The backend the shared helpers (joint-limit cost, safeguard) use for single points.
+DEFAULT: Kernel = get_kernel("auto")
+
+__all__ = [
+    "DEFAULT",
+    "KERNELS",
+    "KERNEL_NAMES",
+    "Kernel",
+    "available_kernels",
+    "compiled_import_error",
+    "get_kernel",
+]

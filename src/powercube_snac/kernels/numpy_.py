@@ -1,0 +1,113 @@
+"""The pure-numpy backend: the reference the compiled kernel must match.
+
+Single points use Python floats per axis (cheaper than numpy calls on
+3-vectors); the joint-limit helpers are numpy expressions that also take
+batches of configurations ``(..., nq)``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .kernel import Kernel
+
+
+def costate(params: np.ndarray, cells: np.ndarray, x: np.ndarray, e: np.ndarray) -> tuple[np.ndarray, bool]:
+    """lambda_hat(k+1) of eq. (12) at one tip position ``x`` [m] for the error ``e`` [m].
+
+    Args:
+        params: ``[lower (3), 1 / spacing (3), cells per axis (3), exponent (3)]``
+            of the critic (``FuzzyCritic.kernel_inputs``).
+        cells: ``K W`` regrouped by cell, ``(cells, 8, 9)``.
+        x: Tip position, clamped to the box.
+        e: Error e(k).
+
+    Returns:
+        ``(lambda_hat, clamped)``.
+    """
+    p = params.tolist()
+    cell, clamped = 0, False
+    pairs = []
+    for j, value in enumerate(x.tolist()):
+        top = p[6 + j]
+        t = (value - p[j]) * p[3 + j]
+        if t < 0.0:
+            t, clamped = 0.0, True
+        elif t > top:
+            t, clamped = top, True
+        count = int(top)
+        i = int(t)
+        if i > count - 1:
+            i = count - 1
+        u = t - i
+        a = p[9 + j]
+        near, far = math.exp(-a * u * u), math.exp(-a * (1.0 - u) * (1.0 - u))
+        total = near + far
+        pairs.append((near / total, far / total))
+        cell = cell * count + i
+    (x0, x1), (y0, y1), (z0, z1) = pairs
+    w = np.array(
+        [
+            x0 * y0 * z0,
+            x0 * y0 * z1,
+            x0 * y1 * z0,
+            x0 * y1 * z1,
+            x1 * y0 * z0,
+            x1 * y0 * z1,
+            x1 * y1 * z0,
+            x1 * y1 * z1,
+        ]
+    )
+    return (w @ cells[cell]).reshape(3, 3) @ e, clamped
+
+
+def snac_law(
+    params: np.ndarray,
+    cells: np.ndarray,
+    x: np.ndarray,
+    x_d: np.ndarray,
+    J: np.ndarray | None,
+    R: np.ndarray | None,
+) -> tuple[np.ndarray, bool]:
+    """Dtheta = J^T lambda_hat(x_c, K e) / R, eq. (13) (see :class:`Kernel`)."""
+    lam, clamped = costate(params, cells, x, x_d - x)
+    if J is None and R is None:
+        return lam, clamped
+    return (lam @ J) / R, clamped
+
+
+def joint_limit_gradient(table: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """dH/dtheta of Zghal's criterion (eq. 14), joints at or past a limit taken just inside.
+
+    ``table`` rows: lower, upper, (upper - lower)^2 / 4, upper + lower, and
+    the inner lower and upper bounds (``JointLimitCost.kernel_table``).
+    """
+    q = np.clip(q, table[4], table[5])
+    product = (table[1] - q) * (q - table[0])
+    return table[2] * (2.0 * q - table[3]) / product**2
+
+
+def joint_limit_weights(
+    table: np.ndarray, q: np.ndarray, previous: np.ndarray | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """R(theta) of eq. (16) and the |dH/dtheta| the next step compares against."""
+    magnitude = np.abs(joint_limit_gradient(table, q))
+    if previous is None:
+        previous = np.full(np.shape(q), np.nan)
+    # "not shrinking" is true for NaN, so the first step penalises every joint.
+    growing = ~(magnitude < previous)
+    return np.where(growing, 1.0 + magnitude, 1.0), magnitude
+
+
+def clip_step(bounds: np.ndarray, fraction: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+    """``dq`` itself if every joint stays within ``fraction`` of its way to a bound, else a clipped copy."""
+    low = np.minimum(fraction * (bounds[0] - q), 0.0)
+    high = np.maximum(fraction * (bounds[1] - q), 0.0)
+    if np.all((dq >= low) & (dq <= high)):
+        return dq
+    return np.clip(dq, low, high)
+
+
+KERNEL = Kernel("numpy", snac_law, joint_limit_gradient, joint_limit_weights, clip_step)
