@@ -94,12 +94,14 @@ def test_snac_law_agrees_with_numpy(grid: tuple[int, int, int], nq: int) -> None
     Js = rng.normal(size=(n, 3, nq))
     Rs = rng.uniform(1.0, 30.0, size=(n, nq))
     clamped_seen = 0
-    for x, x_d, J, R in zip(X, X_d, Js, Rs):
-        dq, clamped = compiled.snac_law(params, cells, x, x_d, J, R)
-        ref, ref_clamped = numpy_.snac_law(params, cells, x, x_d, J, R)
+    for k, (x, x_d, J, R) in enumerate(zip(X, X_d, Js, Rs)):
+        inverse = k % 2 == 0  # R^-1 given (constant R), or R (R(theta))
+        dq, clamped = compiled.snac_law(params, cells, x, x_d, J, R, inverse)
+        ref, ref_clamped = numpy_.snac_law(params, cells, x, x_d, J, R, inverse)
         assert clamped is ref_clamped
         assert_close(dq, ref)
-        lam, _ = compiled.snac_law(params, cells, x, x_d, None, None)
+        assert_close(dq, (J.T @ critic.costate(x, x_d - x)) * (R if inverse else 1.0 / R))
+        lam, _ = compiled.snac_law(params, cells, x, x_d, None, None, False)
         assert_close(lam, critic.costate(x, x_d - x))
         clamped_seen += clamped
     assert 0.2 * n < clamped_seen < 0.8 * n
@@ -113,11 +115,14 @@ def test_snac_law_reads_any_layout() -> None:
     rng = np.random.default_rng(0)
     J = np.asfortranarray(rng.normal(size=(3, 7)))
     x, x_d, R = np.array([0.4, 0.0, 0.1]), np.array([0.45, 0.02, 0.1]), np.full(7, 2.0)
-    ref, _ = numpy_.snac_law(params, cells, x, x_d, J, R)
-    wide = np.zeros((6, 14))
-    wide[:3, ::2] = J  # a strided view, as Pinocchio's 6 x n Jacobian sliced to 3 rows
-    assert_close(compiled.snac_law(params, cells, x, x_d, wide[:3, ::2], R)[0], ref)
-    assert_close(compiled.snac_law(params, cells, x.tolist(), x_d, J, R.tolist())[0], ref)
+    for inverse in (False, True):
+        ref, _ = numpy_.snac_law(params, cells, x, x_d, J, R, inverse)
+        wide = np.zeros((6, 14))
+        wide[:3, ::2] = J  # strided rows and columns
+        assert_close(compiled.snac_law(params, cells, x, x_d, wide[:3, ::2], R, inverse)[0], ref)
+        assert_close(compiled.snac_law(params, cells, x, x_d, np.ascontiguousarray(J), R, inverse)[0], ref)
+        assert_close(compiled.snac_law(params, cells, x.tolist(), x_d, J, R.tolist(), inverse)[0], ref)
+        assert_close(compiled.snac_law(params, cells, x, x_d, J, np.full(14, 2.0)[::2], inverse)[0], ref)
 
 
 @compiled_only
@@ -127,19 +132,19 @@ def test_snac_law_refuses_bad_arguments() -> None:
     params, cells = critic.kernel_inputs()
     x, J, R = np.array([0.4, 0.0, 0.1]), np.ones((3, 7)), np.ones(7)
     with pytest.raises(ValueError, match="x must have length 3"):
-        law(params, cells, np.ones(2), x, J, R)
+        law(params, cells, np.ones(2), x, J, R, False)
     with pytest.raises(ValueError, match="J must have 3 rows"):
-        law(params, cells, x, x, np.ones((2, 7)), R)
+        law(params, cells, x, x, np.ones((2, 7)), R, False)
     with pytest.raises(ValueError, match="R must have length 7"):
-        law(params, cells, x, x, J, np.ones(6))
+        law(params, cells, x, x, J, np.ones(6), False)
     with pytest.raises(ValueError, match=r"cells must be .* \(n, 8, 9\)"):
-        law(params, cells[:, :4], x, x, J, R)
+        law(params, cells[:, :4], x, x, J, R, False)
     with pytest.raises(ValueError, match="cells holds 27 cells, the grid has 64"):
-        law(params, random_critic((4, 4, 4), seed=0).kernel_inputs()[1], x, x, J, R)
+        law(params, random_critic((4, 4, 4), seed=0).kernel_inputs()[1], x, x, J, R, False)
     with pytest.raises(ValueError, match="x must be finite"):
-        law(params, cells, np.array([np.nan, 0.0, 0.1]), x, J, R)
-    with pytest.raises(TypeError, match="takes 6 arguments"):
-        law(params, cells, x, x, J)
+        law(params, cells, np.array([np.nan, 0.0, 0.1]), x, J, R, False)
+    with pytest.raises(TypeError, match="takes 7 arguments"):
+        law(params, cells, x, x, J, R)
 
 
 @pytest.mark.parametrize("kernel", kernels.available_kernels)

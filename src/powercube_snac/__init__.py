@@ -12,6 +12,7 @@ from .controller import Controller, LimitSafeguard
 from .costs import Cost, JointLimitCost, QuadraticCost
 from .critic import FuzzyCritic, riccati_weights
 from .exceptions import (
+    BenchmarkFileError,
     CriticFileError,
     FrameNotFound,
     InvalidInputError,
@@ -34,6 +35,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "SNAC",
+    "BenchmarkFileError",
     "Controller",
     "Cost",
     "CriticFileError",

@@ -179,3 +179,17 @@ class KernelNotBuiltError(PowercubeSnacError, ImportError):
         # ImportError.__init__ resets ``name``, so set it afterwards.
         self.name = name
         self.reason = reason
+
+
+class BenchmarkFileError(PowercubeSnacError, ValueError):
+    """A benchmark JSON file is missing, unreadable or not pytest-benchmark's format."""
+
+    def __init__(self, path: str, reason: str) -> None:
+        """Create the exception.
+
+        Args:
+            path: The file.
+            reason: What is wrong and what to do.
+        """
+        self.path = path
+        super().__init__(f"benchmark file {path}: {reason}")

@@ -85,7 +85,8 @@ class SNAC(Controller):
         )
         self._law = self.kernel.snac_law
         constant = getattr(cost, "R_gain", None)
-        self._R = None if constant is None else np.full(robot.nq, float(constant))
+        # A constant R is inverted once (eq. 13's R^-1); R(theta) is divided by, every step.
+        self._inv_R = None if constant is None else np.full(robot.nq, 1.0 / constant)
         # The joint-limit cost's R(theta) through the same backend; any other cost: its own method.
         self._table = cost.kernel_table if isinstance(cost, JointLimitCost) else None
         self._weights = self.kernel.joint_limit_weights
@@ -109,14 +110,14 @@ class SNAC(Controller):
         """
         critic = self.critic
         params, cells = critic.kernel_inputs()
-        if self._R is not None:
-            dq, clamped = self._law(params, cells, x, x_d, J, self._R)
+        if self._inv_R is not None:
+            dq, clamped = self._law(params, cells, x, x_d, J, self._inv_R, True)
         else:
             if self._table is not None:
                 R, self._cost_state = self._weights(self._table, q, self._cost_state)
             else:
                 R, self._cost_state = self.cost.input_weights(q, self._cost_state)
-            dq, clamped = self._law(params, cells, x, x_d, J, R)
+            dq, clamped = self._law(params, cells, x, x_d, J, R, False)
             if self.safeguard is not None:
                 dq = self.safeguard(q, dq)
         if clamped:

@@ -69,17 +69,23 @@ check_nargs(const char *function, Py_ssize_t nargs, Py_ssize_t expected)
 }
 
 /*
- * snac_law(params, cells, x, x_d, J, R) -> (dtheta, clamped)
+ * snac_law(params, cells, x, x_d, J, R, inverse) -> (dtheta, clamped)
  *
  * lambda_hat = sum_r w_r (K W_r) e over the 8 firing rules (eq. 12, the cells
- * hold K W already), dtheta = (J^T lambda_hat) / R (eq. 13). With J and R both
- * None it returns (lambda_hat, clamped) instead.
+ * hold K W already), dtheta = (J^T lambda_hat) / R (eq. 13), or
+ * (J^T lambda_hat) * R when `inverse` is true (R then holds R^-1: a constant
+ * R is inverted once, not every step). With J and R both None it returns
+ * (lambda_hat, clamped) instead.
  */
 static PyObject *
 snac_law(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (check_nargs("snac_law", nargs, 6) < 0) {
+    if (check_nargs("snac_law", nargs, 7) < 0) {
+        return NULL;
+    }
+    int inverse = PyObject_IsTrue(args[6]);
+    if (inverse < 0) {
         return NULL;
     }
     PyArrayObject *params = NULL, *cells = NULL, *x = NULL, *x_d = NULL, *J = NULL, *R = NULL;
@@ -200,9 +206,30 @@ snac_law(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
         dq[1] = lam[1];
         dq[2] = lam[2];
     }
+    else if (PyArray_STRIDES(J)[1] == sizeof(double) && PyArray_STRIDES(R)[0] == sizeof(double)) {
+        /* Pinocchio's layout: contiguous rows, a loop the compiler vectorises. */
+        npy_intp row = PyArray_STRIDES(J)[0];
+        const double *restrict j0 = (const double *)PyArray_BYTES(J);
+        const double *restrict j1 = (const double *)(PyArray_BYTES(J) + row);
+        const double *restrict j2 = (const double *)(PyArray_BYTES(J) + 2 * row);
+        const double *restrict r = (const double *)PyArray_DATA(R);
+        double *restrict d = dq;
+        double l0 = lam[0], l1 = lam[1], l2 = lam[2];
+        if (inverse) {
+            for (npy_intp k = 0; k < nq; ++k) {
+                d[k] = (l0 * j0[k] + l1 * j1[k] + l2 * j2[k]) * r[k];
+            }
+        }
+        else {
+            for (npy_intp k = 0; k < nq; ++k) {
+                d[k] = (l0 * j0[k] + l1 * j1[k] + l2 * j2[k]) / r[k];
+            }
+        }
+    }
     else {
         for (npy_intp k = 0; k < nq; ++k) {
-            dq[k] = (lam[0] * AT2(J, 0, k) + lam[1] * AT2(J, 1, k) + lam[2] * AT2(J, 2, k)) / AT1(R, k);
+            double v = lam[0] * AT2(J, 0, k) + lam[1] * AT2(J, 1, k) + lam[2] * AT2(J, 2, k);
+            dq[k] = inverse ? v * AT1(R, k) : v / AT1(R, k);
         }
     }
     result = PyTuple_Pack(2, (PyObject *)out, clamped ? Py_True : Py_False);
@@ -400,7 +427,7 @@ done:
 
 static PyMethodDef methods[] = {
     {"snac_law", (PyCFunction)(void (*)(void))snac_law, METH_FASTCALL,
-     "snac_law(params, cells, x, x_d, J, R) -> (dtheta, clamped): eq. (13) with the critic of eq. (12)."},
+     "snac_law(params, cells, x, x_d, J, R, inverse) -> (dtheta, clamped): eq. (13), critic of eq. (12)."},
     {"joint_limit_gradient", (PyCFunction)(void (*)(void))joint_limit_gradient, METH_FASTCALL,
      "joint_limit_gradient(table, q) -> dH/dtheta of eq. (14)."},
     {"joint_limit_weights", (PyCFunction)(void (*)(void))joint_limit_weights, METH_FASTCALL,

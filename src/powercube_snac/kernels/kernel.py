@@ -7,9 +7,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: ``snac_law(params, cells, x, x_d, J, R) -> (dtheta, clamped)``.
+#: ``snac_law(params, cells, x, x_d, J, R, inverse) -> (dtheta, clamped)``.
 SnacLaw = Callable[
-    [np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None],
+    [np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None, bool],
     tuple[np.ndarray, bool],
 ]
 
@@ -25,11 +25,13 @@ class Kernel:
 
     Attributes:
         name: Registry name (``"numpy"``, ``"compiled"``).
-        snac_law: ``(params, cells, x, x_d, J, R) -> (dtheta, clamped)``:
+        snac_law: ``(params, cells, x, x_d, J, R, inverse) -> (dtheta, clamped)``:
             lambda_hat of eq. (12) at the tip position ``x`` for the error
-            ``x_d - x``, then dtheta = J^T lambda_hat / R (eq. 13); with ``J``
-            and ``R`` both ``None`` it returns ``(lambda_hat, clamped)``.
-            ``clamped`` says whether ``x`` was outside the critic's box.
+            ``x_d - x``, then dtheta = J^T lambda_hat / R (eq. 13), or
+            ``J^T lambda_hat * R`` if ``inverse`` (``R`` then holds R^-1, for a
+            constant R inverted once); with ``J`` and ``R`` both ``None`` it
+            returns ``(lambda_hat, clamped)``. ``clamped`` says whether ``x``
+            was outside the critic's box.
         joint_limit_gradient: ``(table, q) -> dH/dtheta`` of eq. (14).
         joint_limit_weights: ``(table, q, previous) -> (R, |dH/dtheta|)``, the
             growth rule of eq. (16); ``previous`` is ``None`` or NaN at the first step.

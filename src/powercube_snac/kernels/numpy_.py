@@ -70,12 +70,13 @@ def snac_law(
     x_d: np.ndarray,
     J: np.ndarray | None,
     R: np.ndarray | None,
+    inverse: bool,
 ) -> tuple[np.ndarray, bool]:
-    """Dtheta = J^T lambda_hat(x_c, K e) / R, eq. (13) (see :class:`Kernel`)."""
+    """Dtheta = R^-1 J^T lambda_hat(x_c, K e), eq. (13) (see :class:`Kernel`)."""
     lam, clamped = costate(params, cells, x, x_d - x)
     if J is None and R is None:
         return lam, clamped
-    return (lam @ J) / R, clamped
+    return ((lam @ J) * R if inverse else (lam @ J) / R), clamped
 
 
 def joint_limit_gradient(table: np.ndarray, q: np.ndarray) -> np.ndarray:

@@ -1,0 +1,37 @@
+"""Table III: time per operating point of the quadratic-cost SNAC against the minimum-norm peers.
+
+Each method twice: the control law given (x, J) precomputed for the point
+(``control_law``), and the full step (``step``: input checks, one Pinocchio
+pass, the law). The paper: critic 32.5 us vs pseudoinverse 41 us (ratio 0.79).
+"""
+
+from __future__ import annotations
+
+import pytest
+
+import powercube_snac as ps
+from conftest import POINT_BENCHMARK, describe, per_point
+from powercube_snac.controllers import build_controller
+
+pytestmark = pytest.mark.benchmark(group="table3-minimum-norm", **POINT_BENCHMARK)
+
+#: Benchmark id -> controller name; minimum_norm is the SVD pseudoinverse of the paper.
+METHODS = {
+    "snac": "snac",
+    "minimum_norm": "minimum-norm",
+    "damped_least_squares": "damped-least-squares",
+    "qp": "qp",
+}
+
+
+@pytest.mark.parametrize("way", ["law", "step"])
+@pytest.mark.parametrize("method", list(METHODS))
+def test_table3(benchmark, method, way, robot, quadratic, points) -> None:
+    controller = build_controller(
+        METHODS[method], robot, quadratic, snac=lambda cost: ps.pretrained("quadratic", robot)
+    )
+    describe(
+        benchmark, method, way, points, kernel=getattr(getattr(controller, "kernel", None), "name", None)
+    )
+    dq = benchmark(per_point(controller, points, way))
+    assert dq.shape == (robot.nq,)

@@ -1,0 +1,45 @@
+"""Table IV: time per operating point of the joint-limit SNAC against the joint-limit peers.
+
+The baselines are built with the joint-limit cost (theta_4 in (-1.25, 1.25),
+eq. 20), as in the comparison; each method twice, the law given (x, J) and the
+full step. The paper: critic 33.3 us vs pseudoinverse 44.4 us (ratio 0.75),
+against the gradient-projection (nullspace) method.
+
+These controllers carry state from step to step (the growth rule's previous
+|dH/dtheta|): it is reset once, then each point sees the state its
+predecessor in the cycle left, as along a run.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+import powercube_snac as ps
+from conftest import POINT_BENCHMARK, describe, per_point
+from powercube_snac.controllers import build_controller
+
+pytestmark = pytest.mark.benchmark(group="table4-joint-limit", **POINT_BENCHMARK)
+
+#: Benchmark id -> controller name; nullspace_gradient is the paper's pseudoinverse peer.
+METHODS = {
+    "snac": "snac",
+    "nullspace_gradient": "nullspace-gradient",
+    "weighted_least_norm": "weighted-least-norm",
+    "qp": "qp",
+}
+
+
+@pytest.mark.parametrize("way", ["law", "step"])
+@pytest.mark.parametrize("method", list(METHODS))
+def test_table4(benchmark, method, way, robot, joint_limit, points) -> None:
+    controller = build_controller(
+        METHODS[method], robot, joint_limit, snac=lambda cost: ps.pretrained("joint-limit", robot)
+    )
+    describe(
+        benchmark, method, way, points, kernel=getattr(getattr(controller, "kernel", None), "name", None)
+    )
+    dq = benchmark(per_point(controller, points, way))
+    assert dq.shape == (robot.nq,)
+    safeguard = getattr(controller, "safeguard", None)
+    if safeguard is not None:
+        benchmark.extra_info["safeguard_activations"] = safeguard.activations
