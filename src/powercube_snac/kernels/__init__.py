@@ -13,6 +13,8 @@ True
 
 from __future__ import annotations
 
+import importlib.util
+
 from ..exceptions import KernelNotBuiltError, UnknownNameError
 from . import numpy_
 from .kernel import Kernel
@@ -29,7 +31,10 @@ compiled_import_error: str | None = None
 try:
     from . import compiled_
 except ImportError as exc:  # built without a C compiler: the numpy path serves
-    compiled_import_error = str(exc)
+    if importlib.util.find_spec(f"{__name__}._snac") is None:
+        compiled_import_error = f"the extension module {__name__}._snac is not installed"
+    else:
+        compiled_import_error = f"{__name__}._snac does not import: {exc}"
 else:
     KERNELS["compiled"] = compiled_.KERNEL
 
