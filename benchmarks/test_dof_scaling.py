@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import powercube_snac as ps
-from conftest import POINT_BENCHMARK
+from operating_points import POINT_BENCHMARK
 from powercube_snac.critic import riccati_weights
 from powercube_snac.dh import DHLink
 from powercube_snac.urdf import dh_urdf, urdf_string

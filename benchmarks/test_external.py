@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 import powercube_snac as ps
-from conftest import POINT_BENCHMARK, describe, per_point
+from operating_points import POINT_BENCHMARK, describe, per_point
 
 pink = pytest.importorskip("pink")
 pin = pytest.importorskip("pinocchio")

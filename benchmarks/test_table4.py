@@ -15,7 +15,7 @@ from __future__ import annotations
 import pytest
 
 import powercube_snac as ps
-from conftest import POINT_BENCHMARK, describe, per_point
+from operating_points import POINT_BENCHMARK, describe, per_point
 from powercube_snac.controllers import build_controller
 
 pytestmark = pytest.mark.benchmark(group="table4-joint-limit", **POINT_BENCHMARK)

@@ -1,0 +1,85 @@
+"""The 12 600 ellipse operating points and the per-point callables every benchmark times.
+
+Every benchmarked call computes dtheta at ONE operating point, cycling
+through the points, so pytest-benchmark's statistics are per point. (A module
+of its own, not conftest.py, so that ``pytest tests benchmarks`` does not mix
+up the two folders' conftest modules.)
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+import powercube_snac as ps
+from powercube_snac.controller import Controller
+from powercube_snac.experiments.ellipse import EllipsePath, ellipse_start, run_ellipse
+
+#: 100 cycles of the paper's ellipse, 126 instants each (SPEC section 6).
+CYCLES = 100
+
+#: Settings of every per-point benchmark: warm up, no garbage collection inside
+#: the timed rounds, and at least one round per operating point (every point
+#: is visited at least once, also by the slow QP methods).
+POINT_BENCHMARK = {"warmup": True, "disable_gc": True, "max_time": 1.0, "min_rounds": 12_600}
+
+
+@dataclass(frozen=True)
+class OperatingPoints:
+    """(q(t_k), x_d(t_{k+1})) of a recorded ellipse run, with the kinematics at q(t_k).
+
+    Attributes:
+        q: Configurations [rad], ``(n, nq)``.
+        x_d: Targets [m], ``(n, 3)``.
+        x: Tip positions at ``q`` [m], ``(n, 3)``.
+        J: Jacobians at ``q``, as ``Robot._kinematics`` returns them.
+    """
+
+    q: np.ndarray
+    x_d: np.ndarray
+    x: np.ndarray
+    J: list[np.ndarray]
+
+    def __len__(self) -> int:
+        return len(self.q)
+
+    def law_arguments(self) -> Iterator[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+        """Endless ``(q, x, J, x_d)`` tuples, point after point."""
+        return itertools.cycle(list(zip(self.q, self.x, self.J, self.x_d)))
+
+    def step_arguments(self) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+        """Endless ``(q, x_d)`` tuples, point after point."""
+        return itertools.cycle(list(zip(self.q, self.x_d)))
+
+
+def record_points(robot: ps.Robot, quadratic: ps.Cost) -> OperatingPoints:
+    """The 12 600 operating points of 100 ellipse cycles tracked by the minimum-norm controller."""
+    controller = ps.baselines.MinimumNorm(robot)
+    path = EllipsePath()
+    trajectory, _ = run_ellipse(controller, quadratic, ellipse_start(robot, path), path=path, cycles=CYCLES)
+    q, x_d = trajectory.q[:-1], trajectory.x_d[1:]
+    assert len(q) == CYCLES * path.instants_per_cycle
+    kinematics = [robot._kinematics(np.ascontiguousarray(qk)) for qk in q]
+    return OperatingPoints(
+        q=q, x_d=x_d, x=np.array([x for x, _ in kinematics]), J=[J.copy() for _, J in kinematics]
+    )
+
+
+def per_point(controller: Controller, points: OperatingPoints, way: str) -> Callable[[], np.ndarray]:
+    """A callable computing dtheta at the next operating point: the law given (x, J), or the full step."""
+    controller.reset()
+    if way == "law":
+        law, laws = controller.control_law, points.law_arguments()
+        return lambda: law(*next(laws))
+    if way == "step":
+        step, steps = controller.step, points.step_arguments()
+        return lambda: step(*next(steps))
+    raise ValueError(f"way must be 'law' or 'step', got {way!r}")
+
+
+def describe(benchmark: object, method: str, way: str, points: OperatingPoints, **extra: object) -> None:
+    """Label a benchmark for ``python -m powercube_snac.bench_report``."""
+    benchmark.extra_info.update({"method": method, "way": way, "points": len(points), **extra})  # type: ignore[attr-defined]
