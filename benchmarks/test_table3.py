@@ -18,6 +18,7 @@ pytestmark = pytest.mark.benchmark(group="table3-minimum-norm", **POINT_BENCHMAR
 #: Benchmark id -> controller name; minimum_norm is the SVD pseudoinverse of the paper.
 METHODS = {
     "snac": "snac",
+    "snac_numpy": "snac",
     "minimum_norm": "minimum-norm",
     "damped_least_squares": "damped-least-squares",
     "qp": "qp",
@@ -27,9 +28,11 @@ METHODS = {
 @pytest.mark.parametrize("way", ["law", "step"])
 @pytest.mark.parametrize("method", list(METHODS))
 def test_table3(benchmark, method, way, robot, quadratic, points) -> None:
-    controller = build_controller(
-        METHODS[method], robot, quadratic, snac=lambda cost: ps.pretrained("quadratic", robot)
-    )
+    if method.startswith("snac"):
+        # snac: the fastest built kernel; snac_numpy: the pure-numpy one (a build without a compiler).
+        controller = ps.pretrained("quadratic", robot, kernel="numpy" if method == "snac_numpy" else "auto")
+    else:
+        controller = build_controller(METHODS[method], robot, quadratic)
     describe(
         benchmark, method, way, points, kernel=getattr(getattr(controller, "kernel", None), "name", None)
     )

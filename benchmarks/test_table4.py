@@ -23,6 +23,7 @@ pytestmark = pytest.mark.benchmark(group="table4-joint-limit", **POINT_BENCHMARK
 #: Benchmark id -> controller name; nullspace_gradient is the paper's pseudoinverse peer.
 METHODS = {
     "snac": "snac",
+    "snac_numpy": "snac",
     "nullspace_gradient": "nullspace-gradient",
     "weighted_least_norm": "weighted-least-norm",
     "qp": "qp",
@@ -32,9 +33,11 @@ METHODS = {
 @pytest.mark.parametrize("way", ["law", "step"])
 @pytest.mark.parametrize("method", list(METHODS))
 def test_table4(benchmark, method, way, robot, joint_limit, points) -> None:
-    controller = build_controller(
-        METHODS[method], robot, joint_limit, snac=lambda cost: ps.pretrained("joint-limit", robot)
-    )
+    if method.startswith("snac"):
+        # snac: the fastest built kernel; snac_numpy: the pure-numpy one (a build without a compiler).
+        controller = ps.pretrained("joint-limit", robot, kernel="numpy" if method == "snac_numpy" else "auto")
+    else:
+        controller = build_controller(METHODS[method], robot, joint_limit)
     describe(
         benchmark, method, way, points, kernel=getattr(getattr(controller, "kernel", None), "name", None)
     )

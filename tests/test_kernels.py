@@ -233,3 +233,9 @@ def test_whole_steps_agree_along_closed_loops(name: str, robot: ps.Robot) -> Non
         assert compiled_run.safeguard is not None and numpy_run.safeguard is not None
         assert compiled_run.safeguard.activations == numpy_run.safeguard.activations
         assert compiled_run.safeguard.kernel.name == "compiled"
+
+
+def test_pretrained_takes_a_kernel(robot: ps.Robot) -> None:
+    assert ps.pretrained("joint-limit", robot, kernel="numpy").kernel.name == "numpy"
+    assert ps.pretrained("joint-limit", robot, kernel="numpy").safeguard.kernel.name == "numpy"
+    assert ps.pretrained("quadratic", robot).kernel is kernels.DEFAULT

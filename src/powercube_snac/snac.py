@@ -28,6 +28,7 @@ class SNAC(Controller):
     Attributes:
         critic: The TS-fuzzy critic.
         cost: The cost whose R weighs the step.
+        kernel: The hot-path backend (``powercube_snac.kernels``) computing each step.
         safeguard: Step limiter keeping joints inside the joint-limit cost's
             bounds (``None`` for the quadratic cost); ``safeguard.activations``
             counts the steps it shortened.
@@ -150,13 +151,14 @@ def pretrained_path(name: str) -> Path:
     return Path(str(resources.files("powercube_snac") / "data" / PRETRAINED[name]))
 
 
-def pretrained(name: str, robot: Robot | None = None) -> SNAC:
+def pretrained(name: str, robot: Robot | None = None, *, kernel: str = "auto") -> SNAC:
     """The shipped SNAC for the PowerCube, trained with the paper's budget.
 
     Args:
         name: ``"quadratic"`` (R = I, K = 0.5) or ``"joint-limit"``
             (R(theta) of eq. 16 with theta_4 in (-1.25, 1.25), K = 0.1).
         robot: The PowerCube model to attach (built if omitted).
+        kernel: Backend of the step (see :class:`SNAC`).
 
     Regenerate the files with ``python -m powercube_snac.train --cost NAME --out ...``
     (see the README); they are rebuilt bit for bit.
@@ -164,4 +166,4 @@ def pretrained(name: str, robot: Robot | None = None) -> SNAC:
     from .powercube import powercube
 
     path = pretrained_path(name)
-    return SNAC.load(path, robot if robot is not None else powercube())
+    return SNAC.load(path, robot if robot is not None else powercube(), kernel=kernel)
