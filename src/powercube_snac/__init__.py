@@ -12,10 +12,12 @@ from .controller import Controller, LimitSafeguard
 from .costs import Cost, JointLimitCost, QuadraticCost
 from .critic import FuzzyCritic, riccati_weights
 from .exceptions import (
+    BenchmarkFileError,
     CriticFileError,
     FrameNotFound,
     InvalidInputError,
     JointLimitError,
+    KernelNotBuiltError,
     NotRedundantError,
     PowercubeSnacError,
     RobotMismatchError,
@@ -35,6 +37,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "SNAC",
+    "BenchmarkFileError",
     "Controller",
     "Cost",
     "CriticFileError",
@@ -43,6 +46,7 @@ __all__ = [
     "InvalidInputError",
     "JointLimitCost",
     "JointLimitError",
+    "KernelNotBuiltError",
     "LimitSafeguard",
     "NotRedundantError",
     "PowercubeSnacError",

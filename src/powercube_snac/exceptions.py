@@ -166,3 +166,38 @@ class VisionError(PowercubeSnacError, ValueError):
 
 class ExperimentNotApplicable(PowercubeSnacError, ValueError):
     """An experiment cannot run with this robot or controller (the comparison skips it and says why)."""
+
+
+class KernelNotBuiltError(PowercubeSnacError, ImportError):
+    """A hot-path backend was asked for by name but was not built with the package."""
+
+    def __init__(self, name: str, reason: str) -> None:
+        """Create the exception.
+
+        Args:
+            name: The backend asked for (``"compiled"``).
+            reason: Why its import failed.
+        """
+        super().__init__(
+            f"the {name!r} kernel is not built ({reason}). It is compiled by `pip install .` "
+            "(or `pip install -e .`) when a C compiler and the Python headers are present "
+            "(Debian/Ubuntu: `apt-get install gcc python3-dev`); install them and reinstall "
+            "powercube-snac, or use kernel='auto' or kernel='numpy' (same results, slower)."
+        )
+        # ImportError.__init__ resets ``name``, so set it afterwards.
+        self.name = name
+        self.reason = reason
+
+
+class BenchmarkFileError(PowercubeSnacError, ValueError):
+    """A benchmark JSON file is missing, unreadable or not pytest-benchmark's format."""
+
+    def __init__(self, path: str, reason: str) -> None:
+        """Create the exception.
+
+        Args:
+            path: The file.
+            reason: What is wrong and what to do.
+        """
+        self.path = path
+        super().__init__(f"benchmark file {path}: {reason}")
