@@ -8,6 +8,8 @@
 from __future__ import annotations
 
 from . import baselines, paper
+from . import robots as robots  # ps.robots, ps.workspace: explicit re-exports
+from . import workspace as workspace
 from .controller import Controller, LimitSafeguard
 from .costs import Cost, JointLimitCost, QuadraticCost
 from .critic import FuzzyCritic, riccati_weights
@@ -21,6 +23,7 @@ from .exceptions import (
     RobotMismatchError,
     SolverError,
     SolverNotFound,
+    TrainingDivergedError,
     UnknownNameError,
     URDFError,
     WorkspaceError,
@@ -28,6 +31,7 @@ from .exceptions import (
 from .powercube import joint_limit_bounds, powercube, powercube_urdf
 from .robot import Robot
 from .snac import SNAC, pretrained
+from .training import train
 
 __version__ = "0.1.0"
 
@@ -49,6 +53,7 @@ __all__ = [
     "RobotMismatchError",
     "SolverError",
     "SolverNotFound",
+    "TrainingDivergedError",
     "URDFError",
     "UnknownNameError",
     "WorkspaceError",
@@ -59,4 +64,5 @@ __all__ = [
     "powercube_urdf",
     "pretrained",
     "riccati_weights",
+    "train",
 ]

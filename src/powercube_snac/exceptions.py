@@ -68,6 +68,10 @@ class InvalidInputError(PowercubeSnacError, ValueError):
     """An argument has the wrong shape, is not finite, or is out of range."""
 
 
+class TipFrameError(InvalidInputError):
+    """The tip frame is not moved by the chain: fixed to the world, or on another branch."""
+
+
 class NotRedundantError(PowercubeSnacError, ValueError):
     """The robot has too few joints to be redundant for a 3-D position task."""
 

@@ -15,7 +15,14 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .exceptions import FrameNotFound, InvalidInputError, JointLimitError, URDFError, WorkspaceError
+from .exceptions import (
+    FrameNotFound,
+    InvalidInputError,
+    JointLimitError,
+    TipFrameError,
+    URDFError,
+    WorkspaceError,
+)
 
 _ONE_DOF_JOINTS = ("JointModelR", "JointModelP")  # revolute / prismatic, any axis
 _LIMIT_MAGNITUDE = 1e3  # a URDF "limit" beyond this is a placeholder for "none"
@@ -74,14 +81,24 @@ class Robot:
             model: Pinocchio model of a fixed-base serial chain.
             tip: Tip frame name.
             name: Robot name, the model's by default.
+
+        Raises:
+            FrameNotFound: ``tip`` is not a frame of ``model``.
+            TipFrameError: ``tip`` is fixed to the world, or some joints do not move it.
+            JointLimitError: A joint is continuous, multi-DOF or unlimited.
         """
-        if not model.existFrame(tip):
-            raise FrameNotFound(tip, [frame.name for frame in model.frames])
+        self._frame_id = tip_frame_id(model, tip)
+        chain = set(model.supports[model.frames[self._frame_id].parentJoint])
+        off_chain = [str(model.names[j]) for j in range(1, model.njoints) if j not in chain]
+        if off_chain:
+            raise TipFrameError(
+                f"joints {off_chain} do not move frame {tip!r}: they are on another branch. "
+                "Load the robot with Robot.from_urdf, which locks them, or pick a tip they move."
+            )
         self.model = model
         self.data = model.createData()
         self.tip = tip
         self.name = name or model.name
-        self._frame_id = model.getFrameId(tip)
         self.nq = model.nq
         self.joint_names = [str(n) for n in list(model.names)[1:]]
         self.lower = _read_only(model.lowerPositionLimit)
@@ -115,6 +132,7 @@ class Robot:
         Raises:
             URDFError: Missing or malformed file.
             FrameNotFound: ``tip`` is not a frame (the message lists them).
+            TipFrameError: No joint moves ``tip`` (it is fixed to the world).
             JointLimitError: A chain joint is continuous, multi-DOF or unlimited.
         """
         path = Path(path)
@@ -151,14 +169,7 @@ class Robot:
         name: str | None,
         locked: Mapping[str, float] | None,
     ) -> Robot:
-        if not model.existFrame(tip):
-            raise FrameNotFound(tip, [frame.name for frame in model.frames])
-        frame = model.frames[model.getFrameId(tip)]
-        if frame.parentJoint == 0:
-            raise InvalidInputError(
-                f"frame {tip!r} is fixed to the world: no joint moves it. "
-                "Pick a frame on the arm (after its last joint)."
-            )
+        frame = model.frames[tip_frame_id(model, tip)]
         chain = set(model.supports[frame.parentJoint])
         reference = pin.neutral(model)
         for joint_name, value in (locked or {}).items():
@@ -358,6 +369,26 @@ class Robot:
             found += len(keep)
             draws += chunk
         return np.concatenate(accepted)[:n]
+
+
+def tip_frame_id(model: pin.Model, tip: str) -> int:
+    """Index of frame ``tip``; of its body frame if joint and body share the name (as in the Z1).
+
+    Raises:
+        FrameNotFound: No frame has that name (the message lists them).
+        TipFrameError: No joint moves the frame (it is fixed to the world).
+    """
+    matches = [i for i, frame in enumerate(model.frames) if frame.name == tip]
+    if not matches:
+        raise FrameNotFound(tip, [frame.name for frame in model.frames])
+    bodies = [i for i in matches if model.frames[i].type == pin.FrameType.BODY]
+    index = (bodies or matches)[0]
+    if model.frames[index].parentJoint == 0:
+        raise TipFrameError(
+            f"frame {tip!r} is fixed to the world: no joint moves it. "
+            "Pick a frame on the arm (after its last joint)."
+        )
+    return index
 
 
 def _read_only(values: np.ndarray) -> np.ndarray:

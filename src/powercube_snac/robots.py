@@ -13,9 +13,23 @@ from .exceptions import UnknownNameError, URDFError
 from .robot import Robot
 
 #: name -> (URDF path inside example-robot-data's robots folder, tip frame).
+#: Joints off the chain to the tip (fingers, other limbs, head) are locked at
+#: their neutral position; every chain joint has finite limits.
 EXAMPLE_ROBOTS: dict[str, tuple[str, str]] = {
+    # Franka Emika Panda, 7 joints, fingers locked.
     "panda": ("panda_description/urdf/panda.urdf", "panda_hand_tcp"),
+    # Universal Robots UR5 (joint-limited variant, +-pi), 6 joints: one redundant DOF.
     "ur5": ("ur_description/urdf/ur5_joint_limited_robot.urdf", "tool0"),
+    # PAL TALOS humanoid: torso (2) and left arm (7), 9 joints to the gripper base.
+    "talos": ("talos_data/robots/talos_reduced.urdf", "gripper_left_base_link"),
+    # PAL TIAGo: prismatic torso lift [m] and 7-joint arm, 8 joints.
+    "tiago": ("tiago_description/robots/tiago_no_hand.urdf", "arm_tool_link"),
+    # UFACTORY xArm 7, 7 joints (+-2 pi on the roll joints).
+    "xarm7": ("xarm_description/urdf/xarm7.urdf", "link_eef"),
+    # Unitree Z1, 6 joints to the gripper's fixed jaw, gripper joint locked.
+    "z1": ("z1_description/urdf/z1.urdf", "gripperStator"),
+    # SO-ARM101 (LeRobot), 5 joints to the gripper frame, jaw locked: a 0.44 m arm.
+    "so101": ("so_arm_description/urdf/so101.urdf", "gripper_frame_link"),
 }
 
 
@@ -32,7 +46,12 @@ def example_robot_data_path(relative: str) -> Path:
 
 
 def example_robot(name: str) -> Robot:
-    """One of :data:`EXAMPLE_ROBOTS`, e.g. ``example_robot("panda")`` (fingers locked)."""
+    """One of :data:`EXAMPLE_ROBOTS`, e.g. ``example_robot("panda")`` (fingers locked).
+
+    Raises:
+        UnknownNameError: ``name`` is not in :data:`EXAMPLE_ROBOTS`.
+        URDFError: example-robot-data is not installed.
+    """
     if name not in EXAMPLE_ROBOTS:
         raise UnknownNameError("example robot", name, EXAMPLE_ROBOTS)
     relative, tip = EXAMPLE_ROBOTS[name]

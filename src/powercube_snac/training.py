@@ -30,7 +30,13 @@ import numpy as np
 from . import paper
 from .costs import Cost, JointLimitCost, QuadraticCost
 from .critic import Firing, FuzzyCritic, riccati_weights
-from .exceptions import InvalidInputError, NotRedundantError, TrainingDivergedError, UnknownNameError
+from .exceptions import (
+    InvalidInputError,
+    NotRedundantError,
+    TrainingDivergedError,
+    UnknownNameError,
+    WorkspaceError,
+)
 from .robot import Robot, as_box
 from .snac import SNAC
 
@@ -176,8 +182,7 @@ def initial_critic(
     by default): the pool start nearest to it, moved onto it by Newton steps.
     """
     x_f0 = (lower + upper) / 2.0 if centre is None else np.asarray(centre, dtype=float)
-    nearest = starts[np.argmin(np.linalg.norm(robot.positions(starts[:512]) - x_f0, axis=1))]
-    theta_f0 = robot.solve_position(x_f0, nearest)
+    theta_f0 = _place_tip(robot, x_f0, starts[:512])
     _, J = robot.kinematics(theta_f0)
     R, _ = cost.input_weights(theta_f0, cost.initial_state())
     W = riccati_weights(J, np.asarray(R))
@@ -191,6 +196,24 @@ def initial_critic(
         robot_identity=robot.identity,
         robot_name=robot.name,
         info={"theta_f0": theta_f0.tolist(), "x_f0": x_f0.tolist()},
+    )
+
+
+def _place_tip(robot: Robot, x: np.ndarray, seeds: np.ndarray, attempts: int = 16) -> np.ndarray:
+    """Newton steps from the seed whose tip is nearest ``x``, else from the next nearest.
+
+    One seed can stall at a joint limit short of ``x``; the next one rarely does.
+    """
+    order = np.argsort(np.linalg.norm(robot.positions(seeds) - x, axis=1), kind="stable")
+    for index in order[:attempts]:
+        try:
+            return robot.solve_position(x, seeds[index])
+        except WorkspaceError:
+            continue
+    raise WorkspaceError(
+        f"could not place the tip of {robot.name} at the box centre {np.round(x, 4).tolist()} [m] from "
+        f"the {min(attempts, len(seeds))} nearest random starts; move the box (or its centre) "
+        "further inside the reachable workspace"
     )
 
 
@@ -337,8 +360,10 @@ def train(
         robot: The robot (``powercube()`` or ``Robot.from_urdf``).
         cost: ``"quadratic"``, ``"joint-limit"`` or a :class:`Cost`.
         cube: Box ``(lower, upper)`` [m] of the critic's zones, targets and
-            starts. ``None``: the paper's cube for the PowerCube, else
-            :func:`powercube_snac.workspace.workspace_box`.
+            starts, checked to be in reach
+            (:func:`powercube_snac.workspace.check_box`). ``None``: the
+            paper's cube for the PowerCube, else a box sampled inside the
+            arm's workspace (:func:`powercube_snac.workspace.workspace_box`).
         targets: Random targets to train on (the paper: 500 000).
         seed: Seed; the same seed gives the same weights, bit for bit.
         grid: Gaussian centres per axis.
@@ -354,7 +379,7 @@ def train(
     Raises:
         NotRedundantError: Fewer than 4 joints.
         InvalidInputError: A non-positive budget or another bad setting.
-        WorkspaceError: The box is outside the reachable workspace.
+        WorkspaceError: The box is (partly) outside the reachable workspace.
     """
     if robot.nq < 4:
         raise NotRedundantError(robot.nq)
@@ -363,15 +388,19 @@ def train(
     if int(grid) != grid or grid < 2:
         raise InvalidInputError(f"grid must be an integer >= 2, got {grid}")
     the_cost = make_cost(robot, cost, K)
-    lower, upper = _training_box(robot, cube, seed)
+    if the_cost.nq != robot.nq:
+        raise InvalidInputError(f"the cost is for {the_cost.nq} joints, {robot.name} has {robot.nq}")
+    q_lo, q_hi = cost_bounds(robot, the_cost)
+    lower, upper = _training_box(robot, cube, seed, q_lo, q_hi)
     started = time.perf_counter()
     rng = np.random.default_rng(config.seed)
-    q_lo, q_hi = cost_bounds(robot, the_cost)
     pool = robot.sample_configurations(
         min(config.pool, config.targets), lower, upper, seed=rng, joint_lower=q_lo, joint_upper=q_hi
     )
-    critic = initial_critic(robot, the_cost, lower, upper, grid=int(grid), starts=pool)
     held_q, held_xd = held_out_set(robot, lower, upper, the_cost, config.held_out)
+    # A small budget makes a small pool; the held-out starts give the IK more seeds then.
+    seeds = pool if len(pool) >= 512 else np.concatenate([pool, held_q])
+    critic = initial_critic(robot, the_cost, lower, upper, grid=int(grid), starts=seeds)
     measure = {"epsilon_e": config.epsilon_e, "n_max": config.n_max}
     before = costate_residual(robot, critic, the_cost, held_q, held_xd, **measure)
     stats = _run(robot, critic, the_cost, config, pool, rng, lower, upper, progress, callback)
@@ -389,16 +418,20 @@ def train(
 
 
 def _training_box(
-    robot: Robot, cube: tuple[object, object] | None, seed: int
+    robot: Robot, cube: tuple[object, object] | None, seed: int, q_lower: np.ndarray, q_upper: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
+    """The box of the critic: ``cube`` (checked to be in reach), the paper's, or a sampled one."""
+    from .workspace import check_box, workspace_box
+
     if cube is not None:
-        return as_box(*cube, name="training cube")
+        lower, upper = as_box(*cube, name="training cube")
+        # Fail in a second rather than after millions of rejected start draws.
+        check_box(robot, lower, upper, seed=seed, joint_lower=q_lower, joint_upper=q_upper)
+        return lower, upper
     from .powercube import is_powercube
 
     if is_powercube(robot):
         return paper.CUBE_LOWER.copy(), paper.CUBE_UPPER.copy()
-    from .workspace import workspace_box
-
     return workspace_box(robot, seed=seed)
 
 
