@@ -110,7 +110,7 @@ def test_paper_cube_passes_the_check(robot: ps.Robot) -> None:
 
 
 def test_floor_above_the_reach_is_refused(robot: ps.Robot) -> None:
-    with pytest.raises(ps.WorkspaceError, match="above z = 5.0 m; lower the floor or pass floor=None"):
+    with pytest.raises(ps.WorkspaceError, match=r"above z = 5\.0 m; lower the floor or pass floor=None"):
         workspace_box(robot, floor=5.0, samples=20_000)
 
 

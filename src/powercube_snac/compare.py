@@ -13,6 +13,7 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
+from copy import deepcopy
 from pathlib import Path
 
 import numpy as np
@@ -21,7 +22,8 @@ from . import paper
 from .comparison import EXPERIMENTS, Comparison, Settings, run_comparison
 from .controllers import CONTROLLER_NAMES, SnacFactory
 from .costs import Cost
-from .exceptions import PowercubeSnacError
+from .critic import FuzzyCritic
+from .exceptions import InvalidInputError, PowercubeSnacError
 from .experiments import EllipsePath
 from .files import write_text_atomically
 from .robot import Robot
@@ -57,7 +59,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="append",
         default=[],
         metavar="FILE",
-        help="trained critic for the --urdf robot (repeat for both costs)",
+        help="trained critic (repeat for both costs); its box becomes the experiments' box",
     )
     parser.add_argument(
         "--train-targets",
@@ -75,13 +77,14 @@ def _settings(args: argparse.Namespace, box: tuple[np.ndarray, np.ndarray] | Non
     if box is None:
         return Settings(seed=args.seed, runs=runs, steps=steps)
     lower, upper = box
-    centre = (lower + upper) / 2.0
+    # The paper's fixed target and ellipse, at the same places relative to the box.
+    relative = (paper.FIXED_TARGET - paper.CUBE_LOWER) / (paper.CUBE_UPPER - paper.CUBE_LOWER)
     return Settings(
         seed=args.seed,
         runs=runs,
         steps=steps,
         box=box,
-        fixed_target=centre,
+        fixed_target=lower + relative * (upper - lower),
         ellipse=EllipsePath.fitted(lower, upper),
     )
 
@@ -89,28 +92,64 @@ def _settings(args: argparse.Namespace, box: tuple[np.ndarray, np.ndarray] | Non
 def _snac_factory(
     robot: Robot, args: argparse.Namespace
 ) -> tuple[SnacFactory, tuple[np.ndarray, np.ndarray] | None]:
-    """How to get the SNAC for each cost, and the box of the experiments (``None``: the paper's)."""
-    if args.urdf is None:
-        return (lambda cost: pretrained(cost.name, robot)), None
-    loaded = {snac.cost.name: snac for snac in (SNAC.load(path, robot) for path in args.critic)}
+    """How to get the SNAC for each cost, and the box of the experiments (``None``: the paper's).
+
+    ``--critic`` files come first (any robot; they must share one box, which
+    becomes the experiments' box). A cost without one gets the shipped critic
+    on the PowerCube, else a critic trained here in the box of
+    :func:`~powercube_snac.workspace.workspace_box`. Every call returns a
+    fresh copy of the critic, so that its counters belong to one run.
+    """
+    if args.train_targets < 1:
+        raise InvalidInputError(f"--train-targets must be a positive integer, got {args.train_targets}")
+    loaded: dict[str, SNAC] = {}
+    for path in args.critic:
+        snac = SNAC.load(path, robot)
+        if snac.cost.name in loaded:
+            raise InvalidInputError(f"two --critic files for the {snac.cost.name!r} cost; pass one per cost")
+        loaded[snac.cost.name] = snac
+    boxes = {(tuple(s.critic.lower), tuple(s.critic.upper)) for s in loaded.values()}
+    if len(boxes) > 1:
+        raise InvalidInputError(
+            f"the --critic files cover different boxes {sorted(boxes)}; train them in one box "
+            "(the same --seed, or the same --cube)"
+        )
+    box: tuple[np.ndarray, np.ndarray] | None = None
+    if loaded:
+        critic = next(iter(loaded.values())).critic
+        box = (critic.lower.copy(), critic.upper.copy())
+    elif args.urdf is not None:
+        from .workspace import workspace_box
+
+        box = workspace_box(robot, seed=args.seed)
+    if box is not None and all(map(np.array_equal, box, (paper.CUBE_LOWER, paper.CUBE_UPPER))):
+        box = None  # the paper's cube: keep the paper's fixed target and ellipse
     trained: dict[str, SNAC] = {}
 
     def factory(cost: Cost) -> SNAC:
         if cost.name in loaded:
-            return SNAC.load(args.critic[list(loaded).index(cost.name)], robot)
+            return SNAC(robot, _fresh(loaded[cost.name].critic), cost)
+        if args.urdf is None:
+            return pretrained(cost.name, robot)
         if cost.name not in trained:
             trained[cost.name] = train(
-                robot, cost, targets=args.train_targets, seed=args.seed, progress=not args.no_progress
+                robot,
+                cost,
+                cube=box,
+                targets=args.train_targets,
+                seed=args.seed,
+                progress=not args.no_progress,
             )
-        snac = trained[cost.name]
-        return SNAC(robot, snac.critic, snac.cost)
+        return SNAC(robot, _fresh(trained[cost.name].critic), cost)
 
-    if loaded:
-        critic = next(iter(loaded.values())).critic
-        return factory, (critic.lower, critic.upper)
-    from .workspace import workspace_box
+    return factory, box
 
-    return factory, workspace_box(robot, seed=args.seed)
+
+def _fresh(critic: FuzzyCritic) -> FuzzyCritic:
+    """A copy of ``critic`` with its clamp counter at zero."""
+    copy = deepcopy(critic)
+    copy.clamped_count = 0
+    return copy
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -61,6 +61,13 @@ class SNAC(Controller):
                 f"critic was trained for the {critic.cost.get('name')!r} cost, not {cost.name!r}; "
                 "load the matching critic"
             )
+        differing = _differing_params(critic.cost.get("params") if critic.cost else None, cost.params())
+        if differing:
+            raise RobotMismatchError(
+                f"critic was trained for the {cost.name!r} cost with other parameters ("
+                + "; ".join(f"{key}: trained {a}, given {b}" for key, a, b in differing)
+                + "); load the critic trained for this cost, or pass cost=None to use the critic's own"
+            )
         self.critic = critic
         self.cost = cost
         self.safeguard = (
@@ -101,11 +108,34 @@ class SNAC(Controller):
     def load(cls, path: str | Path, robot: Robot, **kwargs: Any) -> SNAC:
         """Load a controller saved by :meth:`save` for ``robot``.
 
+        Args:
+            path: The ``.npz`` file.
+            robot: The robot to attach; its ``identity`` must be the critic's.
+            **kwargs: ``cost`` (by default the critic's own; must match it) and ``safeguard``.
+
         Raises:
             CriticFileError: Missing or corrupt file.
-            RobotMismatchError: The critic belongs to another robot.
+            RobotMismatchError: The critic belongs to another robot, or to another cost.
         """
         return cls(robot, FuzzyCritic.load(path, robot_identity=robot.identity), **kwargs)
+
+
+def _differing_params(
+    trained: dict[str, Any] | None, given: dict[str, Any]
+) -> list[tuple[str, object, object]]:
+    """Cost parameters the critic was trained with that differ from the given cost's."""
+    if not trained:
+        return []
+    out = []
+    for key in sorted(set(trained) | set(given)):
+        a, b = trained.get(key), given.get(key)
+        try:
+            same = a is not None and b is not None and np.allclose(a, b, rtol=1e-9, atol=1e-12)
+        except (TypeError, ValueError):  # different shapes or types
+            same = False
+        if not same:
+            out.append((key, a, b))
+    return out
 
 
 def pretrained_path(name: str) -> Path:

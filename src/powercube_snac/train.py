@@ -12,12 +12,15 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import types
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from . import paper
 from .exceptions import PowercubeSnacError
 from .robot import Robot
+from .snac import SNAC
 from .training import TrainingConfig, train
 
 _DEFAULTS = TrainingConfig()
@@ -110,6 +113,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     return 0
 
+
+class _CommandModule(types.ModuleType):
+    """This module, callable as the training function it is named after.
+
+    Importing ``powercube_snac.train`` makes Python bind the package attribute
+    ``train`` to this module, where ``ps.train`` was
+    :func:`powercube_snac.training.train`; calling the module calls that
+    function, so ``ps.train(robot, ...)`` works whether or not it was imported.
+    """
+
+    def __call__(self, *args: Any, **kwargs: Any) -> SNAC:
+        """Call :func:`powercube_snac.training.train`."""
+        return train(*args, **kwargs)
+
+
+sys.modules[__name__].__class__ = _CommandModule
 
 if __name__ == "__main__":
     sys.exit(main())

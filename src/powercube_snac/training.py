@@ -401,7 +401,7 @@ def train(
     # A small budget makes a small pool; the held-out starts give the IK more seeds then.
     seeds = pool if len(pool) >= 512 else np.concatenate([pool, held_q])
     critic = initial_critic(robot, the_cost, lower, upper, grid=int(grid), starts=seeds)
-    measure = {"epsilon_e": config.epsilon_e, "n_max": config.n_max}
+    measure: dict[str, Any] = {"epsilon_e": config.epsilon_e, "n_max": config.n_max}
     before = costate_residual(robot, critic, the_cost, held_q, held_xd, **measure)
     stats = _run(robot, critic, the_cost, config, pool, rng, lower, upper, progress, callback)
     after = costate_residual(robot, critic, the_cost, held_q, held_xd, **measure)

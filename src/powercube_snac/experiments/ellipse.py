@@ -15,7 +15,7 @@ import numpy as np
 from .. import paper
 from ..controller import Controller
 from ..costs import Cost
-from ..exceptions import InvalidInputError
+from ..exceptions import InvalidInputError, WorkspaceError
 from ..robot import Robot, as_box
 from .common import StepFailure, common_metrics, experiment_bounds, make_metrics, move, timed_step
 from .records import ExperimentResult, Trajectory
@@ -68,25 +68,65 @@ class EllipsePath:
 
 
 def ellipse_start(
-    robot: Robot, path: EllipsePath = EllipsePath(), seed_configuration: object = None
+    robot: Robot,
+    path: EllipsePath = EllipsePath(),
+    seed_configuration: object = None,
+    *,
+    clearance: float = 0.02,
+    candidates: int = 4096,
+    attempts: int = 32,
+    seed: int = 0,
 ) -> np.ndarray:
     """A configuration whose tip is at the ellipse's first point x_d(t_0).
 
-    Args:
-        robot: The robot.
-        path: The ellipse.
-        seed_configuration: Seed of the IK; for the PowerCube on the paper's
-            ellipse by default :data:`POWERCUBE_START`, for other robots the
-            middle of the joint range.
+    With a ``seed_configuration``, Newton steps from it. Otherwise, for the
+    PowerCube on the paper's ellipse, from :data:`POWERCUBE_START`; for any
+    other robot or ellipse, from the middle of the joint range, kept if every
+    joint ends ``clearance`` of its range inside its limits (a start on a limit
+    stalls that joint and makes the joint-limit cost infinite). Failing that,
+    from the ``attempts`` of ``candidates`` seeded uniform configurations whose
+    tips lie nearest x_d(t_0), taking the solution that keeps the most
+    clearance.
+
+    Raises:
+        WorkspaceError: No seed reaches x_d(t_0) inside the limits.
     """
     from ..powercube import is_powercube
 
-    if seed_configuration is None:
-        if is_powercube(robot) and path == EllipsePath():
-            seed_configuration = POWERCUBE_START
-        else:
-            seed_configuration = (np.asarray(robot.lower) + np.asarray(robot.upper)) / 2.0
-    return robot.solve_position(path.point(0), seed_configuration)
+    target = path.point(0)
+    if seed_configuration is not None:
+        return robot.solve_position(target, seed_configuration)
+    if is_powercube(robot) and path == EllipsePath():
+        return robot.solve_position(target, POWERCUBE_START)
+    lower, upper = np.asarray(robot.lower), np.asarray(robot.upper)
+
+    def margin(q: np.ndarray) -> float:
+        return float(np.min(np.minimum(q - lower, upper - q) / (upper - lower)))
+
+    try:
+        q = robot.solve_position(target, (lower + upper) / 2.0)
+        if margin(q) >= clearance:
+            return q
+    except WorkspaceError:
+        pass
+    seeds = np.random.default_rng(seed).uniform(lower, upper, size=(candidates, robot.nq))
+    nearest = np.argsort(np.linalg.norm(robot.positions(seeds) - target, axis=1), kind="stable")
+    best, best_margin = None, clearance
+    for index in nearest[:attempts]:
+        try:
+            q = robot.solve_position(target, seeds[index])
+        except WorkspaceError:
+            continue
+        if margin(q) >= best_margin:
+            best, best_margin = q, margin(q)
+    if best is None:
+        raise WorkspaceError(
+            f"no configuration of {robot.name} puts the tip at the ellipse's first point "
+            f"{np.round(target, 4).tolist()} [m] with every joint {100 * clearance:.0f} % of its range "
+            "inside its limits; fit the ellipse inside the reachable workspace "
+            "(EllipsePath.fitted(*workspace_box(robot))) or pass a start configuration"
+        )
+    return best
 
 
 def iterate_instant(

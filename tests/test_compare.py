@@ -1,0 +1,114 @@
+"""The comparison command line, ``python -m powercube_snac.compare``, on URDF arms."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import powercube_snac as ps
+from powercube_snac.compare import main
+from powercube_snac.controllers import CONTROLLER_NAMES
+from powercube_snac.robots import EXAMPLE_ROBOTS, example_robot, example_robot_data_path
+from powercube_snac.workspace import workspace_box
+
+TINY = {"targets": 300, "pool": 300, "held_out": 50, "targets_per_pass": 100, "progress": False}
+SHORT = ["--runs", "2", "--steps", "25", "--no-progress"]
+
+
+def urdf(name: str) -> list[str]:
+    path, tip = EXAMPLE_ROBOTS[name]
+    return ["--urdf", str(example_robot_data_path(path)), "--tip", tip]
+
+
+@pytest.fixture(scope="module")
+def panda_critics(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    robot, folder = example_robot("panda"), tmp_path_factory.mktemp("critics")
+    return {
+        cost: ps.train(robot, cost, seed=0, **TINY).save(folder / f"{cost}.npz")
+        for cost in ("quadratic", "joint-limit")
+    }
+
+
+def test_every_experiment_and_controller_on_the_panda(
+    panda_critics: dict[str, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "panda.json"
+    critics = ["--critic", str(panda_critics["quadratic"]), "--critic", str(panda_critics["joint-limit"])]
+    assert main([*urdf("panda"), *critics, *SHORT, "--json", str(out)]) == 0
+    assert "robot panda" in capsys.readouterr().out
+    document = json.loads(out.read_text())
+    assert document["robot"] == "panda"
+    runs = {(r["experiment"], r["cost"], r["controller"]) for r in document["results"]}
+    assert runs == {
+        (e, c, k)
+        for e in ("fixed-target", "random-targets", "ellipse")
+        for c in ("quadratic", "joint-limit")
+        for k in CONTROLLER_NAMES
+    }
+    critic = ps.SNAC.load(panda_critics["quadratic"], example_robot("panda")).critic
+    np.testing.assert_allclose(document["settings"]["box"], [critic.lower, critic.upper])
+    for result in document["results"]:
+        metrics = result["metrics"]
+        assert len(metrics["joint_min_rad"]) == 7
+        if result["experiment"] == "ellipse":
+            # A fitted ellipse inside the box, tracked by every controller from one start.
+            assert metrics["tracking_error_mm_max"] is not None and metrics["success_rate"] > 0.5
+        else:
+            assert metrics["error_after_10_steps_mm_median"] is not None
+    baseline = [r for r in document["results"] if r["controller"] == "minimum-norm"]
+    assert all(r["metrics"]["critic_clamped_steps"] == 0 for r in baseline)
+
+
+def test_trains_on_the_fly_in_the_sampled_box(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "ur5.json"
+    argv = [*urdf("ur5"), "--train-targets", "300", "--costs", "quadratic", "--json", str(out), *SHORT]
+    assert main([*argv, "--experiments", "fixed-target", "ellipse", "--controllers", "snac", "qp"]) == 0
+    document = json.loads(out.read_text())
+    box = workspace_box(example_robot("ur5"), seed=0)
+    np.testing.assert_allclose(document["settings"]["box"], [box[0], box[1]])
+    assert {r["controller"] for r in document["results"]} == {"snac", "qp"}
+    snac_runs = [r for r in document["results"] if r["controller"] == "snac"]
+    assert all(r["metrics"]["runs"] >= 1 for r in snac_runs)
+
+
+def test_each_experiment_gets_a_fresh_critic(panda_critics: dict[str, Path], tmp_path: Path) -> None:
+    out = tmp_path / "panda.json"
+    argv = [*urdf("panda"), "--critic", str(panda_critics["quadratic"]), "--costs", "quadratic"]
+    argv += ["--controllers", "snac", "--json", str(out), *SHORT]
+    assert main(argv) == 0
+    results = json.loads(out.read_text())["results"]
+    # The ellipse stays inside the box: a counter carried over from the positioning runs would show.
+    ellipse = next(r for r in results if r["experiment"] == "ellipse")
+    assert ellipse["metrics"]["critic_clamped_steps"] == 0
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        ([*urdf("ur5"), "--critic", "{quadratic}"], "trained for robot 'panda'"),
+        ([*urdf("panda"), "--critic", "{quadratic}", "--critic", "{quadratic}"], "two --critic files for"),
+        ([*urdf("panda"), "--train-targets", "0"], "--train-targets must be a positive integer, got 0"),
+        ([*urdf("panda"), "--critic", "missing.npz"], "critic file missing.npz: no such file"),
+        (["--urdf", "x.urdf"], "--urdf needs --tip FRAME"),
+    ],
+)
+def test_bad_input_exits_with_a_message(
+    argv: list[str], message: str, panda_critics: dict[str, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    argv = [a.format(**panda_critics) if a.startswith("{") else a for a in argv]
+    assert main([*argv, *SHORT]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and message in err
+
+
+def test_critics_of_different_boxes_are_refused(
+    panda_critics: dict[str, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    other = ps.train(example_robot("panda"), "joint-limit", cube=([0.3, -0.2, 0.2], [0.6, 0.2, 0.45]), **TINY)
+    path = other.save(tmp_path / "other.npz")
+    argv = [*urdf("panda"), "--critic", str(panda_critics["quadratic"]), "--critic", str(path), *SHORT]
+    assert main(argv) == 2
+    assert "cover different boxes" in capsys.readouterr().err
