@@ -62,6 +62,7 @@ def test_every_experiment_and_controller_on_the_panda(
     assert all(r["metrics"]["critic_clamped_steps"] == 0 for r in baseline)
 
 
+@pytest.mark.slow
 def test_trains_on_the_fly_in_the_sampled_box(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "ur5.json"
     argv = [*urdf("ur5"), "--train-targets", "300", "--costs", "quadratic", "--json", str(out), *SHORT]

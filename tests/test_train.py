@@ -22,6 +22,7 @@ def urdf(name: str) -> list[str]:
     return ["--urdf", str(example_robot_data_path(path)), "--tip", tip]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["panda", "ur5"])
 def test_trains_a_urdf_arm_end_to_end(name: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out, report = tmp_path / "critic.npz", tmp_path / "report.json"
@@ -43,6 +44,7 @@ def test_trains_a_urdf_arm_end_to_end(name: str, tmp_path: Path, capsys: pytest.
     assert ps.SNAC.load(again, robot).critic.weights.tobytes() == snac.critic.weights.tobytes()
 
 
+@pytest.mark.slow
 def test_runs_as_a_module(tmp_path: Path) -> None:
     out = tmp_path / "c.npz"
     command = [sys.executable, "-m", "powercube_snac.train", *urdf("ur5"), *SMALL, "--out", str(out)]

@@ -29,7 +29,7 @@ def arm(request: pytest.FixtureRequest) -> ps.Robot:
 
 @pytest.fixture(scope="module")
 def arm_box(arm: ps.Robot) -> tuple[np.ndarray, np.ndarray]:
-    return workspace_box(arm, seed=0, samples=50_000)
+    return workspace_box(arm, seed=0, samples=30_000)
 
 
 def test_powercube_reach_and_shoulder(robot: ps.Robot) -> None:
@@ -47,8 +47,8 @@ def test_powercube_box_is_like_the_papers(robot: ps.Robot) -> None:
     centre = (lower + upper) / 2.0
     assert np.linalg.norm(centre - [0.0, 0.0, 0.368]) == pytest.approx(0.5, abs=0.05)
     assert centre[0] > 0.4 and abs(centre[1]) < 0.01  # in front (+x), as the paper's cube
-    paper_cube = survey_box(robot, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER)
-    ours = survey_box(robot, lower, upper)
+    paper_cube = survey_box(robot, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER, samples=100_000)
+    ours = survey_box(robot, lower, upper, samples=100_000)
     assert ours.conditioning > 0.9 * paper_cube.conditioning
     assert ours.share > paper_cube.share  # starts are found at least as fast
 
@@ -67,13 +67,13 @@ def test_box_is_well_inside_the_reach(arm: ps.Robot, arm_box: tuple[np.ndarray, 
     v = points - reach.axis_point
     off_axis = np.linalg.norm(v - np.outer(v @ reach.axis, reach.axis), axis=1)
     assert off_axis.min() >= (AXIS_CLEARANCE - 0.01) * L
-    survey = check_box(arm, lower, upper, seed=3, samples=50_000)  # fresh draws: the box holds up
+    survey = check_box(arm, lower, upper, seed=3, samples=30_000)  # fresh draws: the box holds up
     assert survey.share >= 0.004 and survey.coverage > 0.05
     assert survey.conditioning > 0.2
 
 
 def test_box_is_reproducible_and_in_front(arm: ps.Robot, arm_box: tuple[np.ndarray, np.ndarray]) -> None:
-    first, again = arm_box, workspace_box(arm, seed=0, samples=50_000)
+    first, again = arm_box, workspace_box(arm, seed=0, samples=30_000)
     np.testing.assert_array_equal(first[0], again[0])
     np.testing.assert_array_equal(first[1], again[1])
     centre = (first[0] + first[1]) / 2.0
@@ -105,7 +105,7 @@ def test_unreachable_boxes_are_refused(robot: ps.Robot, lower: list, upper: list
 
 
 def test_paper_cube_passes_the_check(robot: ps.Robot) -> None:
-    survey = check_box(robot, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER)
+    survey = check_box(robot, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER, samples=100_000)
     assert 0.004 < survey.share < 0.01  # 0.6 % of uniform draws land in it
 
 

@@ -1,0 +1,37 @@
+"""The examples run (with small budgets; the README quotes the full runs)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import powercube_snac as ps
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+def run(script: str, *args: str) -> str:
+    command = [sys.executable, str(EXAMPLES / script), *args]
+    done = subprocess.run(command, capture_output=True, text=True, check=False, timeout=900)
+    assert done.returncode == 0, done.stderr
+    return done.stdout
+
+
+@pytest.mark.slow
+def test_panda_example(tmp_path: Path) -> None:
+    out = run("panda.py", "--targets", "1000", "--runs", "3", "--out", str(tmp_path))
+    assert "quadratic: 1000 targets" in out and "joint-limit: 1000 targets" in out
+    assert "error after 30 steps:" in out and "robot panda" in out
+    for section in ("== fixed-target ==", "== random-targets ==", "== ellipse =="):
+        assert section in out
+    panda = ps.robots.example_robot("panda")
+    assert ps.SNAC.load(tmp_path / "panda-joint-limit.npz", panda).cost.name == "joint-limit"
+
+
+@pytest.mark.slow
+def test_any_robot_example() -> None:
+    out = run("any_robot.py", "so101", "--targets", "300", "--runs", "5")
+    assert "'robot': 'so101', 'joints': 5" in out and "'median_error_after_30_mm'" in out
