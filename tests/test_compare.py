@@ -94,6 +94,7 @@ def test_each_experiment_gets_a_fresh_critic(panda_critics: dict[str, Path], tmp
         ([*urdf("panda"), "--train-targets", "0"], "--train-targets must be a positive integer, got 0"),
         ([*urdf("panda"), "--critic", "missing.npz"], "critic file missing.npz: no such file"),
         (["--urdf", "x.urdf"], "--urdf needs --tip FRAME"),
+        ([*urdf("panda")[:3], "panda_link3"], "the chain has 3 joints; a 3-D position task needs at least 4"),
     ],
 )
 def test_bad_input_exits_with_a_message(

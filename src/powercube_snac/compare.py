@@ -23,7 +23,7 @@ from .comparison import EXPERIMENTS, Comparison, Settings, run_comparison
 from .controllers import CONTROLLER_NAMES, SnacFactory
 from .costs import Cost
 from .critic import FuzzyCritic
-from .exceptions import InvalidInputError, PowercubeSnacError
+from .exceptions import InvalidInputError, NotRedundantError, PowercubeSnacError
 from .experiments import EllipsePath
 from .files import write_text_atomically
 from .robot import Robot
@@ -100,6 +100,8 @@ def _snac_factory(
     :func:`~powercube_snac.workspace.workspace_box`. Every call returns a
     fresh copy of the critic, so that its counters belong to one run.
     """
+    if SNAC.name in args.controllers and robot.nq < 4:
+        raise NotRedundantError(robot.nq)
     if args.train_targets < 1:
         raise InvalidInputError(f"--train-targets must be a positive integer, got {args.train_targets}")
     loaded: dict[str, SNAC] = {}
