@@ -1,6 +1,6 @@
 """SNAC on the Franka Panda: train, save, reload, drive the tip, compare with the classic methods.
 
-    python examples/panda.py                  # a few minutes on 2 cores
+    python examples/panda.py                  # about a minute on 2 cores
     python examples/panda.py --targets 5000   # a quick look
 
 The same comparison from the command line, with the critics this writes:
