@@ -8,6 +8,8 @@
 from __future__ import annotations
 
 from . import baselines, paper
+from . import robots as robots  # ps.robots, ps.workspace: explicit re-exports
+from . import workspace as workspace
 from .controller import Controller, LimitSafeguard
 from .costs import Cost, JointLimitCost, QuadraticCost
 from .critic import FuzzyCritic, riccati_weights
