@@ -10,6 +10,7 @@ import pytest
 
 import powercube_snac as ps
 from powercube_snac.compare import main
+from powercube_snac.comparison import CONTROLLER_EXPERIMENTS as ONLY_IN
 from powercube_snac.controllers import CONTROLLER_NAMES
 from powercube_snac.robots import EXAMPLE_ROBOTS, example_robot, example_robot_data_path
 from powercube_snac.workspace import workspace_box
@@ -137,12 +138,15 @@ def test_every_experiment_and_controller_on_the_panda(
     document = json.loads(out.read_text())
     assert document["robot"] == "panda"
     runs = {(r["experiment"], r["cost"], r["controller"]) for r in document["results"]}
+    # snac-online learns from the stereo loop's measurements, which only the PowerCube has.
     assert runs == {
         (e, c, k)
         for e in ("fixed-target", "random-targets", "ellipse")
         for c in ("quadratic", "joint-limit")
         for k in CONTROLLER_NAMES
+        if k not in ONLY_IN
     }
+    assert any("stereo-ellipse" in reason for reason in document["skipped"])
     critic = ps.SNAC.load(panda_critics["quadratic"], example_robot("panda")).critic
     np.testing.assert_allclose(document["settings"]["box"], [critic.lower, critic.upper])
     for result in document["results"]:
