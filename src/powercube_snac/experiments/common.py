@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
+from functools import partial
 
 import numpy as np
 
@@ -24,8 +26,8 @@ class StepFailure(Exception):
     """The controller could not produce a usable step (the run stops and says why)."""
 
 
-def timed_step(controller: Controller, q: np.ndarray, x_d: np.ndarray, times: list[float]) -> np.ndarray:
-    """One controller step, its wall time appended to ``times`` [us].
+def timed_call(call: Callable[[], np.ndarray], times: list[float]) -> np.ndarray:
+    """Run one controller call, its wall time appended to ``times`` [us].
 
     Raises:
         StepFailure: The controller raised one of the package's errors or
@@ -33,13 +35,18 @@ def timed_step(controller: Controller, q: np.ndarray, x_d: np.ndarray, times: li
     """
     start = time.perf_counter()
     try:
-        dq = controller.step(q, x_d)
+        dq = call()
     except PowercubeSnacError as exc:
         raise StepFailure(f"{type(exc).__name__}: {exc}") from exc
     times.append((time.perf_counter() - start) * 1e6)
     if not np.all(np.isfinite(dq)):
         raise StepFailure("the controller returned a non-finite step")
     return dq
+
+
+def timed_step(controller: Controller, q: np.ndarray, x_d: np.ndarray, times: list[float]) -> np.ndarray:
+    """``controller.step(q, x_d)`` through :func:`timed_call`."""
+    return timed_call(partial(controller.step, q, x_d), times)
 
 
 def move(robot: Robot, q: np.ndarray, dq: np.ndarray) -> np.ndarray:

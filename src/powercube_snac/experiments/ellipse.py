@@ -9,6 +9,7 @@ dtheta(t_k) = theta(k) - theta(0) is applied to the arm.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -197,21 +198,39 @@ def run_ellipse(
         X.append(robot.position(q))
         iterations.append(count)
         converged.append(ok)
-    q_arr, x_arr = np.array(Q), np.array(X)
-    dq_arr = np.array(DQ).reshape(-1, robot.nq)
-    steps = len(dq_arr)
-    acted_on = x_d[1 : steps + 1] - x_arr[:steps]  # the error each instant's step corrects
-    trajectory = Trajectory(
-        q=q_arr,
-        x=x_arr,
-        x_d=x_d[: steps + 1],
-        dq=dq_arr,
-        step_us=np.array(times),
-        cost=cost.trajectory_cost(q_arr[:steps], acted_on, dq_arr),
-        iterations=np.array(iterations, dtype=int),
-        failure=failure,
-    )
+    trajectory = Trajectory(**tracking_record(cost, Q, X, DQ, x_d, times, iterations, failure))
     return trajectory, np.array(converged, dtype=bool)
+
+
+def tracking_record(
+    cost: Cost,
+    Q: list[np.ndarray],
+    X: list[np.ndarray],
+    DQ: list[np.ndarray],
+    x_d: np.ndarray,
+    times: list[float],
+    iterations: list[int],
+    failure: str | None,
+) -> dict[str, Any]:
+    """The :class:`Trajectory` fields of a tracking run, one row per instant.
+
+    The integral cost charges each instant's applied step with the error it
+    corrects, x_d(t_{k+1}) - x(t_k).
+    """
+    q_arr, x_arr = np.array(Q), np.array(X)
+    dq_arr = np.array(DQ).reshape(-1, q_arr.shape[1])
+    steps = len(dq_arr)
+    acted_on = x_d[1 : steps + 1] - x_arr[:steps]
+    return {
+        "q": q_arr,
+        "x": x_arr,
+        "x_d": x_d[: steps + 1],
+        "dq": dq_arr,
+        "step_us": np.array(times),
+        "cost": cost.trajectory_cost(q_arr[:steps], acted_on, dq_arr),
+        "iterations": np.array(iterations, dtype=int),
+        "failure": failure,
+    }
 
 
 def ellipse(

@@ -27,9 +27,8 @@ cameras see is reported beside it.
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field
-from functools import lru_cache
+from functools import lru_cache, partial
 from typing import Any
 
 import numpy as np
@@ -42,8 +41,8 @@ from ..online import OnlineLearner
 from ..real_arm import DEFAULT_KINEMATIC_ERROR, KinematicError, real_powercube
 from ..robot import Robot
 from ..vision import StereoRig, default_rig
-from .common import StepFailure, common_metrics, experiment_bounds, move
-from .ellipse import EllipsePath, ellipse_start
+from .common import StepFailure, common_metrics, experiment_bounds, move, timed_call
+from .ellipse import EllipsePath, ellipse_start, tracking_record
 from .records import ExperimentResult, Metrics, Trajectory
 
 #: The ellipse of eq. (18).
@@ -157,21 +156,6 @@ class StereoMetrics(Metrics):
     online_rejected: int = 0
 
 
-def _timed_law(
-    controller: Controller, q: np.ndarray, x: np.ndarray, J: np.ndarray, x_d: np.ndarray, times: list[float]
-) -> np.ndarray:
-    """The controller's law at a given tip estimate ``x``, its wall time appended [us]."""
-    start = time.perf_counter()
-    try:
-        dq = controller.control_law(q, x, J, x_d)
-    except PowercubeSnacError as exc:
-        raise StepFailure(f"{type(exc).__name__}: {exc}") from exc
-    times.append((time.perf_counter() - start) * 1e6)
-    if not np.all(np.isfinite(dq)):
-        raise StepFailure("the controller returned a non-finite step")
-    return dq
-
-
 def iterate_measured(
     controller: Controller,
     q: np.ndarray,
@@ -205,7 +189,8 @@ def iterate_measured(
         x_model, J = robot._kinematics(theta)
         if iteration > 1:
             x_hat = x_model + offset
-        theta = move(robot, theta, _timed_law(controller, theta, x_hat, J, x_desired, times))
+        law = partial(controller.control_law, theta, x_hat, J, x_desired)
+        theta = move(robot, theta, timed_call(law, times))
         if float(np.linalg.norm(x_desired - robot._position(theta) - offset)) < epsilon_max:
             return theta, iteration, True
     return theta, max_iterations, False
@@ -292,22 +277,12 @@ def run_stereo_ellipse(
         F.append(model.position(q))
         iterations.append(count)
         converged.append(ok)
-    q_arr, x_arr = np.array(Q), np.array(X)
-    dq_arr = np.array(DQ).reshape(-1, model.nq)
-    steps = len(dq_arr)
-    acted_on = x_d[1 : steps + 1] - x_arr[:steps]
+    record = tracking_record(cost, Q, X, DQ, x_d, times, iterations, failure)
     trajectory = StereoTrajectory(
-        q=q_arr,
-        x=x_arr,
-        x_d=x_d[: steps + 1],
-        dq=dq_arr,
-        step_us=np.array(times),
-        cost=cost.trajectory_cost(q_arr[:steps], acted_on, dq_arr),
-        iterations=np.array(iterations, dtype=int),
-        failure=failure,
+        **record,
         measured=np.array(M),
         pixels=np.array(P),
-        desired_pixels=np.array([rig.project(x) for x in x_d[: steps + 1]]),
+        desired_pixels=np.array([rig.project(x) for x in record["x_d"]]),
         model_x=np.array(F),
     )
     return trajectory, np.array(converged, dtype=bool)
