@@ -65,6 +65,12 @@ def build_parser() -> argparse.ArgumentParser:
         default=50_000,
         help="budget of the critic trained on the fly for a --urdf robot without --critic [50000]",
     )
+    parser.add_argument(
+        "--no-optimal",
+        action="store_true",
+        help="skip the optimal reference row and the cost ratios to it (the optimum of the integral "
+        "cost of every positioning run; about 1 s per joint-limit run, most of the default run's time)",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser
 
@@ -73,7 +79,7 @@ def _settings(args: argparse.Namespace, box: tuple[np.ndarray, np.ndarray] | Non
     runs = args.runs if args.runs is not None else (5 if args.quick else 50)
     steps = args.steps if args.steps is not None else (60 if args.quick else 150)
     if box is None:
-        return Settings(seed=args.seed, runs=runs, steps=steps)
+        return Settings(seed=args.seed, runs=runs, steps=steps, optimal=not args.no_optimal)
     lower, upper = box
     centre = (lower + upper) / 2.0
     return Settings(
@@ -83,6 +89,7 @@ def _settings(args: argparse.Namespace, box: tuple[np.ndarray, np.ndarray] | Non
         box=box,
         fixed_target=centre,
         ellipse=EllipsePath.fitted(lower, upper),
+        optimal=not args.no_optimal,
     )
 
 
@@ -127,6 +134,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         settings = _settings(args, box)
         costs = [make_cost(robot, name) for name in args.costs]
         total = len(args.experiments) * len(costs) * len(args.controllers)
+        if settings.optimal:
+            from .optimal import POSITIONING
+
+            total += sum(e in POSITIONING for e in args.experiments) * len(costs)
         bar = tqdm(total=total, disable=args.no_progress, unit="run", desc="compare")
 
         def step(label: str) -> None:

@@ -31,6 +31,9 @@ class Settings:
         fixed_target: Target of the fixed-target experiment [m].
         ellipse: The ellipse.
         ellipse_start: Start configuration of the ellipse (``None``: IK, see ``ellipse_start``).
+        optimal: Add the ``optimal`` reference row (the optimum of the integral cost, run by
+            run) and the controllers' cost ratios to it after the positioning experiments
+            (:mod:`powercube_snac.optimal`).
     """
 
     seed: int = 0
@@ -41,6 +44,7 @@ class Settings:
     fixed_target: np.ndarray = field(default_factory=lambda: paper.FIXED_TARGET.copy())
     ellipse: EllipsePath = field(default_factory=EllipsePath)
     ellipse_start: np.ndarray | None = None
+    optimal: bool = True
 
 
 #: An experiment: (controller, cost, settings) -> result.
@@ -103,6 +107,7 @@ class Comparison:
                 "steps": self.settings.steps,
                 "cycles": self.settings.cycles,
                 "box": [np.asarray(b).tolist() for b in self.settings.box],
+                "optimal": self.settings.optimal,
             },
             "paper": [
                 {"experiment": e, "cost": c, "figures": figures} for (e, c), figures in paper.FIGURES.items()
@@ -160,7 +165,7 @@ def run_comparison(
         snac: Builds the SNAC for a cost (``None`` to run baselines only).
         experiments: Names in :data:`EXPERIMENTS`.
         controllers: Names in :data:`CONTROLLER_NAMES`.
-        settings: Runs, seed, box, ellipse.
+        settings: Runs, seed, box, ellipse, and whether to add the optimal reference.
         progress: Called with a label after each run.
     """
     check_names("experiment", experiments, tuple(EXPERIMENTS))
@@ -173,4 +178,8 @@ def run_comparison(
                 comparison.results.append(EXPERIMENTS[experiment](controller, cost, settings))
                 if progress is not None:
                     progress(f"{experiment} / {cost.name} / {name}")
+    if settings.optimal:
+        from .optimal import add_optimal_reference
+
+        add_optimal_reference(comparison, robot, costs, progress=progress)
     return comparison

@@ -103,7 +103,10 @@ def step_times(comparison: Comparison, path: Path) -> Path | None:
         return None
     plt = _pyplot()
     costs = list(dict.fromkeys(r.cost for r in comparison.results))
-    controllers = list(dict.fromkeys(r.controller for r in comparison.results))
+    # Rows without step times (the optimal reference is not a controller) have no bar.
+    controllers = list(
+        dict.fromkeys(r.controller for r in comparison.results if any(t.step_us.size for t in r.trajectories))
+    )
     fig, ax = plt.subplots(figsize=(8, 4.5))
     width = 0.8 / len(costs)
     for i, cost in enumerate(costs):
@@ -124,6 +127,33 @@ def step_times(comparison: Comparison, path: Path) -> Path | None:
     return _save(fig, path)
 
 
+def cost_ratios(comparison: Comparison, path: Path) -> Path | None:
+    """Per controller, the distribution of cost / optimal cost over the runs (box plots)."""
+    from .optimal import NAME
+    from .optimal import cost_ratios as ratios_of
+
+    pairs = [(r.experiment, r.cost) for r in comparison.results if r.controller == NAME]
+    if not pairs:
+        return None
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, len(pairs), figsize=(4.2 * len(pairs), 4.5), squeeze=False)
+    for ax, (experiment, cost) in zip(axes[0], pairs):
+        ratios = ratios_of(comparison, experiment, cost)
+        names = list(ratios)
+        data = [ratios[n][np.isfinite(ratios[n])] for n in names]
+        labels = [
+            n if np.isfinite(ratios[n]).all() else f"{n}\n({int((~np.isfinite(ratios[n])).sum())} inf)"
+            for n in names
+        ]
+        ax.boxplot([d if d.size else [np.nan] for d in data], showfliers=True)
+        ax.set_xticks(np.arange(1, len(names) + 1), labels, rotation=60, fontsize=7)
+        ax.axhline(1.0, color="k", lw=0.8, ls=":")
+        ax.set(yscale="log", title=f"{experiment}, {cost}", ylabel="cost / optimal cost (per run)")
+        ax.grid(True, which="both", axis="y", alpha=0.3)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
 def write_plots(comparison: Comparison, directory: str | Path) -> list[Path]:
     """Every figure the comparison supports, into ``directory``."""
     directory = Path(directory)
@@ -138,4 +168,5 @@ def write_plots(comparison: Comparison, directory: str | Path) -> list[Path]:
             written.append(ellipse_tracking(comparison, cost, directory / f"ellipse_{cost}.png"))
     written.append(theta4(comparison, directory / "theta4.png"))
     written.append(step_times(comparison, directory / "step_time.png"))
+    written.append(cost_ratios(comparison, directory / "cost_ratio.png"))
     return [p for p in written if p is not None]

@@ -29,6 +29,14 @@ def _paper(result: ExperimentResult, key: str) -> Any:
     return value
 
 
+def _ratio(result: ExperimentResult) -> str:
+    """Cost over the optimal reference's, run by run: mean (worst); see powercube_snac.optimal."""
+    m = result.metrics
+    if m.cost_ratio_to_optimal_mean is None:
+        return "-"
+    return f"{m.cost_ratio_to_optimal_mean:.3f} ({_number(m.cost_ratio_to_optimal_max, 2)})"
+
+
 def _theta4(result: ExperimentResult) -> str:
     m = result.metrics
     if len(m.joint_min_rad) < 4:
@@ -44,6 +52,7 @@ _POSITIONING: list[Column] = [
     ("paper", lambda r: "< 1" if _paper(r, "error_after_10_steps_mm_median") else "-"),
     ("success", lambda r: _number(r.metrics.success_rate, 2)),
     ("integral cost", lambda r: _number(r.metrics.integral_cost, 4)),
+    ("cost/optimal mean (max)", lambda r: _ratio(r)),
     ("theta4 range [rad]", _theta4),
     ("violations", lambda r: str(r.metrics.limit_violations)),
     ("step [us]", lambda r: _number(r.metrics.step_us_median, 1)),

@@ -63,6 +63,12 @@ class Metrics:
     Fields that do not apply to the experiment are ``None``; so are infinite
     values (a run that never reached 0.1 mm, a joint-limit cost past a limit),
     which the ``notes`` then explain.
+
+    The ``cost_ratio_*`` fields compare each run's integral cost with the
+    ``optimal`` reference of the same start and target (mean, worst and best
+    over the runs with a finite cost; :mod:`powercube_snac.optimal`), and
+    ``integral_cost_lower_bound`` is the mean lower bound on the optimum where
+    the reference is only an upper bound (joint-limit cost).
     """
 
     steps_to_accuracy_median: float | None = None
@@ -83,6 +89,11 @@ class Metrics:
     integral_cost_finite_runs: int = 0
     safeguard_activations: int = 0
     critic_clamped_steps: int = 0
+    cost_ratio_to_optimal_mean: float | None = None
+    cost_ratio_to_optimal_max: float | None = None
+    cost_ratio_to_optimal_min: float | None = None
+    cost_ratio_to_lower_bound_mean: float | None = None
+    integral_cost_lower_bound: float | None = None
     notes: list[str] = field(default_factory=list)
 
     def to_json(self) -> dict[str, Any]:

@@ -1,0 +1,251 @@
+"""A positioning run as a finite-horizon optimal control problem (eqs. 7, 17, 19).
+
+Minimise, over the whole sequence of joint increments, the integral cost the
+controllers are scored with::
+
+    J_c = 1/2 sum_{k<H} (e_k^T e_k + dtheta_k^T R_k dtheta_k),  e_k = x_d - x(theta_k),
+    theta_{k+1} = theta_k + dtheta_k
+
+with the nonlinear kinematics of the robot (Pinocchio). The unknowns are the
+configurations theta_1..theta_H, so joint bounds are box bounds and every term
+touches at most two neighbouring configurations. J_c is written as a sum of
+squared residuals: the errors e_k and sqrt(R_k) * dtheta_k.
+
+R_k is constant for the quadratic cost. For the joint-limit cost (eq. 16)
+R_k,i = 1 + |dH/dtheta_i(theta_k)| while the joint's |dH/dtheta_i| grows, else
+1: a step in theta, so J_c jumps. Here R is modelled smoothly (pessimistic,
+or a smooth switch of a chosen width); :mod:`.reference` anneals the width and
+scores every path with the exact rule.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..costs import Cost, JointLimitCost, QuadraticCost
+from ..exceptions import InvalidInputError
+from ..robot import Robot, as_vector
+
+#: Model of R_k for k >= 1 (joint-limit cost): a switch width [rad], or one of these.
+Switch = float | str
+#: R_k,i = 1 + |dH/dtheta_i| at every step: an upper bound on the true cost.
+PESSIMISTIC = "pessimistic"
+#: R_k,i = 1 after the first step: a lower bound on the true cost.
+RELAXED = "relaxed"
+
+#: Joint-limit bounds are kept this share of each joint's range away (R is infinite at a bound).
+BOUND_MARGIN = 1e-6
+
+
+@dataclass(frozen=True)
+class PositioningProblem:
+    """One start, one target, one cost, one horizon.
+
+    Attributes:
+        robot: The robot.
+        cost: Quadratic or joint-limit cost.
+        q0: Start configuration theta_0 [rad].
+        x_d: Tip target [m].
+        horizon: H, the number of steps (the cost sums k = 0..H-1).
+        lower: Box of theta_1..theta_H, lower [rad], ``(nq,)``.
+        upper: Box of theta_1..theta_H, upper [rad], ``(nq,)``.
+    """
+
+    robot: Robot
+    cost: Cost
+    q0: np.ndarray
+    x_d: np.ndarray
+    horizon: int
+    lower: np.ndarray
+    upper: np.ndarray
+
+    @property
+    def size(self) -> int:
+        """Number of unknowns, ``H * nq``."""
+        return self.horizon * self.robot.nq
+
+    def path(self, z: np.ndarray) -> np.ndarray:
+        """theta_0..theta_H, ``(H+1, nq)``, from the unknowns ``z`` (theta_1..theta_H flattened)."""
+        return np.vstack([self.q0, np.reshape(z, (self.horizon, self.robot.nq))])
+
+
+def positioning_problem(
+    robot: Robot, cost: Cost, q0: object, x_d: object, horizon: int
+) -> PositioningProblem:
+    """Build and check the problem of one positioning run.
+
+    The box of the unknowns is the robot's limits (where the simulated arm
+    stops) and, for the joint-limit cost, its bounds moved
+    :data:`BOUND_MARGIN` of the range inward (the cost is infinite at them).
+
+    Raises:
+        InvalidInputError: Another cost class, a horizon below 2, or a start
+            outside the box.
+    """
+    if not isinstance(cost, (QuadraticCost, JointLimitCost)):
+        raise InvalidInputError(
+            f"the optimal reference knows the quadratic and joint-limit costs, got {type(cost).__name__}; "
+            "write R(theta) and its derivative in powercube_snac.optimal.problem for a new cost"
+        )
+    if int(horizon) != horizon or horizon < 2:
+        raise InvalidInputError(f"horizon must be an integer >= 2, got {horizon}")
+    q_start = robot.check_configuration(q0)
+    target = as_vector(x_d, 3, "target x_d")
+    lower, upper = np.array(robot.lower), np.array(robot.upper)
+    if isinstance(cost, JointLimitCost):
+        margin = BOUND_MARGIN * (cost.upper - cost.lower)
+        lower, upper = np.maximum(lower, cost.lower + margin), np.minimum(upper, cost.upper - margin)
+    if not np.all((lower <= q_start) & (q_start <= upper)):
+        raise InvalidInputError(
+            f"start {q_start.tolist()} is outside the joint box {lower.tolist()} .. {upper.tolist()} "
+            "of the cost; start inside the bounds"
+        )
+    return PositioningProblem(robot, cost, q_start, target, int(horizon), lower, upper)
+
+
+def switching_pattern(problem: PositioningProblem, Q: np.ndarray) -> np.ndarray | None:
+    """Where R_k,i = 1 + |dH/dtheta_i| on a path theta_0..theta_H (eq. 16), ``(H, nq)`` bool.
+
+    The rule of :meth:`JointLimitCost.input_weights`: |dH/dtheta| not smaller
+    than at the previous step, and every joint at k = 0. ``None`` for the
+    quadratic cost, which has no pattern.
+    """
+    if not isinstance(problem.cost, JointLimitCost):
+        return None
+    magnitude = np.abs(problem.cost.gradient(Q[: problem.horizon]))
+    growing = np.ones_like(magnitude, dtype=bool)
+    growing[1:] = ~(magnitude[1:] < magnitude[:-1])
+    return growing
+
+
+def _sigmoid(u: np.ndarray) -> np.ndarray:
+    return 0.5 * (1.0 + np.tanh(0.5 * u))
+
+
+def _sqrt_weights(
+    problem: PositioningProblem, Q: np.ndarray, switch: Switch
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """sqrt(R_k) and its derivatives with respect to theta_k and theta_{k-1}, each ``(H, nq)``.
+
+    Joint-limit cost: R_k = 1 + |dH/dtheta(theta_k)| w_k with w_0 = 1 (the
+    rule's first step) and, for k >= 1:
+
+    * :data:`PESSIMISTIC`: w_k = 1, never below the true cost;
+    * :data:`RELAXED`: w_k = 0, never above it;
+    * a width [rad]: the smooth switch w_k = sigmoid((rho_k - rho_{k-1}) / width),
+      rho = |theta - centre| the distance from mid-range, whose growth is exactly
+      the growth of |dH/dtheta| (even in theta - centre, increasing in rho). As
+      the width goes to 0, w_k tends to the step of eq. (16).
+    """
+    H, cost, n = problem.horizon, problem.cost, problem.robot.nq
+    zeros = np.zeros((H, n))
+    if isinstance(cost, QuadraticCost):
+        return np.full((H, n), np.sqrt(cost.R_gain)), zeros, zeros.copy()
+    if not isinstance(cost, JointLimitCost):
+        raise InvalidInputError(f"no R(theta) model for {type(cost).__name__}")
+    if switch == RELAXED:
+        sqrt_R = np.ones((H, n))
+        sqrt_R[0] = np.sqrt(1.0 + np.abs(cost.gradient(problem.q0)))
+        return sqrt_R, zeros, zeros.copy()
+    if not (switch == PESSIMISTIC or (isinstance(switch, float) and switch > 0.0)):
+        raise InvalidInputError(
+            f"switch must be {PESSIMISTIC!r}, {RELAXED!r} or a positive width [rad], got {switch!r}"
+        )
+    q = np.clip(Q[:H], problem.lower, problem.upper)
+    centre = 0.5 * (cost.upper + cost.lower)
+    gradient = cost.gradient(q)
+    # d/dq of dH/dq = span^2/4 (2/p^2 + 2 (2q - l - u)^2 / p^3), p = (u - q)(q - l): always > 0.
+    product = (cost.upper - q) * (q - cost.lower)
+    curvature = (
+        0.25 * (cost.upper - cost.lower) ** 2 * (2.0 / product**2 + 8.0 * (q - centre) ** 2 / product**3)
+    )
+    magnitude, d_magnitude = np.abs(gradient), np.sign(gradient) * curvature
+    w, d_w_this, d_w_prev = np.ones((H, n)), zeros.copy(), zeros.copy()
+    if isinstance(switch, float) and H > 1:
+        side = np.sign(q - centre)
+        rho = np.abs(q - centre)
+        w[1:] = _sigmoid((rho[1:] - rho[:-1]) / switch)
+        slope = w[1:] * (1.0 - w[1:]) / switch
+        d_w_this[1:] = slope * side[1:]
+        d_w_prev[1:] = -slope * side[:-1]
+    sqrt_R = np.sqrt(1.0 + magnitude * w)
+    half = 0.5 / sqrt_R
+    return sqrt_R, half * (d_magnitude * w + magnitude * d_w_this), half * magnitude * d_w_prev
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """J_c at some unknowns, its gradient and the pieces of its Gauss-Newton matrix.
+
+    The step residual r_k = sqrt(R_k) dtheta_k touches theta_{k+1}, theta_k and
+    (through the smooth switch) theta_{k-1}; each derivative is diagonal.
+
+    Attributes:
+        value: J_c of the model (with the constant 1/2 e_0^T e_0).
+        gradient: dJ_c/dz, ``(H * nq,)``.
+        J: Tip Jacobians at theta_1..theta_{H-1}, ``(H-1, 3, nq)``.
+        d_next: dr_k/dtheta_{k+1}, ``(H, nq)``.
+        d_this: dr_k/dtheta_k, ``(H, nq)`` (row 0 unused: theta_0 is fixed).
+        d_prev: dr_k/dtheta_{k-1}, ``(H, nq)`` (rows 0 and 1 unused).
+    """
+
+    value: float
+    gradient: np.ndarray
+    J: np.ndarray
+    d_next: np.ndarray
+    d_this: np.ndarray
+    d_prev: np.ndarray
+
+
+def value(problem: PositioningProblem, z: np.ndarray, switch: Switch = PESSIMISTIC) -> float:
+    """J_c of the model at the unknowns ``z`` (no derivatives)."""
+    Q = problem.path(z)
+    X = problem.robot.positions(Q[: problem.horizon])
+    e = problem.x_d - X
+    sqrt_R, _, _ = _sqrt_weights(problem, Q, switch)
+    step = sqrt_R * np.diff(Q, axis=0)
+    return 0.5 * float(np.sum(e * e) + np.sum(step * step))
+
+
+def evaluate(problem: PositioningProblem, z: np.ndarray, switch: Switch = PESSIMISTIC) -> Evaluation:
+    """J_c of the model, its exact gradient and Gauss-Newton pieces.
+
+    The gradient is the sum over residuals of (residual Jacobian)^T residual;
+    the error terms need only the tip Jacobians J(theta_k) from Pinocchio.
+
+    Args:
+        problem: The problem.
+        z: Unknowns theta_1..theta_H, flattened.
+        switch: Joint-limit cost only: the model of R (see :func:`_sqrt_weights`); the
+            quadratic cost ignores it.
+    """
+    H = problem.horizon
+    Q = problem.path(z)
+    X, J = problem.robot.kinematics_batch(Q[1:H])
+    e = problem.x_d - X
+    e0 = problem.x_d - problem.robot.position(problem.q0)
+    sqrt_R, d_this_R, d_prev_R = _sqrt_weights(problem, Q, switch)
+    dq = np.diff(Q, axis=0)
+    step = sqrt_R * dq
+    d_this = d_this_R * dq - sqrt_R
+    d_prev = d_prev_R * dq
+    gradient = sqrt_R * step  # through theta_{k+1} of step k
+    gradient[:-1] += d_this[1:] * step[1:]  # through theta_k of step k
+    gradient[:-2] += d_prev[2:] * step[2:]  # through theta_{k-1} of step k
+    gradient[:-1] -= np.einsum("kij,ki->kj", J, e)
+    total = float(e0 @ e0 + np.sum(e * e) + np.sum(step * step))
+    return Evaluation(0.5 * total, gradient.ravel(), J, sqrt_R, d_this, d_prev)
+
+
+def true_cost(problem: PositioningProblem, Q: np.ndarray) -> float:
+    """The cost of the path theta_0..theta_H as the runs score it (``Cost.trajectory_cost``).
+
+    Joint-limit R(theta) with the controllers' exact switching rule, infinite
+    at or past a bound.
+    """
+    Q = np.asarray(Q, dtype=float)
+    H = problem.horizon
+    X = problem.robot.positions(Q[:H])
+    return problem.cost.trajectory_cost(Q[:H], problem.x_d - X, np.diff(Q, axis=0))

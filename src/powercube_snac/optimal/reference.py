@@ -1,0 +1,300 @@
+"""The best path of one positioning run over several starts (the ``optimal`` reference).
+
+Quadratic cost: the problem is smooth; every start is solved to a stationary
+point and the lowest cost wins.
+
+Joint-limit cost: eq. (16) switches R_k,i between 1 + |dH/dtheta_i| and 1 by
+whether |dH/dtheta_i| grew since the previous step, so J_c jumps where a joint
+turns around and no gradient method applies to it as such. The reference
+minimises smooth models of it (:mod:`.problem`):
+
+1. from every start, the *pessimistic* surrogate R_k,i = 1 + |dH/dtheta_i| at
+   every step (never below the true cost);
+2. then, because eq. (16) can be gamed, zig-zag paths (:func:`zigzag`): a tiny
+   step toward mid-range before every move makes that move cost R = 1. Zig-zag
+   versions of the relaxed optimum and of the best path so far are polished
+   with smooth switches of shrinking width (a continuation toward the step of
+   eq. 16).
+
+Every path on the way is scored with the controllers' exact rule
+(``Cost.trajectory_cost``) and the lowest score wins. The reference is
+therefore the true cost of a feasible path: an **upper bound** on the true
+optimum. A **lower bound** comes free: R >= 1 after the first step (and the
+first step's R is fixed by theta_0), so no path costs less than the optimum of
+that relaxed cost inside the same joint bounds.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import scipy.linalg
+
+from ..costs import Cost, JointLimitCost
+from ..exceptions import InvalidInputError
+from ..robot import Robot
+from .problem import PESSIMISTIC, RELAXED, PositioningProblem, Switch, positioning_problem, true_cost
+from .solver import solve
+
+#: Widths of the smooth switch [rad] that polish a zig-zag start, widest first (a continuation
+#: toward the step of eq. 16; narrow, since the start already sits in the switch's step).
+SWITCH_WIDTHS = (1e-3, 1e-4, 3e-5)
+#: Inward step of a zig-zag start's odd steps [rad].
+ZIGZAG_STEP = 1e-5
+#: Joint-limit starts are pulled this share of each joint's range inside its bounds.
+START_MARGIN = 1e-3
+#: Gauss-Newton iterations per model.
+MAX_ITERATIONS = 50
+#: Two first solutions closer than this everywhere [rad] are one local minimum.
+SAME_PATH = 1e-6
+
+
+@dataclass(frozen=True)
+class OptimalRun:
+    """The best path found for one start and target.
+
+    Attributes:
+        q: theta_0..theta_H [rad], ``(H+1, nq)``.
+        cost: Its cost with the controllers' exact rule.
+        start: Name of the start (or zig-zag of a start) it came from.
+        costs: Best cost reached from each start.
+        cold_cost: Best cost reached from starts no controller gave (``inf`` without them):
+            the check that the reference does not need the controllers to be found.
+        converged: Whether the solve that produced ``q`` met the gradient tolerance
+            (``False`` also when a start itself was never improved on).
+        projected_gradient: Largest projected-gradient entry of that solve (of its model).
+        lower_bound: Joint-limit cost: the optimum of the relaxed cost (R = 1 after the first
+            step) inside the same joint bounds, which no path undercuts if it is the relaxed
+            problem's global optimum (``None`` for the quadratic cost).
+        tail: 1/2 e_H^T P e_H, the linearised optimal cost beyond the horizon (P from the
+            Riccati equation at theta_H): what a longer horizon would add, to first order.
+    """
+
+    q: np.ndarray
+    cost: float
+    start: str
+    costs: dict[str, float] = field(default_factory=dict)
+    cold_cost: float = np.inf
+    converged: bool = True
+    projected_gradient: float = 0.0
+    lower_bound: float | None = None
+    tail: float = 0.0
+
+
+def riccati_rollout(problem: PositioningProblem, *, linear_below: float = 1e-6) -> np.ndarray:
+    """A cold start no controller of the comparison gives: the local LQR policy.
+
+    At every step the linearised problem e(k+1) = e(k) - J dtheta is solved to
+    infinite horizon (``scipy.linalg.solve_discrete_are`` with A = I, B = -J,
+    Q = I and the cost's R at theta_k) and its first step is applied, clipped
+    to the box. Once ||e|| < ``linear_below`` [m] the last P is kept: J hardly
+    changes over the sub-micrometre motion left.
+
+    Returns:
+        theta_0..theta_H, ``(H+1, nq)``.
+    """
+    robot, cost, H = problem.robot, problem.cost, problem.horizon
+    Q = np.empty((H + 1, robot.nq))
+    Q[0] = q = problem.q0
+    state = cost.initial_state()
+    P = np.eye(3)
+    for k in range(H):
+        x, J = robot.kinematics(q)
+        e = problem.x_d - x
+        R, state = cost.input_weights(q, state)
+        R = np.asarray(R, dtype=float)
+        error = float(np.linalg.norm(e))
+        if error >= linear_below or k == 0:
+            P = scipy.linalg.solve_discrete_are(np.eye(3), -J, np.eye(3), np.diag(R))
+        if error > 1e-13:
+            step = np.linalg.solve(np.diag(R) + J.T @ P @ J, J.T @ P @ e)
+            q = np.clip(q + step, problem.lower, problem.upper)
+        Q[k + 1] = q
+    return Q
+
+
+def _tail(problem: PositioningProblem, q_end: np.ndarray) -> float:
+    """1/2 e_H^T P e_H with P of the Riccati equation at theta_H (R pessimistic)."""
+    x, J = problem.robot.kinematics(q_end)
+    e = problem.x_d - x
+    R = problem.cost.input_weights(q_end, None).R
+    P = scipy.linalg.solve_discrete_are(np.eye(3), -J, np.eye(3), np.diag(np.asarray(R, dtype=float)))
+    return 0.5 * float(e @ P @ e)
+
+
+@dataclass
+class _Best:
+    q: np.ndarray | None = None
+    cost: float = np.inf
+    start: str = ""
+    converged: bool = False
+    projected_gradient: float = np.inf
+
+    def offer(
+        self, q: np.ndarray, cost: float, start: str, converged: bool, projected_gradient: float
+    ) -> None:
+        if cost < self.cost:
+            self.q, self.cost, self.start = q, cost, start
+            self.converged, self.projected_gradient = converged, projected_gradient
+
+
+def _start_box(problem: PositioningProblem) -> tuple[np.ndarray, np.ndarray]:
+    """Where starts are pulled into: for the joint-limit cost, START_MARGIN of the range inside.
+
+    1 + |dH/dtheta| grows like 1/distance^2 toward a bound (~1e10 at the box's edge), so a
+    start pressed against a bound (a clipped run) would begin where the problem is hopelessly
+    stiff; the solver may still move back out toward the edge if that pays.
+    """
+    if not isinstance(problem.cost, JointLimitCost):
+        return problem.lower, problem.upper
+    margin = START_MARGIN * (problem.cost.upper - problem.cost.lower)
+    return (
+        np.maximum(problem.lower, problem.cost.lower + margin),
+        np.minimum(problem.upper, problem.cost.upper - margin),
+    )
+
+
+def zigzag(problem: PositioningProblem, Q: np.ndarray, step: float = ZIGZAG_STEP) -> np.ndarray:
+    """A path that buys R = 1 for its moves: the joint-limit rule's loophole (eq. 16).
+
+    On odd steps every joint moves ``step`` [rad] toward mid-range; on even
+    steps the path rejoins ``Q``. Every big move then follows a move that made
+    |dH/dtheta| shrink, so eq. (16) weighs it with R = 1, whichever way it goes,
+    and the tiny inward moves cost almost nothing. The moves come half as
+    often, so the errors are paid longer: a start, to be polished.
+    """
+    cost = problem.cost
+    centre = (
+        0.5 * (cost.upper + cost.lower) if isinstance(cost, JointLimitCost) else np.zeros(len(problem.q0))
+    )
+    P = np.array(Q, dtype=float)
+    for k in range(1, len(P), 2):
+        P[k] = P[k - 1] - step * np.sign(P[k - 1] - centre)
+    return np.clip(P, problem.lower, problem.upper)
+
+
+def _chain(
+    problem: PositioningProblem,
+    name: str,
+    Q0: np.ndarray,
+    switches: tuple[Switch, ...],
+    best: _Best,
+    seen: list[np.ndarray] | None = None,
+) -> float:
+    """Minimise the models ``switches`` in turn from ``Q0``; offer every path to ``best``.
+
+    If ``seen`` is given, a first solution equal to one in it (another start that fell
+    into the same minimum) ends the chain, which would repeat that start's step for step.
+
+    Returns:
+        The lowest true cost reached, the start's own included.
+    """
+    raw = np.clip(Q0, problem.lower, problem.upper)
+    raw[0] = problem.q0
+    reached = true_cost(problem, raw)  # the start itself competes as it is
+    best.offer(raw, reached, name, False, np.inf)
+    start = np.clip(raw, *_start_box(problem))
+    start[0] = problem.q0
+    z = start[1:].ravel()
+    for stage, switch in enumerate(switches):
+        result = solve(problem, z, switch, max_iterations=MAX_ITERATIONS)
+        cost = true_cost(problem, problem.path(result.z))
+        reached = min(reached, cost)
+        best.offer(problem.path(result.z), cost, name, result.converged, result.projected_gradient)
+        z = result.z
+        if stage == 0 and seen is not None:
+            if any(np.max(np.abs(z - other)) < SAME_PATH for other in seen):
+                break
+            seen.append(z)
+    return reached
+
+
+def optimal_run(
+    robot: Robot,
+    cost: Cost,
+    q0: object,
+    x_d: object,
+    *,
+    horizon: int,
+    guesses: Mapping[str, np.ndarray] | None = None,
+    cold: bool = True,
+) -> OptimalRun:
+    """The lowest-cost path found for one positioning run.
+
+    Quadratic cost: each start is solved once. Joint-limit cost: each start is
+    solved for the pessimistic model; then zig-zag versions (:func:`zigzag`) of
+    the relaxed optimum and of the best path so far are polished with the
+    smooth switches :data:`SWITCH_WIDTHS`.
+
+    Args:
+        robot: The robot.
+        cost: Quadratic or joint-limit cost.
+        q0: Start [rad].
+        x_d: Target [m].
+        horizon: Steps H (150 like the controllers' runs).
+        guesses: Named warm starts theta_0..theta_H (e.g. the best controller's path;
+            shorter paths are held at their last configuration).
+        cold: Also start from paths no controller gives: the local LQR policy and, for the
+            joint-limit cost, the optimum of the relaxed cost (the lower bound's path).
+
+    Returns:
+        The best path and how it was found. Deterministic: no random numbers.
+
+    Raises:
+        InvalidInputError: No start at all (``cold=False`` and no guesses), or a bad problem.
+    """
+    problem = positioning_problem(robot, cost, q0, x_d, horizon)
+    if not cold and not guesses:
+        raise InvalidInputError("optimal_run needs a start: pass guesses or cold=True")
+    starts: dict[str, np.ndarray] = {}
+    lower_bound = None
+    riccati = riccati_rollout(problem)
+    relaxed_path = None
+    if cold:
+        starts["riccati"] = riccati
+    if isinstance(cost, JointLimitCost):
+        # R = 1 after the first step, inside the closed joint bounds: below every path's true cost.
+        closed = replace(
+            problem, lower=np.maximum(robot.lower, cost.lower), upper=np.minimum(robot.upper, cost.upper)
+        )
+        relaxed = solve(closed, riccati[1:], RELAXED)
+        lower_bound = relaxed.value
+        relaxed_path = closed.path(relaxed.z)
+        if cold:
+            starts["relaxed-optimum"] = relaxed_path
+    cold_names = set(starts)
+    for name, path in (guesses or {}).items():
+        starts[name] = _padded(np.asarray(path, dtype=float), horizon)
+    best = _Best()
+    seen: list[np.ndarray] = []
+    costs = {name: _chain(problem, name, path, (PESSIMISTIC,), best, seen) for name, path in starts.items()}
+    if isinstance(cost, JointLimitCost) and best.q is not None:
+        bases = {"relaxed-optimum": relaxed_path} if cold else {}
+        bases[best.start] = best.q
+        for base, path in bases.items():
+            name = f"zigzag({base})"
+            costs[name] = _chain(problem, name, zigzag(problem, path), SWITCH_WIDTHS, best)
+            if base in cold_names:
+                cold_names.add(name)
+    if best.q is None:  # every start ended past a bound (infinite cost)
+        best.q = starts[next(iter(starts))]
+    return OptimalRun(
+        q=best.q,
+        cost=best.cost,
+        start=best.start,
+        costs=costs,
+        cold_cost=min((costs[name] for name in cold_names), default=np.inf),
+        converged=best.converged,
+        projected_gradient=best.projected_gradient,
+        lower_bound=lower_bound,
+        tail=_tail(problem, best.q[-1]),
+    )
+
+
+def _padded(path: np.ndarray, horizon: int) -> np.ndarray:
+    """theta_0..theta_H from a path that may be shorter (a run that stopped early) or longer."""
+    if len(path) >= horizon + 1:
+        return path[: horizon + 1].copy()
+    return np.vstack([path, np.repeat(path[-1:], horizon + 1 - len(path), axis=0)])

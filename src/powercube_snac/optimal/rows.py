@@ -1,0 +1,266 @@
+"""The ``optimal`` row of a comparison, and every controller's cost ratio to it.
+
+After the positioning experiments ran, each (experiment, cost) gets one more
+result, ``controller: "optimal"``: for every run (same start, same target,
+same horizon, same ``Cost.trajectory_cost``) the best path of
+:func:`.reference.optimal_run`, warm-started from the best controller's run.
+Each controller's metrics then carry ``cost_ratio_to_optimal_*`` (its cost
+over the reference's, run by run).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import replace
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .. import paper
+from ..costs import Cost, JointLimitCost
+from ..exceptions import InvalidInputError
+from ..experiments.common import experiment_bounds
+from ..experiments.records import ExperimentResult, Metrics, Trajectory, finite_or_none
+from ..robot import Robot
+from .reference import OptimalRun, optimal_run
+
+if TYPE_CHECKING:
+    from ..comparison import Comparison
+
+#: Name of the reference row.
+NAME = "optimal"
+#: Experiments that get a reference row.
+POSITIONING = ("fixed-target", "random-targets")
+#: Relative slack of "a controller beats the reference" (solver and round-off tolerance).
+TOLERANCE = 1e-9
+
+
+def _ratios(results: Sequence[ExperimentResult], reference: np.ndarray) -> list[np.ndarray]:
+    return [np.array([t.cost for t in r.trajectories]) / reference for r in results]
+
+
+def cost_ratios(comparison: Comparison, experiment: str, cost: str) -> dict[str, np.ndarray]:
+    """Run-by-run cost / optimal cost of every controller (``inf`` past a joint bound).
+
+    Empty if the comparison has no optimal row for ``experiment`` x ``cost``.
+    """
+    reference = comparison.find(experiment, cost, NAME)
+    if reference is None:
+        return {}
+    optimum = np.array([t.cost for t in reference.trajectories])
+    results = [r for r in comparison.results if (r.experiment, r.cost) == (experiment, cost)]
+    results = [r for r in results if r.controller != NAME]
+    return {r.controller: ratio for r, ratio in zip(results, _ratios(results, optimum))}
+
+
+def _summary(values: np.ndarray) -> tuple[float | None, float | None, float | None]:
+    finite = values[np.isfinite(values)]
+    if not finite.size:
+        return None, None, None
+    return float(finite.mean()), float(finite.max()), float(finite.min())
+
+
+def _shared_runs(results: Sequence[ExperimentResult]) -> int:
+    """Number of runs, after checking every controller ran the same starts and targets."""
+    first = results[0].trajectories
+    for result in results[1:]:
+        same = len(result.trajectories) == len(first) and all(
+            np.array_equal(a.q[0], b.q[0]) and np.array_equal(a.x_d[0], b.x_d[0])
+            for a, b in zip(result.trajectories, first)
+        )
+        if not same:
+            raise InvalidInputError(
+                f"{result.controller} and {results[0].controller} did not run the same starts and "
+                f"targets in {result.experiment} / {result.cost}; run them with one Settings"
+            )
+    return len(first)
+
+
+def reference_runs(
+    robot: Robot, cost: Cost, results: Sequence[ExperimentResult], horizon: int, *, warm: bool = True
+) -> list[OptimalRun]:
+    """The optimal run of every start and target the controllers ran.
+
+    Args:
+        robot: The robot.
+        cost: The cost of the results.
+        results: One experiment x cost, one result per controller (same starts).
+        horizon: Steps of the reference (the runs' steps).
+        warm: Also start from the best controller's run (lowest finite cost).
+    """
+    runs = []
+    for i in range(_shared_runs(results)):
+        trajectories = {r.controller: r.trajectories[i] for r in results}
+        first = next(iter(trajectories.values()))
+        finite = {name: t for name, t in trajectories.items() if math.isfinite(t.cost)}
+        guesses = {}
+        if warm and finite:
+            name = min(finite, key=lambda n: finite[n].cost)
+            guesses[name] = finite[name].q
+        runs.append(optimal_run(robot, cost, first.q[0], first.x_d[0], horizon=horizon, guesses=guesses))
+    return runs
+
+
+def optimal_result(
+    robot: Robot, cost: Cost, experiment: str, runs: Sequence[OptimalRun], results: Sequence[ExperimentResult]
+) -> ExperimentResult:
+    """The ``optimal`` row: the reference paths as trajectories, with the positioning metrics.
+
+    Args:
+        robot: The robot.
+        cost: The cost.
+        experiment: Experiment name.
+        runs: The reference of every run.
+        results: The controllers' results it was computed for (targets, notes).
+    """
+    x_d = [t.x_d[0] for t in results[0].trajectories]
+    trajectories = [
+        Trajectory(
+            q=run.q,
+            x=robot.positions(run.q),
+            x_d=np.broadcast_to(target, (len(run.q), 3)).copy(),
+            dq=np.diff(run.q, axis=0),
+            step_us=np.array([]),
+            cost=run.cost,
+        )
+        for run, target in zip(runs, x_d)
+    ]
+    horizon = len(runs[0].q) - 1
+    reached = [t.first_step_below(paper.ACCURACY) for t in trajectories]
+    steps_to = np.array([np.inf if r is None else r for r in reached], dtype=float)
+    lower, upper = experiment_bounds(robot, cost)
+    Q = np.concatenate([t.q for t in trajectories])
+    costs = np.array([run.cost for run in runs])
+    bounds = [run.lower_bound for run in runs if run.lower_bound is not None]
+    metrics = Metrics(
+        steps_to_accuracy_median=finite_or_none(np.median(steps_to)),
+        steps_to_accuracy_max=finite_or_none(steps_to.max()),
+        error_after_10_steps_mm_median=float(
+            np.median([t.error_norm[min(10, horizon)] for t in trajectories])
+        )
+        * 1e3,
+        error_after_20_steps_mm_median=float(
+            np.median([t.error_norm[min(20, horizon)] for t in trajectories])
+        )
+        * 1e3,
+        success_rate=float(np.isfinite(steps_to).mean()),
+        steps_budget=horizon,
+        joint_min_rad=Q.min(axis=0).tolist(),
+        joint_max_rad=Q.max(axis=0).tolist(),
+        limit_violations=int(np.any((lower >= Q) | (upper <= Q), axis=1).sum()),
+        integral_cost=finite_or_none(costs.mean()),
+        integral_cost_finite_runs=int(np.isfinite(costs).sum()),
+        runs=len(runs),
+        cost_ratio_to_optimal_mean=1.0,
+        cost_ratio_to_optimal_max=1.0,
+        cost_ratio_to_optimal_min=1.0,
+        integral_cost_lower_bound=float(np.mean(bounds)) if bounds else None,
+        notes=_notes(cost, runs, results),
+    )
+    return ExperimentResult(experiment, cost.name, NAME, tuple(trajectories), metrics)
+
+
+def _notes(cost: Cost, runs: Sequence[OptimalRun], results: Sequence[ExperimentResult]) -> list[str]:
+    costs = np.array([run.cost for run in runs])
+    cold = np.array([run.cold_cost for run in runs])
+    gap = cold / costs - 1.0
+    # The check that can fail: controllers against the reference found without them.
+    below = [np.array([t.cost for t in r.trajectories]) / cold for r in results]
+    beaten = [int(np.sum(b < 1.0 - TOLERANCE)) for b in below]
+    margin = max((float(1.0 - b.min()) for b in below), default=0.0)
+    notes = [
+        f"reference: J_c minimised over all {len(runs[0].q) - 1} steps (projected Gauss-Newton on "
+        "theta_1..theta_H); starts: local LQR policy"
+        + (", relaxed optimum, zig-zags" if isinstance(cost, JointLimitCost) else "")
+        + " and the best controller's run",
+        f"controller-free starts alone reach the reference within {TOLERANCE:g} in "
+        f"{int(np.sum(gap <= TOLERANCE))} of {len(runs)} runs (worst {100 * float(gap.max()):+.3g} %); "
+        f"controller runs cheaper than that controller-free reference: {sum(beaten)}"
+        + (f" (by up to {100 * margin:.3g} %)" if sum(beaten) else ""),
+    ]
+    if isinstance(cost, JointLimitCost):
+        bounds = np.array([run.lower_bound for run in runs], dtype=float)
+        notes.append(
+            "joint-limit cost: the reference is the true cost (eq. 16, exact rule) of a feasible path, an "
+            "upper bound U on the optimum; the relaxed cost (R = 1 after step 0) gives a lower bound L; "
+            f"L/U median {float(np.median(bounds / costs)):.3f}, min {float(np.min(bounds / costs)):.3f}"
+        )
+    else:
+        converged = sum(run.converged for run in runs)
+        notes.append(
+            f"{converged} of {len(runs)} reference solves met the projected-gradient tolerance; tail "
+            f"beyond the horizon (1/2 e_H^T P e_H) <= {max(run.tail for run in runs):.1e}"
+        )
+    return notes
+
+
+def with_ratios(result: ExperimentResult, ratios: np.ndarray, bounds: np.ndarray | None) -> ExperimentResult:
+    """``result`` with its ``cost_ratio_*`` fields set from run-by-run ratios."""
+    mean, worst, best = _summary(ratios)
+    notes = list(result.metrics.notes)
+    finite = int(np.isfinite(ratios).sum())
+    if finite < len(ratios):
+        notes.append(f"cost_ratio_to_optimal over the {finite} of {len(ratios)} runs with a finite cost")
+    if best is not None and best < 1.0 - TOLERANCE:
+        notes.append(
+            f"beats the optimal reference by {100 * (1 - best):.3g} % in a run: the reference is wrong"
+        )
+    to_bound = None
+    if bounds is not None:
+        costs = np.array([t.cost for t in result.trajectories])
+        to_bound = _summary(costs / bounds)[0]
+    metrics = replace(
+        result.metrics,
+        cost_ratio_to_optimal_mean=mean,
+        cost_ratio_to_optimal_max=worst,
+        cost_ratio_to_optimal_min=best,
+        cost_ratio_to_lower_bound_mean=to_bound,
+        notes=notes,
+    )
+    return replace(result, metrics=metrics)
+
+
+def add_optimal_reference(
+    comparison: Comparison,
+    robot: Robot,
+    costs: Sequence[Cost],
+    *,
+    warm: bool = True,
+    progress: Callable[[str], None] | None = None,
+) -> None:
+    """Add the ``optimal`` row after each positioning experiment x cost, and the ratios to it.
+
+    Args:
+        comparison: A comparison whose positioning experiments ran (modified in place).
+        robot: Its robot.
+        costs: Its costs (by name, as in the results).
+        warm: Also start each reference from the best controller's run.
+        progress: Called with a label after each reference row.
+    """
+    by_name = {cost.name: cost for cost in costs}
+    groups = dict.fromkeys(
+        (r.experiment, r.cost)
+        for r in comparison.results
+        if r.experiment in POSITIONING and r.controller != NAME
+    )
+    for experiment, cost_name in groups:
+        indices = [
+            i
+            for i, r in enumerate(comparison.results)
+            if (r.experiment, r.cost) == (experiment, cost_name) and r.controller != NAME
+        ]
+        results = [comparison.results[i] for i in indices]
+        cost = by_name[cost_name]
+        horizon = max(len(t.dq) for r in results for t in r.trajectories)
+        runs = reference_runs(robot, cost, results, horizon, warm=warm)
+        reference = optimal_result(robot, cost, experiment, runs, results)
+        optimum = np.array([run.cost for run in runs])
+        bounds = None
+        if isinstance(cost, JointLimitCost):
+            bounds = np.array([run.lower_bound for run in runs], dtype=float)
+        for i, ratio in zip(indices, _ratios(results, optimum)):
+            comparison.results[i] = with_ratios(comparison.results[i], ratio, bounds)
+        comparison.results.insert(indices[-1] + 1, reference)
+        if progress is not None:
+            progress(f"{experiment} / {cost_name} / {NAME}")
