@@ -199,14 +199,22 @@ class Evaluation:
     d_prev: np.ndarray
 
 
+def residuals(problem: PositioningProblem, z: np.ndarray, switch: Switch = PESSIMISTIC) -> np.ndarray:
+    """The residuals r whose 1/2 ||r||^2 is J_c minus its constant 1/2 e_0^T e_0.
+
+    e_1..e_{H-1} [m] (flattened), then sqrt(R_k) dtheta_k for k = 0..H-1 (flattened).
+    """
+    Q = problem.path(z)
+    e = problem.x_d - problem.robot.positions(Q[1 : problem.horizon])
+    sqrt_R, _, _ = _sqrt_weights(problem, Q, switch)
+    return np.concatenate([e.ravel(), (sqrt_R * np.diff(Q, axis=0)).ravel()])
+
+
 def value(problem: PositioningProblem, z: np.ndarray, switch: Switch = PESSIMISTIC) -> float:
     """J_c of the model at the unknowns ``z`` (no derivatives)."""
-    Q = problem.path(z)
-    X = problem.robot.positions(Q[: problem.horizon])
-    e = problem.x_d - X
-    sqrt_R, _, _ = _sqrt_weights(problem, Q, switch)
-    step = sqrt_R * np.diff(Q, axis=0)
-    return 0.5 * float(np.sum(e * e) + np.sum(step * step))
+    r = residuals(problem, z, switch)
+    e0 = problem.x_d - problem.robot.position(problem.q0)
+    return 0.5 * float(e0 @ e0 + r @ r)
 
 
 def evaluate(problem: PositioningProblem, z: np.ndarray, switch: Switch = PESSIMISTIC) -> Evaluation:

@@ -6,15 +6,15 @@ point and the lowest cost wins.
 Joint-limit cost: eq. (16) switches R_k,i between 1 + |dH/dtheta_i| and 1 by
 whether |dH/dtheta_i| grew since the previous step, so J_c jumps where a joint
 turns around and no gradient method applies to it as such. The reference
-minimises smooth models of it (:mod:`.problem`):
+minimises smooth models of it (:mod:`.problem`): a sigmoid switch of narrow
+width in place of the step, which keeps a path's pattern of cheap steps (a
+step after a move toward mid-range costs R = 1) while it polishes the path,
+and sharpens toward eq. (16) over a few widths. Polished are
 
-1. from every start, the *pessimistic* surrogate R_k,i = 1 + |dH/dtheta_i| at
-   every step (never below the true cost);
-2. then, because eq. (16) can be gamed, zig-zag paths (:func:`zigzag`): a tiny
-   step toward mid-range before every move makes that move cost R = 1. Zig-zag
-   versions of the relaxed optimum and of the best path so far are polished
-   with smooth switches of shrinking width (a continuation toward the step of
-   eq. 16).
+1. every start (the local LQR policy, the relaxed optimum, the best controller run);
+2. and, because eq. (16) can be gamed, zig-zag paths (:func:`zigzag`): a tiny
+   step toward mid-range before every move makes that move cost R = 1.
+   Zig-zag versions of the relaxed optimum and of the best path so far.
 
 Every path on the way is scored with the controllers' exact rule
 (``Cost.trajectory_cost``) and the lowest score wins. The reference is
@@ -38,17 +38,15 @@ from ..robot import Robot
 from .problem import PESSIMISTIC, RELAXED, PositioningProblem, Switch, positioning_problem, true_cost
 from .solver import solve
 
-#: Widths of the smooth switch [rad] that polish a zig-zag start, widest first (a continuation
-#: toward the step of eq. 16; narrow, since the start already sits in the switch's step).
-SWITCH_WIDTHS = (1e-3, 1e-4, 3e-5)
+#: Widths of the smooth switch [rad] that polish a start, widest first (a continuation toward
+#: the step of eq. 16; narrow, so that the start's own pattern of cheap steps is kept).
+SWITCH_WIDTHS = (1e-3, 3e-5)
 #: Inward step of a zig-zag start's odd steps [rad].
 ZIGZAG_STEP = 1e-5
 #: Joint-limit starts are pulled this share of each joint's range inside its bounds.
 START_MARGIN = 1e-3
 #: Gauss-Newton iterations per model.
 MAX_ITERATIONS = 50
-#: Two first solutions closer than this everywhere [rad] are one local minimum.
-SAME_PATH = 1e-6
 
 
 @dataclass(frozen=True)
@@ -181,12 +179,8 @@ def _chain(
     Q0: np.ndarray,
     switches: tuple[Switch, ...],
     best: _Best,
-    seen: list[np.ndarray] | None = None,
 ) -> float:
     """Minimise the models ``switches`` in turn from ``Q0``; offer every path to ``best``.
-
-    If ``seen`` is given, a first solution equal to one in it (another start that fell
-    into the same minimum) ends the chain, which would repeat that start's step for step.
 
     Returns:
         The lowest true cost reached, the start's own included.
@@ -198,16 +192,12 @@ def _chain(
     start = np.clip(raw, *_start_box(problem))
     start[0] = problem.q0
     z = start[1:].ravel()
-    for stage, switch in enumerate(switches):
+    for switch in switches:
         result = solve(problem, z, switch, max_iterations=MAX_ITERATIONS)
         cost = true_cost(problem, problem.path(result.z))
         reached = min(reached, cost)
         best.offer(problem.path(result.z), cost, name, result.converged, result.projected_gradient)
         z = result.z
-        if stage == 0 and seen is not None:
-            if any(np.max(np.abs(z - other)) < SAME_PATH for other in seen):
-                break
-            seen.append(z)
     return reached
 
 
@@ -223,10 +213,9 @@ def optimal_run(
 ) -> OptimalRun:
     """The lowest-cost path found for one positioning run.
 
-    Quadratic cost: each start is solved once. Joint-limit cost: each start is
-    solved for the pessimistic model; then zig-zag versions (:func:`zigzag`) of
-    the relaxed optimum and of the best path so far are polished with the
-    smooth switches :data:`SWITCH_WIDTHS`.
+    Quadratic cost: each start is solved once. Joint-limit cost: each start,
+    then zig-zag versions (:func:`zigzag`) of the relaxed optimum and of the
+    best path so far, are polished with the smooth switches :data:`SWITCH_WIDTHS`.
 
     Args:
         robot: The robot.
@@ -268,16 +257,21 @@ def optimal_run(
     for name, path in (guesses or {}).items():
         starts[name] = _padded(np.asarray(path, dtype=float), horizon)
     best = _Best()
-    seen: list[np.ndarray] = []
-    costs = {name: _chain(problem, name, path, (PESSIMISTIC,), best, seen) for name, path in starts.items()}
+    # Quadratic: one smooth solve. Joint-limit: narrow switches keep a start's own pattern
+    # (steps toward mid-range stay cheap, the others pay 1 + |dH/dtheta|) while they polish it.
+    switches = SWITCH_WIDTHS if isinstance(cost, JointLimitCost) else (PESSIMISTIC,)
+    costs = {name: _chain(problem, name, path, switches, best) for name, path in starts.items()}
     if isinstance(cost, JointLimitCost) and best.q is not None:
-        bases = {"relaxed-optimum": relaxed_path} if cold else {}
-        bases[best.start] = best.q
-        for base, path in bases.items():
-            name = f"zigzag({base})"
-            costs[name] = _chain(problem, name, zigzag(problem, path), SWITCH_WIDTHS, best)
-            if base in cold_names:
-                cold_names.add(name)
+        bases: list[tuple[str, np.ndarray | None]] = [("relaxed-optimum", relaxed_path if cold else None)]
+        bases.append((f"best: {best.start}", best.q))
+        from_cold = {"relaxed-optimum": True, f"best: {best.start}": best.start in cold_names}
+        for base, base_path in bases:
+            if base_path is None:
+                continue
+            zig_name = f"zigzag({base})"
+            costs[zig_name] = _chain(problem, zig_name, zigzag(problem, base_path), SWITCH_WIDTHS, best)
+            if from_cold[base]:
+                cold_names.add(zig_name)
     if best.q is None:  # every start ended past a bound (infinite cost)
         best.q = starts[next(iter(starts))]
     return OptimalRun(
