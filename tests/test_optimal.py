@@ -241,6 +241,7 @@ def test_comparison_gets_an_optimal_row(robot: ps.Robot, quadratic: ps.Quadratic
     for name, ratio in ratios.items():
         metrics = comparison.find("fixed-target", "quadratic", name).metrics  # type: ignore[union-attr]
         assert metrics.cost_ratio_to_optimal_mean == pytest.approx(ratio.mean())
+        assert metrics.cost_ratio_to_optimal_median == pytest.approx(np.median(ratio))
         assert metrics.cost_ratio_to_optimal_max == pytest.approx(ratio.max())
         assert np.all(ratio >= 1 - TOLERANCE)
     document = json.loads(json.dumps(comparison.to_json()))

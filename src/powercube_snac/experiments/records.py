@@ -65,7 +65,7 @@ class Metrics:
     which the ``notes`` then explain.
 
     The ``cost_ratio_*`` fields compare each run's integral cost with the
-    ``optimal`` reference of the same start and target (mean, worst and best
+    ``optimal`` reference of the same start and target (mean, median, worst and best
     over the runs with a finite cost; :mod:`powercube_snac.optimal`), and
     ``integral_cost_lower_bound`` is the mean lower bound on the optimum where
     the reference is only an upper bound (joint-limit cost).
@@ -90,6 +90,7 @@ class Metrics:
     safeguard_activations: int = 0
     critic_clamped_steps: int = 0
     cost_ratio_to_optimal_mean: float | None = None
+    cost_ratio_to_optimal_median: float | None = None
     cost_ratio_to_optimal_max: float | None = None
     cost_ratio_to_optimal_min: float | None = None
     cost_ratio_to_lower_bound_mean: float | None = None

@@ -8,14 +8,15 @@ controllers are scored with::
 
 with the nonlinear kinematics of the robot (Pinocchio). The unknowns are the
 configurations theta_1..theta_H, so joint bounds are box bounds and every term
-touches at most two neighbouring configurations. J_c is written as a sum of
+touches at most three neighbouring configurations. J_c is written as a sum of
 squared residuals: the errors e_k and sqrt(R_k) * dtheta_k.
 
 R_k is constant for the quadratic cost. For the joint-limit cost (eq. 16)
 R_k,i = 1 + |dH/dtheta_i(theta_k)| while the joint's |dH/dtheta_i| grows, else
-1: a step in theta, so J_c jumps. Here R is modelled smoothly (pessimistic,
-or a smooth switch of a chosen width); :mod:`.reference` anneals the width and
-scores every path with the exact rule.
+1: a step in theta, so J_c jumps. Here R is modelled smoothly: pessimistic
+(an upper bound), relaxed (a lower bound) or a sigmoid switch of a chosen
+width; :mod:`.reference` narrows the width and scores every path with the
+exact rule (:func:`true_cost`).
 """
 
 from __future__ import annotations
@@ -60,11 +61,6 @@ class PositioningProblem:
     horizon: int
     lower: np.ndarray
     upper: np.ndarray
-
-    @property
-    def size(self) -> int:
-        """Number of unknowns, ``H * nq``."""
-        return self.horizon * self.robot.nq
 
     def path(self, z: np.ndarray) -> np.ndarray:
         """theta_0..theta_H, ``(H+1, nq)``, from the unknowns ``z`` (theta_1..theta_H flattened)."""

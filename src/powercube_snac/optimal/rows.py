@@ -54,11 +54,12 @@ def cost_ratios(comparison: Comparison, experiment: str, cost: str) -> dict[str,
     return {r.controller: ratio for r, ratio in zip(results, _ratios(results, optimum))}
 
 
-def _summary(values: np.ndarray) -> tuple[float | None, float | None, float | None]:
+def _summary(values: np.ndarray) -> tuple[float | None, float | None, float | None, float | None]:
+    """Mean, median, max and min over the finite entries."""
     finite = values[np.isfinite(values)]
     if not finite.size:
-        return None, None, None
-    return float(finite.mean()), float(finite.max()), float(finite.min())
+        return None, None, None, None
+    return float(finite.mean()), float(np.median(finite)), float(finite.max()), float(finite.min())
 
 
 def _shared_runs(results: Sequence[ExperimentResult]) -> int:
@@ -153,6 +154,7 @@ def optimal_result(
         integral_cost_finite_runs=int(np.isfinite(costs).sum()),
         runs=len(runs),
         cost_ratio_to_optimal_mean=1.0,
+        cost_ratio_to_optimal_median=1.0,
         cost_ratio_to_optimal_max=1.0,
         cost_ratio_to_optimal_min=1.0,
         integral_cost_lower_bound=float(np.mean(bounds)) if bounds else None,
@@ -186,6 +188,12 @@ def _notes(cost: Cost, runs: Sequence[OptimalRun], results: Sequence[ExperimentR
             "upper bound U on the optimum; the relaxed cost (R = 1 after step 0) gives a lower bound L; "
             f"L/U median {float(np.median(bounds / costs)):.3f}, min {float(np.min(bounds / costs)):.3f}"
         )
+        plain = np.array([min(v for k, v in run.costs.items() if not k.startswith("zigzag")) for run in runs])
+        notes.append(
+            f"zig-zag paths (a tiny step toward mid-range buys R = 1 for the next move, eq. 16) give the "
+            f"reference in {int(np.sum(costs < plain * (1 - TOLERANCE)))} of {len(runs)} runs; the best "
+            f"path without them costs {100 * float(np.mean(plain / costs - 1)):.3g} % more on average"
+        )
     else:
         converged = sum(run.converged for run in runs)
         notes.append(
@@ -197,7 +205,7 @@ def _notes(cost: Cost, runs: Sequence[OptimalRun], results: Sequence[ExperimentR
 
 def with_ratios(result: ExperimentResult, ratios: np.ndarray, bounds: np.ndarray | None) -> ExperimentResult:
     """``result`` with its ``cost_ratio_*`` fields set from run-by-run ratios."""
-    mean, worst, best = _summary(ratios)
+    mean, median, worst, best = _summary(ratios)
     notes = list(result.metrics.notes)
     finite = int(np.isfinite(ratios).sum())
     if finite < len(ratios):
@@ -213,6 +221,7 @@ def with_ratios(result: ExperimentResult, ratios: np.ndarray, bounds: np.ndarray
     metrics = replace(
         result.metrics,
         cost_ratio_to_optimal_mean=mean,
+        cost_ratio_to_optimal_median=median,
         cost_ratio_to_optimal_max=worst,
         cost_ratio_to_optimal_min=best,
         cost_ratio_to_lower_bound_mean=to_bound,

@@ -1,14 +1,20 @@
 """Projected Gauss-Newton for the box-bounded problem of :mod:`.problem`.
 
 Every residual touches one configuration (the errors e_k) or up to three
-neighbours (the steps sqrt(R_k) dtheta_k), so the Gauss-Newton matrix is banded with
-half-bandwidth 2 nq: one Newton-like step is a banded Cholesky solve
+neighbours (the steps sqrt(R_k) dtheta_k), so the Gauss-Newton matrix is
+banded with half-bandwidth 2 nq: one Newton-like step is a banded Cholesky solve
 (``scipy.linalg.solveh_banded``), and the long tail of a 150-step horizon,
 where the arm barely moves, costs no extra iterations. Bounds are handled as in
 Bertsekas' projected Newton method: variables at a bound whose gradient pushes
 outward are held, the others take the Gauss-Newton step, and the line search
 runs along the projection onto the box. A Levenberg-Marquardt term keeps the
 steps short where the Gauss-Newton model is poor.
+
+Why not L-BFGS-B: in theta-space the self-motion directions of a long horizon
+are coupled only through the step terms (a discrete Laplacian, condition number
+~H^2), and L-BFGS-B took 300 to 1000 iterations (seconds) per run where this
+takes 10 to 20 (hundredths of a second); the tests check with L-BFGS-B that
+its answers cannot be improved.
 """
 
 from __future__ import annotations
@@ -141,7 +147,11 @@ def solve(
 
 
 def _hold(ab: np.ndarray, held: np.ndarray) -> None:
-    """Make the rows and columns of held variables those of the identity (their step is 0)."""
+    """Make the rows and columns of held variables those of the identity.
+
+    Their Gauss-Newton step is then 0 and the free variables' step ignores them;
+    :func:`solve` sends them onto their bound.
+    """
     u = ab.shape[0] - 1
     columns = np.flatnonzero(held)
     size = ab.shape[1]
