@@ -33,6 +33,9 @@ class Settings:
         ellipse: The ellipse.
         ellipse_start: Start configuration of the ellipse (``None``: IK, see ``ellipse_start``).
         stereo: Rig, real arm and prediction of the stereo-ellipse experiment.
+        optimal: Add the ``optimal`` reference row (the optimum of the integral cost, run by
+            run) and the controllers' cost ratios to it after the positioning experiments
+            (:mod:`powercube_snac.optimal`).
     """
 
     seed: int = 0
@@ -44,6 +47,7 @@ class Settings:
     ellipse: EllipsePath = field(default_factory=EllipsePath)
     ellipse_start: np.ndarray | None = None
     stereo: StereoSetup = field(default_factory=StereoSetup)
+    optimal: bool = True
 
 
 #: An experiment: (controller, cost, settings) -> result.
@@ -121,6 +125,7 @@ class Comparison:
                 "cycles": self.settings.cycles,
                 "box": [np.asarray(b).tolist() for b in self.settings.box],
                 "stereo": self.settings.stereo.to_json(),
+                "optimal": self.settings.optimal,
             },
             "skipped": self.skipped,
             "paper": [
@@ -161,7 +166,7 @@ def run_comparison(
         snac: Builds the SNAC for a cost (``None`` to run baselines only).
         experiments: Names in :data:`EXPERIMENTS`.
         controllers: Names in :data:`CONTROLLER_NAMES`.
-        settings: Runs, seed, box, ellipse.
+        settings: Runs, seed, box, ellipse, and whether to add the optimal reference.
         progress: Called with a label after each run.
     """
     check_names("experiment", experiments, tuple(EXPERIMENTS))
@@ -182,4 +187,8 @@ def run_comparison(
                         comparison.skipped.append(f"{label}: {exc}")
                 if progress is not None:
                     progress(label)
+    if settings.optimal:
+        from .optimal import add_optimal_reference
+
+        add_optimal_reference(comparison, robot, costs, progress=progress)
     return comparison
