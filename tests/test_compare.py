@@ -77,7 +77,9 @@ def test_json_follows_spec_section_8(quick_run: tuple[dict, Path, str]) -> None:
         assert SPEC_METRICS <= set(row["metrics"])
         m = row["metrics"]
         assert len(m["joint_min_rad"]) == len(m["joint_max_rad"]) == 7
-        assert isinstance(m["limit_violations"], int) and m["step_us_median"] > 0
+        assert isinstance(m["limit_violations"], int)
+        # The optimal reference row is not a controller: it has no step time.
+        assert (m["step_us_median"] is None) == (row["controller"] == "optimal")
         if row["experiment"] in ("ellipse", "stereo-ellipse"):
             assert m["steps_to_0.1mm_median"] is None and m["tracking_error_mm_max"] is not None
         else:
@@ -138,6 +140,12 @@ def test_every_experiment_and_controller_on_the_panda(
     document = json.loads(out.read_text())
     assert document["robot"] == "panda"
     runs = {(r["experiment"], r["cost"], r["controller"]) for r in document["results"]}
+    # The optimum of the integral cost is a reference row of the positioning experiments.
+    references = {run for run in runs if run[2] == "optimal"}
+    assert references == {
+        (e, c, "optimal") for e in ("fixed-target", "random-targets") for c in ("quadratic", "joint-limit")
+    }
+    runs -= references
     # snac-online learns from the stereo loop's measurements, which only the PowerCube has.
     assert runs == {
         (e, c, k)
