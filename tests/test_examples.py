@@ -35,3 +35,10 @@ def test_panda_example(tmp_path: Path) -> None:
 def test_any_robot_example() -> None:
     out = run("any_robot.py", "so101", "--targets", "300", "--runs", "5")
     assert "'robot': 'so101', 'joints': 5" in out and "'median_error_after_30_mm'" in out
+
+
+def test_quickstart_example() -> None:
+    out = run("quickstart.py")
+    assert "tip at q = 0: [0.0, 0.0, 1.3236] m, J is 3 x 7" in out
+    errors = [float(v) for v in out.split("after 10, 20, 40, 60 steps: ")[1].split("\n")[0].split()]
+    assert errors == sorted(errors, reverse=True) and errors[-1] < 0.1

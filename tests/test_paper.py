@@ -20,8 +20,9 @@ pytestmark = pytest.mark.slow
 
 RUNS = 50  # as in `python -m powercube_snac.compare`
 OPTIMUM_IS_SLOWER = (
-    "the optimum of the paper's own cost (Q = R = I) converges more slowly than the paper reports: "
-    "the trained critic has the lowest integral cost of all controllers but needs more steps (README)"
+    "the optimum of the paper's own cost (Q = R = I), computed by powercube_snac.optimal, is as slow: "
+    "24.5 steps to 0.1 mm and 6.9 mm after 10 steps (median, fixed target); the critic is the "
+    "controller nearest that optimum (1.16 x its cost); the paper's speed would take it further away (README)"
 )
 
 
