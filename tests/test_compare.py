@@ -177,7 +177,14 @@ def test_trains_on_the_fly_in_the_sampled_box(tmp_path: Path, capsys: pytest.Cap
     document = json.loads(out.read_text())
     box = workspace_box(example_robot("ur5"), seed=0)
     np.testing.assert_allclose(document["settings"]["box"], [box[0], box[1]])
-    assert {r["controller"] for r in document["results"]} == {"snac", "qp"}
+    # Besides the two controllers: the optimum's reference row of the fixed-target runs.
+    assert {(r["experiment"], r["controller"]) for r in document["results"]} == {
+        ("fixed-target", "snac"),
+        ("fixed-target", "qp"),
+        ("fixed-target", "optimal"),
+        ("ellipse", "snac"),
+        ("ellipse", "qp"),
+    }
     snac_runs = [r for r in document["results"] if r["controller"] == "snac"]
     assert all(r["metrics"]["runs"] >= 1 for r in snac_runs)
 

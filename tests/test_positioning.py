@@ -116,8 +116,11 @@ def test_unreachable_target_is_reported_not_raised(robot: ps.Robot, quadratic: p
     assert result.metrics.steps_to_accuracy_median is None and result.metrics.steps_to_accuracy_max is None
 
 
+@pytest.mark.filterwarnings("ignore:OSQP exited with status")
 def test_solver_failure_ends_the_run_with_a_reason(robot: ps.Robot, quadratic: ps.QuadraticCost) -> None:
-    controller = ps.baselines.QP(robot, solver_options={"max_iter": 1, "eps_abs": 1e-12, "eps_rel": 1e-12})
+    controller = ps.baselines.QP(
+        robot, solver_options={"max_iter": 1, "eps_abs": 1e-12, "eps_rel": 1e-12, "raise_error": False}
+    )
     trajectory = run_positioning(
         controller,
         quadratic,

@@ -44,6 +44,7 @@ def test_unknown_solver(robot: ps.Robot) -> None:
     assert "pip install" in str(info.value)
 
 
+@pytest.mark.filterwarnings("ignore:OSQP exited with status")
 def test_failed_solve_raises(robot: ps.Robot) -> None:
     qp = QP(robot, solver_options={"max_iter": 1, "eps_abs": 1e-12, "eps_rel": 1e-12, "raise_error": False})
     with pytest.raises(ps.SolverError, match="found no solution"):

@@ -58,6 +58,7 @@ def test_progress_callback(robot: ps.Robot) -> None:
     assert all(a[0] <= b[0] for a, b in itertools.pairwise(calls))
 
 
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")  # the overflow this test provokes
 def test_divergence_is_reported(robot: ps.Robot) -> None:
     with pytest.raises(ps.TrainingDivergedError, match="lower the learning rate"):
         train(

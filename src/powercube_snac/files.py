@@ -19,6 +19,8 @@ def write_atomically(path: str | Path, write: Callable[[BinaryIO], object]) -> P
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
+        # mkstemp makes the file private (0600); give it the mode open() would have.
+        os.chmod(tmp, 0o666 & ~_umask())
         with os.fdopen(fd, "wb") as stream:
             write(stream)
             stream.flush()
@@ -28,6 +30,12 @@ def write_atomically(path: str | Path, write: Callable[[BinaryIO], object]) -> P
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def write_text_atomically(path: str | Path, text: str) -> Path:
