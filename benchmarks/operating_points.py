@@ -11,11 +11,13 @@ from __future__ import annotations
 import itertools
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 import powercube_snac as ps
 from powercube_snac.controller import Controller
+from powercube_snac.controllers import build_controller
 from powercube_snac.experiments.ellipse import EllipsePath, ellipse_start, run_ellipse
 
 #: 100 cycles of the paper's ellipse, 126 instants each (SPEC section 6).
@@ -83,3 +85,29 @@ def per_point(controller: Controller, points: OperatingPoints, way: str) -> Call
 def describe(benchmark: object, method: str, way: str, points: OperatingPoints, **extra: object) -> None:
     """Label a benchmark for ``python -m powercube_snac.bench_report``."""
     benchmark.extra_info.update({"method": method, "way": way, "points": len(points), **extra})  # type: ignore[attr-defined]
+
+
+def time_method(
+    benchmark: Any,
+    method: str,
+    controller_name: str,
+    way: str,
+    robot: ps.Robot,
+    cost: ps.Cost,
+    points: OperatingPoints,
+) -> None:
+    """Time one method of Table III/IV at the operating points, labelled for the report.
+
+    ``snac`` is the shipped critic of ``cost`` on the fastest built kernel,
+    ``snac_numpy`` the same on the pure-numpy kernel (a build without a
+    compiler); any other method is ``build_controller(controller_name, ...)``.
+    """
+    if method.startswith("snac"):
+        controller = ps.pretrained(cost.name, robot, kernel="numpy" if method == "snac_numpy" else "auto")
+    else:
+        controller = build_controller(controller_name, robot, cost)
+    describe(
+        benchmark, method, way, points, kernel=getattr(getattr(controller, "kernel", None), "name", None)
+    )
+    dq = benchmark(per_point(controller, points, way))
+    assert dq.shape == (robot.nq,)

@@ -9,9 +9,7 @@ from __future__ import annotations
 
 import pytest
 
-import powercube_snac as ps
-from operating_points import POINT_BENCHMARK, describe, per_point
-from powercube_snac.controllers import build_controller
+from operating_points import POINT_BENCHMARK, time_method
 
 pytestmark = pytest.mark.benchmark(group="table3-minimum-norm", **POINT_BENCHMARK)
 
@@ -28,13 +26,4 @@ METHODS = {
 @pytest.mark.parametrize("way", ["law", "step"])
 @pytest.mark.parametrize("method", list(METHODS))
 def test_table3(benchmark, method, way, robot, quadratic, points) -> None:
-    if method.startswith("snac"):
-        # snac: the fastest built kernel; snac_numpy: the pure-numpy one (a build without a compiler).
-        controller = ps.pretrained("quadratic", robot, kernel="numpy" if method == "snac_numpy" else "auto")
-    else:
-        controller = build_controller(METHODS[method], robot, quadratic)
-    describe(
-        benchmark, method, way, points, kernel=getattr(getattr(controller, "kernel", None), "name", None)
-    )
-    dq = benchmark(per_point(controller, points, way))
-    assert dq.shape == (robot.nq,)
+    time_method(benchmark, method, METHODS[method], way, robot, quadratic, points)

@@ -14,9 +14,7 @@ from __future__ import annotations
 
 import pytest
 
-import powercube_snac as ps
-from operating_points import POINT_BENCHMARK, describe, per_point
-from powercube_snac.controllers import build_controller
+from operating_points import POINT_BENCHMARK, time_method
 
 pytestmark = pytest.mark.benchmark(group="table4-joint-limit", **POINT_BENCHMARK)
 
@@ -33,16 +31,4 @@ METHODS = {
 @pytest.mark.parametrize("way", ["law", "step"])
 @pytest.mark.parametrize("method", list(METHODS))
 def test_table4(benchmark, method, way, robot, joint_limit, points) -> None:
-    if method.startswith("snac"):
-        # snac: the fastest built kernel; snac_numpy: the pure-numpy one (a build without a compiler).
-        controller = ps.pretrained("joint-limit", robot, kernel="numpy" if method == "snac_numpy" else "auto")
-    else:
-        controller = build_controller(METHODS[method], robot, joint_limit)
-    describe(
-        benchmark, method, way, points, kernel=getattr(getattr(controller, "kernel", None), "name", None)
-    )
-    dq = benchmark(per_point(controller, points, way))
-    assert dq.shape == (robot.nq,)
-    safeguard = getattr(controller, "safeguard", None)
-    if safeguard is not None:
-        benchmark.extra_info["safeguard_activations"] = safeguard.activations
+    time_method(benchmark, method, METHODS[method], way, robot, joint_limit, points)
