@@ -261,6 +261,23 @@ as_table(PyObject *obj)
     return table;
 }
 
+/*
+ * args[0] as the joint-limit table and args[1] as q of its length (nq): new
+ * references in *table and *q (NULL where not made), -1 with an exception set
+ * on failure.
+ */
+static int
+as_table_and_q(PyObject *const *args, PyArrayObject **table, PyArrayObject **q, npy_intp *nq)
+{
+    *table = as_table(args[0]);
+    if (*table == NULL) {
+        return -1;
+    }
+    *nq = PyArray_DIM(*table, 1);
+    *q = as_doubles(args[1], 1, "q");
+    return *q == NULL || check_length(*q, *nq, "q") < 0 ? -1 : 0;
+}
+
 /* dH/dtheta_k of Zghal's criterion (eq. 14), joint k taken just inside its limits. */
 static inline double
 gradient_at(PyArrayObject *table, double q, npy_intp k)
@@ -282,13 +299,9 @@ joint_limit_gradient(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
         return NULL;
     }
     PyObject *result = NULL;
-    PyArrayObject *table = as_table(args[0]);
-    PyArrayObject *q = table == NULL ? NULL : as_doubles(args[1], 1, "q");
-    if (q == NULL) {
-        goto done;
-    }
-    npy_intp nq = PyArray_DIM(table, 1);
-    if (check_length(q, nq, "q") < 0) {
+    PyArrayObject *table = NULL, *q = NULL;
+    npy_intp nq;
+    if (as_table_and_q(args, &table, &q, &nq) < 0) {
         goto done;
     }
     result = PyArray_SimpleNew(1, &nq, NPY_DOUBLE);
@@ -318,14 +331,9 @@ joint_limit_weights(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
         return NULL;
     }
     PyObject *result = NULL;
-    PyArrayObject *previous = NULL, *R = NULL, *magnitude = NULL;
-    PyArrayObject *table = as_table(args[0]);
-    PyArrayObject *q = table == NULL ? NULL : as_doubles(args[1], 1, "q");
-    if (q == NULL) {
-        goto done;
-    }
-    npy_intp nq = PyArray_DIM(table, 1);
-    if (check_length(q, nq, "q") < 0) {
+    PyArrayObject *table = NULL, *q = NULL, *previous = NULL, *R = NULL, *magnitude = NULL;
+    npy_intp nq;
+    if (as_table_and_q(args, &table, &q, &nq) < 0) {
         goto done;
     }
     if (args[2] != Py_None) {
@@ -353,6 +361,15 @@ done:
     Py_XDECREF(R);
     Py_XDECREF(magnitude);
     return result;
+}
+
+/* The steps joint k may take from q: [low, high], with low <= 0 <= high. */
+static inline void
+step_window(PyArrayObject *bounds, double fraction, double q, npy_intp k, double *low, double *high)
+{
+    double l = fraction * (AT2(bounds, 0, k) - q), h = fraction * (AT2(bounds, 1, k) - q);
+    *low = l < 0.0 ? l : 0.0;
+    *high = h > 0.0 ? h : 0.0;
 }
 
 /*
@@ -394,10 +411,8 @@ clip_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     }
     int inside = 1;
     for (npy_intp k = 0; k < nq && inside; ++k) {
-        double qk = AT1(q, k), v = AT1(dq, k);
-        double low = fraction * (AT2(bounds, 0, k) - qk), high = fraction * (AT2(bounds, 1, k) - qk);
-        low = low < 0.0 ? low : 0.0;
-        high = high > 0.0 ? high : 0.0;
+        double low, high, v = AT1(dq, k);
+        step_window(bounds, fraction, AT1(q, k), k, &low, &high);
         inside = v >= low && v <= high;
     }
     if (inside) {
@@ -409,10 +424,8 @@ clip_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     if (result != NULL) {
         double *out = (double *)PyArray_DATA((PyArrayObject *)result);
         for (npy_intp k = 0; k < nq; ++k) {
-            double qk = AT1(q, k), v = AT1(dq, k);
-            double low = fraction * (AT2(bounds, 0, k) - qk), high = fraction * (AT2(bounds, 1, k) - qk);
-            low = low < 0.0 ? low : 0.0;
-            high = high > 0.0 ? high : 0.0;
+            double low, high, v = AT1(dq, k);
+            step_window(bounds, fraction, AT1(q, k), k, &low, &high);
             /* np.clip: minimum(maximum(v, low), high), NaN stays NaN */
             v = v < low ? low : v;
             out[k] = v > high ? high : v;
