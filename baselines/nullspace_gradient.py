@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 
 from powercube_snac import paper
-from powercube_snac.controller import Controller, LimitSafeguard
-from powercube_snac.costs import JointLimitCost
+from powercube_snac.controller import Controller
 from powercube_snac.exceptions import InvalidInputError
 from powercube_snac.robot import Robot
 
+from ._limits import limit_cost_and_safeguard
 from ._linear_algebra import pinv_solve
 from .minimum_norm import check_gain
 
@@ -63,10 +63,7 @@ class NullspaceGradient(Controller):
         self.k0 = float(k0)
         self.max_self_motion = float(max_self_motion)
         self.rcond = float(rcond)
-        self.cost = JointLimitCost(
-            robot.lower if lower is None else lower, robot.upper if upper is None else upper
-        )
-        self.safeguard = LimitSafeguard(self.cost.lower, self.cost.upper)
+        self.cost, self.safeguard = limit_cost_and_safeguard(robot, lower, upper)
 
     def self_motion(self, q: np.ndarray) -> np.ndarray:
         """The unprojected self-motion z = -k0 grad H(q) [rad], saturated per joint."""

@@ -7,10 +7,10 @@ from typing import Any
 import numpy as np
 
 from powercube_snac import paper
-from powercube_snac.controller import Controller, LimitSafeguard
-from powercube_snac.costs import JointLimitCost
+from powercube_snac.controller import Controller
 from powercube_snac.robot import Robot
 
+from ._limits import limit_cost_and_safeguard
 from ._linear_algebra import pinv_solve
 from .minimum_norm import check_gain
 
@@ -52,10 +52,7 @@ class WeightedLeastNorm(Controller):
         super().__init__(robot)
         self.gain = check_gain(gain)
         self.rcond = float(rcond)
-        self.cost = JointLimitCost(
-            robot.lower if lower is None else lower, robot.upper if upper is None else upper
-        )
-        self.safeguard = LimitSafeguard(self.cost.lower, self.cost.upper)
+        self.cost, self.safeguard = limit_cost_and_safeguard(robot, lower, upper)
         self._state: Any = None
         self.reset()
 

@@ -1,0 +1,17 @@
+"""The joint-limit machinery the limit-aware baselines share."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from powercube_snac.controller import LimitSafeguard
+from powercube_snac.costs import JointLimitCost
+from powercube_snac.robot import Robot
+
+
+def limit_cost_and_safeguard(
+    robot: Robot, lower: np.ndarray | None, upper: np.ndarray | None
+) -> tuple[JointLimitCost, LimitSafeguard]:
+    """Zghal's cost on the given bounds (the robot's by default) and a safeguard on the same bounds."""
+    cost = JointLimitCost(robot.lower if lower is None else lower, robot.upper if upper is None else upper)
+    return cost, LimitSafeguard(cost.lower, cost.upper)
