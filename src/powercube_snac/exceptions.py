@@ -9,6 +9,7 @@ message says what went wrong and what to do about it.
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
+from typing import ClassVar
 
 
 class PowercubeSnacError(Exception):
@@ -93,8 +94,10 @@ class WorkspaceError(PowercubeSnacError, ValueError):
     """A box of tip positions is not (or hardly) reachable by the arm."""
 
 
-class CriticFileError(PowercubeSnacError, ValueError):
-    """A saved critic file is missing, corrupt or of an unknown format."""
+class _FileError(PowercubeSnacError, ValueError):
+    """A file of the package's own format (``kind``) cannot be used."""
+
+    kind: ClassVar[str] = "file"
 
     def __init__(self, path: str, reason: str) -> None:
         """Create the exception.
@@ -104,7 +107,13 @@ class CriticFileError(PowercubeSnacError, ValueError):
             reason: What is wrong and what to do.
         """
         self.path = path
-        super().__init__(f"critic file {path}: {reason}")
+        super().__init__(f"{self.kind} {path}: {reason}")
+
+
+class CriticFileError(_FileError):
+    """A saved critic file is missing, corrupt or of an unknown format."""
+
+    kind = "critic file"
 
 
 class RobotMismatchError(PowercubeSnacError, ValueError):
@@ -193,15 +202,7 @@ class KernelNotBuiltError(PowercubeSnacError, ImportError):
         self.reason = reason
 
 
-class BenchmarkFileError(PowercubeSnacError, ValueError):
+class BenchmarkFileError(_FileError):
     """A benchmark JSON file is missing, unreadable or not pytest-benchmark's format."""
 
-    def __init__(self, path: str, reason: str) -> None:
-        """Create the exception.
-
-        Args:
-            path: The file.
-            reason: What is wrong and what to do.
-        """
-        self.path = path
-        super().__init__(f"benchmark file {path}: {reason}")
+    kind = "benchmark file"
