@@ -141,6 +141,17 @@ def test_other_robots_are_not_applicable(panda: ps.Robot) -> None:
         stereo_ellipse(MinimumNorm(panda), ps.QuadraticCost(panda.nq))
 
 
+@pytest.mark.parametrize(
+    "settings", [{"cycles": 0}, {"cycles": 1.5}, {"max_iterations": 0}, {"epsilon_max": 0.0}]
+)
+def test_bad_tracking_settings_are_refused(
+    robot: ps.Robot, costs: dict[str, ps.Cost], settings: dict[str, float]
+) -> None:
+    name = next(iter(settings))
+    with pytest.raises(ps.InvalidInputError, match=f"positive.*{name}="):
+        stereo_ellipse(frozen("quadratic", robot), costs["quadratic"], **settings)
+
+
 def test_bad_setup_names_say_what_is_valid() -> None:
     with pytest.raises(
         ps.UnknownNameError, match="unknown prediction 'exact'; valid predictions: corrected, model"

@@ -155,6 +155,19 @@ def iterate_instant(
     return theta, max_iterations, False
 
 
+def check_tracking(cycles: int, epsilon_max: float, max_iterations: int) -> None:
+    """Refuse tracking settings that make no run: cycles and the cap >= 1, a positive tolerance.
+
+    Raises:
+        InvalidInputError: Naming what to change.
+    """
+    if int(cycles) != cycles or cycles < 1 or max_iterations < 1 or not epsilon_max > 0.0:
+        raise InvalidInputError(
+            f"cycles and max_iterations must be positive integers, epsilon_max positive; got "
+            f"cycles={cycles!r}, max_iterations={max_iterations!r}, epsilon_max={epsilon_max!r}"
+        )
+
+
 def run_ellipse(
     controller: Controller,
     cost: Cost,
@@ -171,8 +184,7 @@ def run_ellipse(
         The trajectory (one row per instant) and, per instant, whether the
         iteration converged.
     """
-    if int(cycles) != cycles or cycles < 1 or max_iterations < 1 or not epsilon_max > 0.0:
-        raise InvalidInputError("cycles and max_iterations must be positive integers, epsilon_max positive")
+    check_tracking(cycles, epsilon_max, max_iterations)
     robot = controller.robot
     controller.reset()
     instants = int(cycles) * path.instants_per_cycle
@@ -233,6 +245,35 @@ def tracking_record(
     }
 
 
+def max_or_none(values: np.ndarray) -> float | None:
+    """The largest value, None for none."""
+    return float(values.max()) if values.size else None
+
+
+def rms_or_none(values: np.ndarray) -> float | None:
+    """The root mean square, None for no values."""
+    return float(np.sqrt(np.mean(values**2))) if values.size else None
+
+
+def tracking_metrics(
+    controller: Controller, cost: Cost, trajectory: Trajectory, converged: np.ndarray, max_iterations: int
+) -> dict[str, object]:
+    """SPEC section 8 metrics of a tracking run: error to the true tip [mm], iterations, the common ones."""
+    tracking = trajectory.error_norm[1:] * 1e3
+    iterations = (
+        np.zeros(0) if trajectory.iterations is None else np.asarray(trajectory.iterations, dtype=float)
+    )
+    lower, upper = experiment_bounds(controller.robot, cost)
+    return {
+        "tracking_error_mm_max": max_or_none(tracking),
+        "tracking_error_mm_rms": rms_or_none(tracking),
+        "iterations_per_instant_mean": float(iterations.mean()) if iterations.size else None,
+        "success_rate": float(converged.mean()) if converged.size else 0.0,
+        "steps_budget": max_iterations,
+        **common_metrics([trajectory], lower, upper, controller),
+    }
+
+
 def ellipse(
     controller: Controller,
     cost: Cost,
@@ -259,15 +300,5 @@ def ellipse(
     trajectory, converged = run_ellipse(
         controller, cost, q0, path=path, cycles=cycles, epsilon_max=epsilon_max, max_iterations=max_iterations
     )
-    tracking = trajectory.error_norm[1:] * 1e3
-    iterations = trajectory.iterations if trajectory.iterations is not None else np.zeros(0)
-    lower, upper = experiment_bounds(robot, cost)
-    metrics = make_metrics(
-        tracking_error_mm_max=float(tracking.max()) if tracking.size else None,
-        tracking_error_mm_rms=float(np.sqrt(np.mean(tracking**2))) if tracking.size else None,
-        iterations_per_instant_mean=float(iterations.mean()) if tracking.size else None,
-        success_rate=float(converged.mean()) if converged.size else 0.0,
-        steps_budget=max_iterations,
-        **common_metrics([trajectory], lower, upper, controller),
-    )
+    metrics = make_metrics(**tracking_metrics(controller, cost, trajectory, converged, max_iterations))
     return ExperimentResult("ellipse", cost.name, controller.name, (trajectory,), metrics)

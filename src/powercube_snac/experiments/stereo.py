@@ -36,13 +36,21 @@ import numpy as np
 from .. import paper
 from ..controller import Controller
 from ..costs import Cost
-from ..exceptions import ExperimentNotApplicable, InvalidInputError, PowercubeSnacError, UnknownNameError
+from ..exceptions import ExperimentNotApplicable, PowercubeSnacError, UnknownNameError
 from ..online import OnlineLearner
 from ..real_arm import DEFAULT_KINEMATIC_ERROR, KinematicError, real_powercube
 from ..robot import Robot
 from ..vision import StereoRig, default_rig
-from .common import StepFailure, common_metrics, experiment_bounds, move, timed_call
-from .ellipse import EllipsePath, ellipse_start, tracking_record
+from .common import StepFailure, move, timed_call
+from .ellipse import (
+    EllipsePath,
+    check_tracking,
+    ellipse_start,
+    max_or_none,
+    rms_or_none,
+    tracking_metrics,
+    tracking_record,
+)
 from .records import ExperimentResult, Metrics, Trajectory
 
 #: The ellipse of eq. (18).
@@ -224,8 +232,7 @@ def run_stereo_ellipse(
     Returns:
         The trajectory (one row per instant) and, per instant, whether the iteration converged.
     """
-    if int(cycles) != cycles or cycles < 1 or max_iterations < 1 or not epsilon_max > 0.0:
-        raise InvalidInputError("cycles and max_iterations must be positive integers, epsilon_max positive")
+    check_tracking(cycles, epsilon_max, max_iterations)
     model, real, rig = controller.robot, setup.real_arm(), setup.rig
     if real.nq != model.nq:
         raise ExperimentNotApplicable(f"the real arm has {real.nq} joints, the model {model.nq}")
@@ -288,14 +295,6 @@ def run_stereo_ellipse(
     return trajectory, np.array(converged, dtype=bool)
 
 
-def _rms(values: np.ndarray) -> float | None:
-    return float(np.sqrt(np.mean(values**2))) if values.size else None
-
-
-def _max(values: np.ndarray) -> float | None:
-    return float(values.max()) if values.size else None
-
-
 def stereo_ellipse(
     controller: Controller,
     cost: Cost,
@@ -346,25 +345,17 @@ def stereo_ellipse(
         epsilon_max=epsilon_max,
         max_iterations=max_iterations,
     )
-    true_mm = trajectory.error_norm[1:] * 1e3
-    counts = np.asarray(trajectory.iterations, dtype=float)
     camera_mm = trajectory.camera_error_norm[1:] * 1e3
     vision_mm = np.linalg.norm(trajectory.measured - trajectory.x, axis=1) * 1e3
     model_mm = np.linalg.norm(trajectory.x - trajectory.model_x, axis=1) * 1e3
-    lower, upper = experiment_bounds(robot, cost)
     metrics = StereoMetrics(
-        tracking_error_mm_max=_max(true_mm),
-        tracking_error_mm_rms=_rms(true_mm),
-        iterations_per_instant_mean=float(counts.mean()) if counts.size else None,
-        success_rate=float(converged.mean()) if converged.size else 0.0,
-        steps_budget=max_iterations,
-        camera_tracking_error_mm_max=_max(camera_mm),
-        camera_tracking_error_mm_rms=_rms(camera_mm),
-        vision_error_mm_rms=_rms(vision_mm),
-        model_error_mm_max=_max(model_mm),
+        camera_tracking_error_mm_max=max_or_none(camera_mm),
+        camera_tracking_error_mm_rms=rms_or_none(camera_mm),
+        vision_error_mm_rms=rms_or_none(vision_mm),
+        model_error_mm_max=max_or_none(model_mm),
         prediction=setup.prediction,
         online_updates=int(getattr(controller, "updates", 0)),
         online_rejected=int(getattr(controller, "rejected", 0)),
-        **common_metrics([trajectory], lower, upper, controller),  # type: ignore[arg-type]
+        **tracking_metrics(controller, cost, trajectory, converged, max_iterations),  # type: ignore[arg-type]
     )
     return ExperimentResult("stereo-ellipse", cost.name, controller.name, (trajectory,), metrics)
