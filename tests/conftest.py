@@ -1,4 +1,4 @@
-"""Shared fixtures: robots and costs."""
+"""Shared fixtures: robots, costs and the SPEC section 8 metric names."""
 
 from __future__ import annotations
 
@@ -32,3 +32,24 @@ def joint_limit(robot: ps.Robot) -> ps.JointLimitCost:
 @pytest.fixture()
 def rng() -> np.random.Generator:
     return np.random.default_rng(12345)
+
+
+@pytest.fixture(scope="session")
+def spec_metrics() -> frozenset[str]:
+    """The metric names of SPEC section 8, a contract of the JSON: written out here, not imported."""
+    return frozenset(
+        {
+            "steps_to_0.1mm_median",
+            "steps_to_0.1mm_max",
+            "error_after_10_steps_mm_median",
+            "success_rate",
+            "tracking_error_mm_max",
+            "tracking_error_mm_rms",
+            "iterations_per_instant_mean",
+            "joint_min_rad",
+            "joint_max_rad",
+            "limit_violations",
+            "integral_cost",
+            "step_us_median",
+        }
+    )

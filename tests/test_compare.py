@@ -15,21 +15,6 @@ from powercube_snac.controllers import CONTROLLER_NAMES
 from powercube_snac.robots import EXAMPLE_ROBOTS, example_robot, example_robot_data_path
 from powercube_snac.workspace import workspace_box
 
-SPEC_METRICS = {
-    "steps_to_0.1mm_median",
-    "steps_to_0.1mm_max",
-    "error_after_10_steps_mm_median",
-    "success_rate",
-    "tracking_error_mm_max",
-    "tracking_error_mm_rms",
-    "iterations_per_instant_mean",
-    "joint_min_rad",
-    "joint_max_rad",
-    "limit_violations",
-    "integral_cost",
-    "step_us_median",
-}
-
 
 @pytest.fixture(scope="module")
 def quick_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, Path, str]:
@@ -57,7 +42,7 @@ def quick_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, Path, str
     return json.loads((out / "results.json").read_text()), out / "plots", buffer.getvalue()
 
 
-def test_json_follows_spec_section_8(quick_run: tuple[dict, Path, str]) -> None:
+def test_json_follows_spec_section_8(quick_run: tuple[dict, Path, str], spec_metrics: frozenset[str]) -> None:
     document, _, _ = quick_run
     assert document["robot"] == "powercube"
     rows = document["results"]
@@ -74,7 +59,7 @@ def test_json_follows_spec_section_8(quick_run: tuple[dict, Path, str]) -> None:
         (e, c, n) for e in experiments for c in ("quadratic", "joint-limit") for n in controllers
     }
     for row in rows:
-        assert SPEC_METRICS <= set(row["metrics"])
+        assert spec_metrics <= set(row["metrics"])
         m = row["metrics"]
         assert len(m["joint_min_rad"]) == len(m["joint_max_rad"]) == 7
         assert isinstance(m["limit_violations"], int)

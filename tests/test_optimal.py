@@ -39,6 +39,18 @@ def snac_factory(robot: ps.Robot):  # type: ignore[no-untyped-def]
     return lambda cost: pretrained(cost.name, robot)
 
 
+def limit_starts(robot: ps.Robot, joint_limit: ps.JointLimitCost, count: int, *, seed: int) -> np.ndarray:
+    """Seeded starts with the tip in the paper's cube and theta_4 inside the joint-limit cost's bounds."""
+    return robot.sample_configurations(
+        count,
+        paper.CUBE_LOWER,
+        paper.CUBE_UPPER,
+        seed=seed,
+        joint_lower=joint_limit.lower,
+        joint_upper=joint_limit.upper,
+    )
+
+
 def random_problem(robot: ps.Robot, cost: ps.Cost, rng: np.random.Generator, horizon: int = 6):
     """A short problem and a random path inside the middle of the joint box."""
     lower, upper = (
@@ -175,14 +187,7 @@ def test_joint_limit_reference_is_bracketed_and_not_beaten(
     robot: ps.Robot, joint_limit: ps.JointLimitCost
 ) -> None:
     controllers = {n: build_controller(n, robot, joint_limit, snac_factory(robot)) for n in CONTROLLER_NAMES}
-    q0 = robot.sample_configurations(
-        2,
-        paper.CUBE_LOWER,
-        paper.CUBE_UPPER,
-        seed=8,
-        joint_lower=joint_limit.lower,
-        joint_upper=joint_limit.upper,
-    )
+    q0 = limit_starts(robot, joint_limit, 2, seed=8)
     for start in q0:
         reference = optimal_run(robot, joint_limit, start, paper.FIXED_TARGET, horizon=100)
         assert reference.lower_bound is not None and reference.lower_bound <= reference.cost
@@ -192,14 +197,7 @@ def test_joint_limit_reference_is_bracketed_and_not_beaten(
 
 
 def test_zigzag_buys_unit_weights(robot: ps.Robot, joint_limit: ps.JointLimitCost) -> None:
-    q0 = robot.sample_configurations(
-        1,
-        paper.CUBE_LOWER,
-        paper.CUBE_UPPER,
-        seed=9,
-        joint_lower=joint_limit.lower,
-        joint_upper=joint_limit.upper,
-    )[0]
+    q0 = limit_starts(robot, joint_limit, 1, seed=9)[0]
     problem = positioning_problem(robot, joint_limit, q0, paper.FIXED_TARGET, 40)
     path = zigzag(problem, optimal_run(robot, joint_limit, q0, paper.FIXED_TARGET, horizon=40).q)
     growing = switching_pattern(problem, path)
@@ -210,14 +208,7 @@ def test_zigzag_buys_unit_weights(robot: ps.Robot, joint_limit: ps.JointLimitCos
 
 
 def test_reference_is_deterministic(robot: ps.Robot, joint_limit: ps.JointLimitCost) -> None:
-    q0 = robot.sample_configurations(
-        1,
-        paper.CUBE_LOWER,
-        paper.CUBE_UPPER,
-        seed=10,
-        joint_lower=joint_limit.lower,
-        joint_upper=joint_limit.upper,
-    )[0]
+    q0 = limit_starts(robot, joint_limit, 1, seed=10)[0]
     a = optimal_run(robot, joint_limit, q0, paper.FIXED_TARGET, horizon=40)
     b = optimal_run(robot, joint_limit, q0, paper.FIXED_TARGET, horizon=40)
     assert a.cost == b.cost and np.array_equal(a.q, b.q)

@@ -63,7 +63,9 @@ def test_minimum_norm_presses_on_the_limits(robot: ps.Robot, joint_limit: ps.Joi
     assert result.metrics.integral_cost is None and result.metrics.notes
 
 
-def test_record_and_metrics(robot: ps.Robot, quadratic: ps.QuadraticCost) -> None:
+def test_record_and_metrics(
+    robot: ps.Robot, quadratic: ps.QuadraticCost, spec_metrics: frozenset[str]
+) -> None:
     controller = build_controller("minimum-norm", robot, quadratic)
     result = fixed_target(controller, quadratic, starts=6, steps=40, seed=3)
     t = result.trajectories[0]
@@ -83,20 +85,7 @@ def test_record_and_metrics(robot: ps.Robot, quadratic: ps.QuadraticCost) -> Non
     assert m.runs == 6 and m.steps_budget == 40
     assert m.integral_cost == pytest.approx(np.mean([r.cost for r in result.trajectories]))
     json = m.to_json()
-    assert {
-        "steps_to_0.1mm_median",
-        "steps_to_0.1mm_max",
-        "error_after_10_steps_mm_median",
-        "success_rate",
-        "tracking_error_mm_max",
-        "tracking_error_mm_rms",
-        "iterations_per_instant_mean",
-        "joint_min_rad",
-        "joint_max_rad",
-        "limit_violations",
-        "integral_cost",
-        "step_us_median",
-    } <= set(json)
+    assert spec_metrics <= set(json)
     assert json["tracking_error_mm_max"] is None
 
 
