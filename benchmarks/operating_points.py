@@ -37,7 +37,7 @@ class OperatingPoints:
         q: Configurations [rad], ``(n, nq)``.
         x_d: Targets [m], ``(n, 3)``.
         x: Tip positions at ``q`` [m], ``(n, 3)``.
-        J: Jacobians at ``q``, as ``Robot._kinematics`` returns them.
+        J: Jacobians at ``q``, as ``Robot.kinematics`` returns them.
     """
 
     q: np.ndarray
@@ -64,7 +64,7 @@ def record_points(robot: ps.Robot, quadratic: ps.Cost) -> OperatingPoints:
     trajectory, _ = run_ellipse(controller, quadratic, ellipse_start(robot, path), path=path, cycles=CYCLES)
     q, x_d = trajectory.q[:-1], trajectory.x_d[1:]
     assert len(q) == CYCLES * path.instants_per_cycle
-    kinematics = [robot._kinematics(np.ascontiguousarray(qk)) for qk in q]
+    kinematics = [robot.kinematics(np.ascontiguousarray(qk, check=False)) for qk in q]
     return OperatingPoints(
         q=q, x_d=x_d, x=np.array([x for x, _ in kinematics]), J=[J.copy() for _, J in kinematics]
     )

@@ -9,7 +9,8 @@ import numpy as np
 
 from .exceptions import InvalidInputError
 from .kernels import get_kernel
-from .robot import Robot, as_vector
+from .robot import Robot
+from .validation import as_vector
 
 
 class Controller(abc.ABC):
@@ -54,7 +55,7 @@ class Controller(abc.ABC):
         """dtheta(k) at configuration ``q`` [rad] toward the tip target ``x_d`` [m]."""
         q = self.robot.check_configuration(q)
         target = as_vector(x_d, 3, "target x_d")
-        x, J = self.robot._kinematics(q)
+        x, J = self.robot.kinematics(q, check=False)
         return self.control_law(q, x, J, target)
 
     def __repr__(self) -> str:

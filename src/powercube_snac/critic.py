@@ -22,7 +22,7 @@ from . import paper
 from .exceptions import CriticFileError, InvalidInputError, RobotMismatchError
 from .files import write_atomically
 from .kernels import numpy_ as numpy_kernel
-from .robot import as_box
+from .validation import as_box
 
 FORMAT = "powercube-snac-critic/1"
 #: sigma = spacing / this keeps a zone's membership at its neighbour's centre just under 5 %.

@@ -39,8 +39,9 @@ import numpy as np
 from .costs import Cost
 from .critic import FuzzyCritic
 from .exceptions import InvalidInputError
-from .robot import Robot, as_vector
+from .robot import Robot
 from .snac import SNAC
+from .validation import as_vector
 
 #: NLMS share of the residual removed per update (averages the noise over ~10 instants).
 DEFAULT_LEARNING_RATE = 0.1

@@ -23,39 +23,10 @@ from .exceptions import (
     URDFError,
     WorkspaceError,
 )
+from .validation import as_box, as_vector
 
 _ONE_DOF_JOINTS = ("JointModelR", "JointModelP")  # revolute / prismatic, any axis
 _LIMIT_MAGNITUDE = 1e3  # a URDF "limit" beyond this is a placeholder for "none"
-
-
-def as_vector(value: object, size: int, name: str) -> np.ndarray:
-    """Return ``value`` as a finite float vector of length ``size``.
-
-    Raises:
-        InvalidInputError: Wrong shape, or a NaN or infinite entry.
-    """
-    try:
-        vector = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"{name} must be a vector of {size} numbers") from exc
-    if vector.shape != (size,):
-        raise InvalidInputError(f"{name} must have shape ({size},), got {vector.shape}")
-    # One dot product is the cheapest finiteness check of a short vector.
-    if not math.isfinite(float(vector @ vector)):
-        raise InvalidInputError(f"{name} must be finite, got {vector.tolist()}")
-    return vector
-
-
-def as_box(lower: object, upper: object, name: str = "box") -> tuple[np.ndarray, np.ndarray]:
-    """Return an axis-aligned box of tip positions as two 3-vectors [m].
-
-    Raises:
-        InvalidInputError: Wrong shape, non-finite, or not lower < upper.
-    """
-    lo, hi = as_vector(lower, 3, f"{name} lower corner"), as_vector(upper, 3, f"{name} upper corner")
-    if not np.all(lo < hi):
-        raise InvalidInputError(f"{name} needs lower < upper on every axis, got {lo} and {hi}")
-    return lo, hi
 
 
 class Robot:
@@ -214,7 +185,7 @@ class Robot:
         digest.update(np.round(np.concatenate([self.lower, self.upper]), 6).tobytes())
         for _ in range(8):
             q = rng.uniform(self.lower, self.upper)
-            x, J = self._kinematics(q)
+            x, J = self.kinematics(q, check=False)
             digest.update(np.round(np.concatenate([x, J.ravel()]), 7).tobytes())
         return digest.hexdigest()[:16]
 
@@ -223,20 +194,23 @@ class Robot:
         """Return ``q`` as a finite vector of shape ``(nq,)`` or raise :class:`InvalidInputError`."""
         return as_vector(q, self.nq, "configuration q")
 
-    def kinematics(self, q: object) -> tuple[np.ndarray, np.ndarray]:
+    def kinematics(self, q: object, *, check: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Tip position and positional Jacobian in one Pinocchio pass.
+
+        This is the hot path every controller's ``step`` goes through.
 
         Args:
             q: Joint configuration, shape ``(nq,)`` [rad].
+            check: Validate ``q`` first. Pass ``False`` only for a float
+                vector of shape ``(nq,)`` that is already checked (a
+                controller's ``step`` checks once, then calls this).
 
         Returns:
             ``(x, J)``: tip position in the world frame [m], shape ``(3,)``, and
             the world-aligned 3 x nq Jacobian of that point [m/rad].
         """
-        return self._kinematics(self.check_configuration(q))
-
-    def _kinematics(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`kinematics` without input validation (hot path)."""
+        if check:
+            q = self.check_configuration(q)
         model, data, frame_id = self.model, self.data, self._frame_id
         pin.computeJointJacobians(model, data, q)
         x = pin.updateFramePlacement(model, data, frame_id).translation.copy()
@@ -265,10 +239,17 @@ class Robot:
         """:meth:`kinematics` for ``(n, nq)`` configurations: ``(n, 3)`` and ``(n, 3, nq)``."""
         Q = self._check_batch(configurations)
         X, J = np.empty((len(Q), 3)), np.empty((len(Q), 3, self.nq))
-        self._kinematics_into(Q, X, J)
+        self.kinematics_into(Q, X, J)
         return X, J
 
-    def _kinematics_into(self, Q: np.ndarray, X: np.ndarray, J: np.ndarray) -> None:
+    def kinematics_into(self, Q: np.ndarray, X: np.ndarray, J: np.ndarray) -> None:
+        """:meth:`kinematics_batch` into given arrays, without input validation (hot path).
+
+        Args:
+            Q: Checked configurations, shape ``(n, nq)`` [rad].
+            X: Output tip positions, shape ``(n, 3)`` [m].
+            J: Output Jacobians, shape ``(n, 3, nq)`` [m/rad].
+        """
         model, data, frame_id = self.model, self.data, self._frame_id
         world = pin.LOCAL_WORLD_ALIGNED
         for i, q in enumerate(Q):
@@ -298,7 +279,7 @@ class Robot:
         target = as_vector(x_target, 3, "x_target")
         q = self.check_configuration(q_seed).copy()
         for _ in range(max_iterations):
-            x, J = self._kinematics(q)
+            x, J = self.kinematics(q, check=False)
             error = target - x
             if float(np.linalg.norm(error)) < tolerance:
                 return q

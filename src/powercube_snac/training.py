@@ -38,8 +38,9 @@ from .exceptions import (
     UnknownNameError,
     WorkspaceError,
 )
-from .robot import Robot, as_box
+from .robot import Robot
 from .snac import SNAC
+from .validation import as_box
 
 #: Learning rate of the effective gain K W; the step on W is this / K^2.
 GAIN_LEARNING_RATE = 0.2
@@ -240,7 +241,7 @@ class _Batch:
         if self.state is not None:
             self.state[slots] = np.nan
         X, J = np.empty((len(slots), 3)), np.empty((len(slots), 3, self.robot.nq))
-        self.robot._kinematics_into(q0, X, J)
+        self.robot.kinematics_into(q0, X, J)
         self.x[slots], self.J[slots] = X, J
 
 
@@ -289,7 +290,7 @@ def _transition(
             "the critic's weights blew up (non-finite steps); lower the learning rate or use normalized=True"
         )
     x_next, J_next = np.empty_like(x), np.empty_like(J)
-    robot._kinematics_into(q_next, x_next, J_next)
+    robot.kinematics_into(q_next, x_next, J_next)
     e_next = x_d - x_next
     lam_d = e_next + critic.costate(x_next, e_next)  # eq. (9) with A = I, Q = I
     return _Transition(firing, e, lam, q_next, x_next, J_next, e_next, lam_d, state)

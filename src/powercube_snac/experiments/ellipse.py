@@ -17,7 +17,8 @@ from .. import paper
 from ..controller import Controller
 from ..costs import Cost
 from ..exceptions import InvalidInputError, WorkspaceError
-from ..robot import Robot, as_box
+from ..robot import Robot
+from ..validation import as_box
 from .common import StepFailure, common_metrics, experiment_bounds, make_metrics, move, timed_step
 from .records import ExperimentResult, Trajectory
 

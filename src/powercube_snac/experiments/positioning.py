@@ -8,7 +8,7 @@ from .. import paper
 from ..controller import Controller
 from ..costs import Cost
 from ..exceptions import InvalidInputError
-from ..robot import as_box, as_vector
+from ..validation import as_box, as_vector
 from .common import StepFailure, common_metrics, experiment_bounds, make_metrics, move, timed_step
 from .records import ExperimentResult, Trajectory, finite_or_none
 

@@ -194,7 +194,7 @@ def iterate_measured(
     robot = controller.robot
     theta, x_hat = q, x_measured
     for iteration in range(1, max_iterations + 1):
-        x_model, J = robot._kinematics(theta)
+        x_model, J = robot.kinematics(theta, check=False)
         if iteration > 1:
             x_hat = x_model + offset
         law = partial(controller.control_law, theta, x_hat, J, x_desired)

@@ -27,7 +27,8 @@ import numpy as np
 
 from ..costs import Cost, JointLimitCost, QuadraticCost
 from ..exceptions import InvalidInputError
-from ..robot import Robot, as_vector
+from ..robot import Robot
+from ..validation import as_vector
 
 #: Model of R_k for k >= 1 (joint-limit cost): a switch width [rad], or one of these.
 Switch = float | str

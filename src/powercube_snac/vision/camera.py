@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..exceptions import InvalidInputError, VisionError
-from ..robot import as_vector
+from ..validation import as_vector
 
 
 def _frozen(array: object, shape: tuple[int, ...], name: str) -> np.ndarray:
