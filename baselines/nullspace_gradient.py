@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from powercube_snac import paper
-from powercube_snac.controller import Controller
+from powercube_snac.controllers.controller import Controller
 from powercube_snac.exceptions import InvalidInputError
-from powercube_snac.robot import Robot
+from powercube_snac.robots.robot import Robot
 
 from ._limits import limit_cost_and_safeguard
 from ._linear_algebra import pinv_solve

@@ -9,9 +9,9 @@ import qpsolvers
 import scipy.sparse
 
 from powercube_snac import paper
-from powercube_snac.controller import Controller
+from powercube_snac.controllers.controller import Controller
 from powercube_snac.exceptions import InvalidInputError, SolverError, SolverNotFound
-from powercube_snac.robot import Robot
+from powercube_snac.robots.robot import Robot
 
 from .minimum_norm import check_gain
 

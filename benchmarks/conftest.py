@@ -11,7 +11,7 @@ import pytest
 
 import powercube_snac as ps
 from operating_points import OperatingPoints, record_points
-from powercube_snac.training import make_cost
+from powercube_snac.training.loop import make_cost
 
 
 @pytest.fixture(scope="session")

@@ -16,8 +16,8 @@ from typing import Any
 import numpy as np
 
 import powercube_snac as ps
-from powercube_snac.controller import Controller
-from powercube_snac.controllers import build_controller
+from powercube_snac.comparison.controllers import build_controller
+from powercube_snac.controllers.controller import Controller
 from powercube_snac.experiments.ellipse import EllipsePath, ellipse_start, run_ellipse
 
 #: 100 cycles of the paper's ellipse, 126 instants each (SPEC section 6).

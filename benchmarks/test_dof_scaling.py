@@ -17,8 +17,8 @@ import pytest
 import powercube_snac as ps
 from operating_points import POINT_BENCHMARK
 from powercube_snac.critic import riccati_weights
-from powercube_snac.dh import DHLink
-from powercube_snac.urdf import dh_urdf, urdf_string
+from powercube_snac.robots.dh import DHLink
+from powercube_snac.robots.urdf import dh_urdf, urdf_string
 
 pytestmark = pytest.mark.benchmark(group="dof-scaling", **{**POINT_BENCHMARK, "min_rounds": 1000})
 

@@ -3,7 +3,7 @@
 The paper's budget is 500 000 targets; 10 minutes for it needs about 850
 targets/s. A small budget also pays the fixed costs of a run (the start pool,
 the held-out residual before and after), so it underestimates the throughput
-of a full run; time one with ``python -m powercube_snac.train --no-progress``.
+of a full run; time one with ``python -m powercube_snac.training --no-progress``.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from __future__ import annotations
 import pytest
 
 import powercube_snac as ps
-from powercube_snac.training import train
+from powercube_snac.training.loop import train
 
 pytestmark = pytest.mark.benchmark(group="training", disable_gc=False)
 

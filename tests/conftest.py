@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import powercube_snac as ps
-from powercube_snac.robots import example_robot
+from powercube_snac.robots.examples import example_robot
 
 
 @pytest.fixture(scope="session")

@@ -11,7 +11,8 @@ import pytest
 import powercube_snac as ps
 from powercube_snac.exceptions import TipFrameError
 from powercube_snac.experiments import EllipsePath, ellipse_start, random_targets
-from powercube_snac.robots import EXAMPLE_ROBOTS, example_robot, example_robot_data_path
+from powercube_snac.robots.examples import EXAMPLE_ROBOTS, example_robot, example_robot_data_path
+from powercube_snac.training.loop import make_cost
 
 #: Training budget [targets] per robot for the accuracy tests (measured; see the README).
 BUDGET = {"panda": 80_000, "ur5": 40_000, "talos": 20_000}
@@ -69,12 +70,12 @@ def test_critic_of_another_robot_is_refused_for_the_powercube(
     with pytest.raises(ps.RobotMismatchError, match="trained for robot 'panda'"):
         ps.SNAC.load(tiny_critics["panda"], robot)
     with pytest.raises(ps.RobotMismatchError, match="trained for robot 'powercube'"):
-        ps.SNAC.load(ps.snac.pretrained_path("quadratic"), example_robot("panda"))
+        ps.SNAC.load(ps.controllers.snac.pretrained_path("quadratic"), example_robot("panda"))
 
 
 def test_critic_of_another_cost_is_refused(arms: dict[str, ps.Robot], tiny_critics: dict[str, Path]) -> None:
     panda = arms["panda"]
-    joint_limit = ps.training.make_cost(panda, "joint-limit")
+    joint_limit = make_cost(panda, "joint-limit")
     with pytest.raises(ps.RobotMismatchError, match="trained for the 'quadratic' cost, not 'joint-limit'"):
         ps.SNAC.load(tiny_critics["panda"], panda, cost=joint_limit)
     heavier = ps.QuadraticCost(panda.nq, R_gain=2.0)
@@ -84,7 +85,7 @@ def test_critic_of_another_cost_is_refused(arms: dict[str, ps.Robot], tiny_criti
 
 def test_joint_limit_cost_uses_the_urdf_limits(arms: dict[str, ps.Robot]) -> None:
     for robot in arms.values():
-        cost = ps.training.make_cost(robot, "joint-limit")
+        cost = make_cost(robot, "joint-limit")
         np.testing.assert_array_equal(cost.lower, robot.lower)
         np.testing.assert_array_equal(cost.upper, robot.upper)
     snac = ps.train(arms["ur5"], "joint-limit", seed=0, **TINY)
@@ -93,7 +94,7 @@ def test_joint_limit_cost_uses_the_urdf_limits(arms: dict[str, ps.Robot]) -> Non
 
 def test_box_is_sampled_and_exposed(arms: dict[str, ps.Robot]) -> None:
     snac = ps.train(arms["talos"], "quadratic", seed=0, **TINY)
-    lower, upper = ps.workspace.workspace_box(arms["talos"], seed=0)
+    lower, upper = ps.robots.workspace_box(arms["talos"], seed=0)
     np.testing.assert_array_equal(snac.critic.lower, lower)
     np.testing.assert_array_equal(snac.critic.upper, upper)
     assert snac.critic.info["box"] == {"lower": lower.tolist(), "upper": upper.tolist()}
@@ -153,7 +154,7 @@ def test_cost_for_another_joint_count_is_refused(arms: dict[str, ps.Robot]) -> N
 @pytest.mark.parametrize("name", sorted(EXAMPLE_ROBOTS))
 def test_ellipse_start_in_the_fitted_ellipse(name: str) -> None:
     robot = example_robot(name)
-    path = EllipsePath.fitted(*ps.workspace.workspace_box(robot, samples=30_000))
+    path = EllipsePath.fitted(*ps.robots.workspace_box(robot, samples=30_000))
     q0 = ellipse_start(robot, path)
     np.testing.assert_allclose(robot.position(q0), path.point(0), atol=1e-9)
     margin = np.minimum(q0 - robot.lower, robot.upper - q0) / (robot.upper - robot.lower)
@@ -162,7 +163,7 @@ def test_ellipse_start_in_the_fitted_ellipse(name: str) -> None:
 
 def test_ellipse_start_falls_back_to_sampled_seeds() -> None:
     tiago = example_robot("tiago")
-    path = EllipsePath.fitted(*ps.workspace.workspace_box(tiago, samples=30_000))
+    path = EllipsePath.fitted(*ps.robots.workspace_box(tiago, samples=30_000))
     with pytest.raises(ps.WorkspaceError):  # the middle of the joint range does not get there
         tiago.solve_position(path.point(0), (tiago.lower + tiago.upper) / 2.0)
     q0 = ellipse_start(tiago, path)

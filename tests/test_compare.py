@@ -10,10 +10,10 @@ import pytest
 
 import powercube_snac as ps
 from powercube_snac.compare import main
-from powercube_snac.comparison import CONTROLLER_EXPERIMENTS as ONLY_IN
-from powercube_snac.controllers import CONTROLLER_NAMES
-from powercube_snac.robots import EXAMPLE_ROBOTS, example_robot, example_robot_data_path
-from powercube_snac.workspace import workspace_box
+from powercube_snac.comparison.controllers import CONTROLLER_NAMES
+from powercube_snac.comparison.run import CONTROLLER_EXPERIMENTS as ONLY_IN
+from powercube_snac.robots.examples import EXAMPLE_ROBOTS, example_robot, example_robot_data_path
+from powercube_snac.robots.workspace import workspace_box
 
 
 @pytest.fixture(scope="module")

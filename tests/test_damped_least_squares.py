@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from powercube_snac.baselines import DampedLeastSquares
 
 import powercube_snac as ps
+from powercube_snac.baselines import DampedLeastSquares
 
 
 def test_closed_form(robot: ps.Robot, rng: np.random.Generator) -> None:

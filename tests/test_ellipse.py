@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import powercube_snac as ps
-from powercube_snac.controllers import build_controller
+from powercube_snac.comparison.controllers import build_controller
 from powercube_snac.experiments import EllipsePath, ellipse, ellipse_start, iterate_instant, run_ellipse
 
 

@@ -13,7 +13,7 @@ from powercube_snac import kernels
 from powercube_snac.critic import FuzzyCritic
 from powercube_snac.experiments.ellipse import ellipse_start
 from powercube_snac.kernels import numpy_
-from powercube_snac.training import make_cost
+from powercube_snac.training.loop import make_cost
 
 compiled_only = pytest.mark.skipif(
     "compiled" not in kernels.available_kernels,

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from powercube_snac.baselines import MinimumNorm
-from powercube_snac.baselines._linear_algebra import pinv_solve
 
 import powercube_snac as ps
+from powercube_snac.baselines import MinimumNorm
+from powercube_snac.baselines._linear_algebra import pinv_solve
 
 ROBOT = ps.powercube()
 

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from powercube_snac.baselines import MinimumNorm, NullspaceGradient
 
 import powercube_snac as ps
+from powercube_snac.baselines import MinimumNorm, NullspaceGradient
 
 ROBOT = ps.powercube()
 LOWER, UPPER = ps.joint_limit_bounds(ROBOT)

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import powercube_snac as ps
-from powercube_snac.online import DEFAULT_ERROR_FLOOR, OnlineLearner, OnlineSNAC
-from powercube_snac.training import costate_residual, held_out_set
+from powercube_snac.controllers.online import DEFAULT_ERROR_FLOOR, OnlineLearner, OnlineSNAC
+from powercube_snac.training.loop import costate_residual, held_out_set
 
 X_D = np.array([0.4, 0.1, 0.2])
 

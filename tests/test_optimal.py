@@ -10,8 +10,9 @@ import scipy.optimize
 
 import powercube_snac as ps
 from powercube_snac import paper
-from powercube_snac.comparison import Settings, run_comparison
-from powercube_snac.controllers import CONTROLLER_NAMES, build_controller
+from powercube_snac.comparison.controllers import CONTROLLER_NAMES, build_controller
+from powercube_snac.comparison.run import Settings, run_comparison
+from powercube_snac.controllers.snac import pretrained
 from powercube_snac.costs import Cost
 from powercube_snac.experiments import fixed_target, random_targets, run_positioning
 from powercube_snac.optimal import (
@@ -30,7 +31,6 @@ from powercube_snac.optimal import (
 )
 from powercube_snac.optimal.problem import residuals, switching_pattern
 from powercube_snac.optimal.solver import _banded_matrix
-from powercube_snac.snac import pretrained
 
 SWITCHES = [PESSIMISTIC, RELAXED, 0.05, 1e-3]
 
@@ -240,7 +240,7 @@ def test_comparison_gets_an_optimal_row(robot: ps.Robot, quadratic: ps.Quadratic
     assert len(optimal) == 1 and optimal[0]["experiment"] == "fixed-target"
     assert optimal[0]["metrics"]["integral_cost"] > 0
     assert "cost_ratio_to_optimal_mean" in document["results"][0]["metrics"]
-    from powercube_snac.plots import write_plots
+    from powercube_snac.comparison.plots import write_plots
 
     assert tmp_path / "cost_ratio.png" in write_plots(comparison, tmp_path)
 
@@ -292,7 +292,7 @@ def test_bad_input_is_explained(
 
 
 def test_rows_need_shared_starts(robot: ps.Robot, quadratic: ps.QuadraticCost) -> None:
-    from powercube_snac.comparison import Comparison
+    from powercube_snac.comparison.run import Comparison
 
     a = fixed_target(
         build_controller("minimum-norm", robot, quadratic), quadratic, starts=2, steps=20, seed=0

@@ -14,7 +14,7 @@ import pytest
 
 import powercube_snac as ps
 from powercube_snac.experiments import ExperimentResult, ellipse, fixed_target, random_targets
-from powercube_snac.training import initial_critic, make_cost
+from powercube_snac.training.loop import initial_critic, make_cost
 
 pytestmark = pytest.mark.slow
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import powercube_snac as ps
-from powercube_snac.controllers import build_controller
+from powercube_snac.comparison.controllers import build_controller
 from powercube_snac.experiments import fixed_target, random_targets, run_positioning
 from powercube_snac.experiments.common import experiment_bounds
 

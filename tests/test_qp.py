@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import qpsolvers
-from powercube_snac.baselines import QP
 
 import powercube_snac as ps
+from powercube_snac.baselines import QP
 
 
 def test_step_respects_joint_and_speed_bounds(robot: ps.Robot, rng: np.random.Generator) -> None:

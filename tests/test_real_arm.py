@@ -10,8 +10,8 @@ import pytest
 
 import powercube_snac as ps
 from powercube_snac.experiments.ellipse import ellipse_start
-from powercube_snac.powercube import POWERCUBE_DH
-from powercube_snac.real_arm import (
+from powercube_snac.robots.powercube import POWERCUBE_DH
+from powercube_snac.robots.real_arm import (
     DEFAULT_KINEMATIC_ERROR,
     KinematicError,
     model_error,

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import powercube_snac as ps
-from powercube_snac.powercube import POWERCUBE_DH
-from powercube_snac.robots import example_robot, example_robot_data_path
+from powercube_snac.robots.examples import example_robot, example_robot_data_path
+from powercube_snac.robots.powercube import POWERCUBE_DH
 
 
 def dh_forward(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

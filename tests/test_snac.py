@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import powercube_snac as ps
-from powercube_snac.training import initial_critic, make_cost
+from powercube_snac.training.loop import initial_critic, make_cost
 
 
 @pytest.fixture(scope="module")

@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 import powercube_snac as ps
-from powercube_snac.comparison import EXPERIMENTS, Settings, run_comparison
+from powercube_snac.comparison.run import EXPERIMENTS, Settings, run_comparison
+from powercube_snac.controllers.online import OnlineSNAC
 from powercube_snac.experiments import ExperimentResult, ellipse
 from powercube_snac.experiments.stereo import StereoSetup, StereoTrajectory, stereo_ellipse
-from powercube_snac.online import OnlineSNAC
-from powercube_snac.real_arm import KinematicError
+from powercube_snac.robots.real_arm import KinematicError
 from powercube_snac.vision import PinholeCamera, StereoRig, default_rig
 
 COSTS = ("quadratic", "joint-limit")
@@ -21,7 +21,7 @@ COSTS = ("quadratic", "joint-limit")
 
 @pytest.fixture(scope="module")
 def costs(robot: ps.Robot) -> dict[str, ps.Cost]:
-    from powercube_snac.training import make_cost
+    from powercube_snac.training.loop import make_cost
 
     return {name: make_cost(robot, name) for name in COSTS}
 
@@ -134,7 +134,6 @@ def test_a_marker_that_leaves_the_image_stops_the_run(robot: ps.Robot, costs: di
 
 def test_other_robots_are_not_applicable(panda: ps.Robot) -> None:
     from powercube_snac.baselines import MinimumNorm
-
     from powercube_snac.exceptions import ExperimentNotApplicable
 
     with pytest.raises(ExperimentNotApplicable, match="perturbed DH table; 'panda' has none"):
@@ -162,9 +161,9 @@ def test_bad_setup_names_say_what_is_valid() -> None:
 
 
 def test_comparison_runs_stereo_and_skips_snac_online_elsewhere(robot: ps.Robot, tmp_path: Path) -> None:
-    from powercube_snac.plots import write_plots
-    from powercube_snac.report import render
-    from powercube_snac.training import make_cost
+    from powercube_snac.comparison.plots import write_plots
+    from powercube_snac.comparison.report import render
+    from powercube_snac.training.loop import make_cost
 
     assert "stereo-ellipse" in EXPERIMENTS
     comparison = run_comparison(

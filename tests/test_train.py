@@ -1,4 +1,4 @@
-"""The training command line, ``python -m powercube_snac.train``, on URDF arms."""
+"""The training command line, ``python -m powercube_snac.training``, on URDF arms."""
 
 from __future__ import annotations
 
@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 import powercube_snac as ps
-from powercube_snac.robots import EXAMPLE_ROBOTS, example_robot, example_robot_data_path
-from powercube_snac.train import main
+from powercube_snac.robots.examples import EXAMPLE_ROBOTS, example_robot, example_robot_data_path
+from powercube_snac.training.command import main
 
 SMALL = ["--targets", "300", "--seed", "2"]
 
@@ -47,7 +47,7 @@ def test_trains_a_urdf_arm_end_to_end(name: str, tmp_path: Path, capsys: pytest.
 @pytest.mark.slow
 def test_runs_as_a_module(tmp_path: Path) -> None:
     out = tmp_path / "c.npz"
-    command = [sys.executable, "-m", "powercube_snac.train", *urdf("ur5"), *SMALL, "--out", str(out)]
+    command = [sys.executable, "-m", "powercube_snac.training", *urdf("ur5"), *SMALL, "--out", str(out)]
     done = subprocess.run(command, capture_output=True, text=True, check=False, timeout=300)
     assert done.returncode == 0, done.stderr
     assert "ur5 quadratic: 300 targets" in done.stdout and "training quadratic" in done.stderr
@@ -85,9 +85,8 @@ def test_bad_input_exits_with_a_message(
     assert err.startswith("error: ") and message in err
 
 
-def test_ps_train_stays_the_function_after_importing_the_command() -> None:
-    import powercube_snac.train as command
+def test_ps_train_is_the_function_after_importing_the_command() -> None:
+    import powercube_snac.training.command
 
-    assert ps.train is command  # Python binds the package attribute to the submodule ...
-    snac = ps.train(example_robot("ur5"), "quadratic", targets=50, pool=50, held_out=20, progress=False)
-    assert isinstance(snac, ps.SNAC)  # ... which calls training.train
+    assert ps.train is powercube_snac.training.loop.train
+    assert callable(ps.train) and not isinstance(ps.train, type(powercube_snac))

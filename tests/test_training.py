@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import powercube_snac as ps
-from powercube_snac.training import TrainingReport, make_cost, train
+from powercube_snac.training.loop import TrainingReport, make_cost, train
 
 SMALL = {"targets": 3000, "pool": 3000, "held_out": 300, "targets_per_pass": 500, "progress": False}
 
@@ -89,8 +89,8 @@ def test_unknown_cost(robot: ps.Robot) -> None:
 
 
 def test_not_redundant() -> None:
-    from powercube_snac.powercube import POWERCUBE_DH
-    from powercube_snac.urdf import dh_urdf, urdf_string
+    from powercube_snac.robots.powercube import POWERCUBE_DH
+    from powercube_snac.robots.urdf import dh_urdf, urdf_string
 
     three = ps.Robot.from_urdf_string(urdf_string(dh_urdf(POWERCUBE_DH[:3], name="three")), tip="tip")
     with pytest.raises(ps.NotRedundantError, match="3 joints; a 3-D position task needs at least 4"):

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
-from powercube_snac.baselines import WeightedLeastNorm
 
 import powercube_snac as ps
+from powercube_snac.baselines import WeightedLeastNorm
 
 
 def test_weighted_minimum_norm_step(robot: ps.Robot, rng: np.random.Generator) -> None:

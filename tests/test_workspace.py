@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import powercube_snac as ps
-from powercube_snac.robots import EXAMPLE_ROBOTS, example_robot
-from powercube_snac.workspace import (
+from powercube_snac.robots.examples import EXAMPLE_ROBOTS, example_robot
+from powercube_snac.robots.workspace import (
     AXIS_CLEARANCE,
     BOX_SHAPE,
     FARTHEST,

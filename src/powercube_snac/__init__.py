@@ -7,10 +7,10 @@
 
 from __future__ import annotations
 
-from . import baselines, paper
-from . import robots as robots  # ps.robots, ps.workspace: explicit re-exports
-from . import workspace as workspace
-from .controller import Controller, LimitSafeguard
+from . import baselines, controllers, paper
+from . import robots as robots  # ps.robots: explicit re-export
+from .controllers.controller import Controller, LimitSafeguard
+from .controllers.snac import SNAC, pretrained
 from .costs import Cost, JointLimitCost, QuadraticCost
 from .critic import FuzzyCritic, riccati_weights
 from .exceptions import (
@@ -30,10 +30,9 @@ from .exceptions import (
     URDFError,
     WorkspaceError,
 )
-from .powercube import joint_limit_bounds, powercube, powercube_urdf
-from .robot import Robot
-from .snac import SNAC, pretrained
-from .training import train
+from .robots.powercube import joint_limit_bounds, powercube, powercube_urdf
+from .robots.robot import Robot
+from .training.loop import train
 
 __version__ = "0.1.0"
 
@@ -62,11 +61,13 @@ __all__ = [
     "UnknownNameError",
     "WorkspaceError",
     "baselines",
+    "controllers",
     "joint_limit_bounds",
     "paper",
     "powercube",
     "powercube_urdf",
     "pretrained",
     "riccati_weights",
+    "robots",
     "train",
 ]

@@ -19,16 +19,16 @@ from pathlib import Path
 import numpy as np
 
 from . import paper
-from .comparison import EXPERIMENTS, Comparison, Settings, run_comparison
-from .controllers import CONTROLLER_NAMES, SnacFactory
+from .comparison.controllers import CONTROLLER_NAMES, SnacFactory
+from .comparison.run import EXPERIMENTS, Comparison, Settings, run_comparison
+from .controllers.snac import SNAC, pretrained
 from .costs import Cost
 from .critic import FuzzyCritic
 from .exceptions import InvalidInputError, NotRedundantError, PowercubeSnacError
 from .experiments import EllipsePath
 from .files import write_text_atomically
-from .robot import Robot
-from .snac import SNAC, pretrained
-from .training import make_cost, train
+from .robots.robot import Robot
+from .training.loop import make_cost, train
 
 COST_NAMES = ("quadratic", "joint-limit")
 
@@ -128,7 +128,7 @@ def _snac_factory(
         critic = next(iter(loaded.values())).critic
         box = (critic.lower.copy(), critic.upper.copy())
     elif args.urdf is not None:
-        from .workspace import workspace_box
+        from .robots.workspace import workspace_box
 
         box = workspace_box(robot, seed=args.seed)
     if box is not None and all(map(np.array_equal, box, (paper.CUBE_LOWER, paper.CUBE_UPPER))):
@@ -166,8 +166,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     from tqdm import tqdm
 
-    from .report import render
-    from .train import load_robot
+    from .comparison.report import render
+    from .training.command import load_robot
 
     try:
         robot = load_robot(args.urdf, args.tip)
@@ -203,7 +203,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         write_text_atomically(args.json, json.dumps(comparison.to_json(), indent=1) + "\n")
         print(f"\nwrote {args.json}")
     if args.plots is not None:
-        from .plots import write_plots
+        from .comparison.plots import write_plots
 
         for path in write_plots(comparison, args.plots):
             print(f"wrote {path}")

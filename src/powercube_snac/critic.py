@@ -286,7 +286,9 @@ class FuzzyCritic:
         """
         path = Path(path)
         if not path.is_file():
-            raise CriticFileError(str(path), "no such file; train one with `python -m powercube_snac.train`")
+            raise CriticFileError(
+                str(path), "no such file; train one with `python -m powercube_snac.training`"
+            )
         try:
             with np.load(path, allow_pickle=False) as npz:
                 fields = {key: npz[key] for key in npz.files}
@@ -326,7 +328,7 @@ class FuzzyCritic:
             raise RobotMismatchError(
                 f"critic {path} was trained for robot {critic.robot_name!r} (chain {critic.robot_identity}), "
                 f"not for this robot (chain {robot_identity}); train one for it with "
-                "powercube_snac.train or `python -m powercube_snac.train --urdf ...`"
+                "powercube_snac.train or `python -m powercube_snac.training --urdf ...`"
             )
         return critic
 

@@ -8,10 +8,10 @@ from functools import partial
 
 import numpy as np
 
-from ..controller import Controller
+from ..controllers.controller import Controller
 from ..costs import Cost, JointLimitCost
 from ..exceptions import PowercubeSnacError
-from ..robot import Robot
+from ..robots.robot import Robot
 from .records import Metrics, Trajectory, finite_or_none
 
 

@@ -14,10 +14,10 @@ from typing import Any
 import numpy as np
 
 from .. import paper
-from ..controller import Controller
+from ..controllers.controller import Controller
 from ..costs import Cost
 from ..exceptions import InvalidInputError, WorkspaceError
-from ..robot import Robot
+from ..robots.robot import Robot
 from ..validation import as_box
 from .common import StepFailure, common_metrics, experiment_bounds, make_metrics, move, timed_step
 from .records import ExperimentResult, Trajectory
@@ -93,7 +93,7 @@ def ellipse_start(
     Raises:
         WorkspaceError: No seed reaches x_d(t_0) inside the limits.
     """
-    from ..powercube import is_powercube
+    from ..robots.powercube import is_powercube
 
     target = path.point(0)
     if seed_configuration is not None:

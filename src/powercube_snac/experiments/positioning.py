@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import paper
-from ..controller import Controller
+from ..controllers.controller import Controller
 from ..costs import Cost
 from ..exceptions import InvalidInputError
 from ..validation import as_box, as_vector

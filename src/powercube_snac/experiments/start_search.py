@@ -17,10 +17,10 @@ import sys
 import numpy as np
 
 from .. import paper
+from ..controllers.snac import pretrained
 from ..exceptions import WorkspaceError
-from ..powercube import joint_limit_bounds, powercube
-from ..snac import pretrained
-from ..training import make_cost
+from ..robots.powercube import joint_limit_bounds, powercube
+from ..training.loop import make_cost
 from .ellipse import EllipsePath, run_ellipse
 
 #: theta_4 range of the quadratic run in the paper (Fig. 19) [rad].

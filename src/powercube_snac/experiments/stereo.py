@@ -34,12 +34,12 @@ from typing import Any
 import numpy as np
 
 from .. import paper
-from ..controller import Controller
+from ..controllers.controller import Controller
+from ..controllers.online import OnlineLearner
 from ..costs import Cost
 from ..exceptions import ExperimentNotApplicable, PowercubeSnacError, UnknownNameError
-from ..online import OnlineLearner
-from ..real_arm import DEFAULT_KINEMATIC_ERROR, KinematicError, real_powercube
-from ..robot import Robot
+from ..robots.real_arm import DEFAULT_KINEMATIC_ERROR, KinematicError, real_powercube
+from ..robots.robot import Robot
 from ..vision import StereoRig, default_rig
 from .common import StepFailure, move, timed_call
 from .ellipse import (
@@ -324,7 +324,7 @@ def stereo_ellipse(
         ExperimentNotApplicable: The controller's robot is not the PowerCube
             (the real arm is the perturbed PowerCube DH table).
     """
-    from ..powercube import is_powercube
+    from ..robots.powercube import is_powercube
 
     robot = controller.robot
     if not is_powercube(robot):

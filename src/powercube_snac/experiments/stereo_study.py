@@ -17,12 +17,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..controllers.online import DEFAULT_LEARNING_RATE, OnlineSNAC
+from ..controllers.snac import pretrained
 from ..exceptions import PowercubeSnacError
-from ..online import DEFAULT_LEARNING_RATE, OnlineSNAC
-from ..powercube import powercube
-from ..real_arm import DEFAULT_KINEMATIC_ERROR
-from ..snac import pretrained
-from ..training import make_cost
+from ..robots.powercube import powercube
+from ..robots.real_arm import DEFAULT_KINEMATIC_ERROR
+from ..training.loop import make_cost
 from ..vision import default_rig
 from ..vision.stereo import DEFAULT_NOISE_PX
 from .records import ExperimentResult

@@ -27,7 +27,7 @@ import numpy as np
 
 from ..costs import Cost, JointLimitCost, QuadraticCost
 from ..exceptions import InvalidInputError
-from ..robot import Robot
+from ..robots.robot import Robot
 from ..validation import as_vector
 
 #: Model of R_k for k >= 1 (joint-limit cost): a switch width [rad], or one of these.

@@ -34,7 +34,7 @@ import scipy.linalg
 
 from ..costs import Cost, JointLimitCost
 from ..exceptions import InvalidInputError
-from ..robot import Robot
+from ..robots.robot import Robot
 from .problem import PESSIMISTIC, RELAXED, PositioningProblem, Switch, positioning_problem, true_cost
 from .solver import solve
 

@@ -22,11 +22,11 @@ from ..costs import Cost, JointLimitCost
 from ..exceptions import InvalidInputError
 from ..experiments.common import experiment_bounds
 from ..experiments.records import ExperimentResult, Metrics, Trajectory, finite_or_none
-from ..robot import Robot
+from ..robots.robot import Robot
 from .reference import OptimalRun, optimal_run
 
 if TYPE_CHECKING:
-    from ..comparison import Comparison
+    from ..comparison.run import Comparison
 
 #: Name of the reference row.
 NAME = "optimal"

@@ -10,14 +10,14 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from . import paper
-from .baselines import QP, DampedLeastSquares, MinimumNorm, NullspaceGradient, WeightedLeastNorm
-from .controller import Controller
-from .costs import Cost, JointLimitCost
-from .exceptions import UnknownNameError
-from .online import OnlineSNAC
-from .robot import Robot
-from .snac import SNAC
+from .. import paper
+from ..baselines import QP, DampedLeastSquares, MinimumNorm, NullspaceGradient, WeightedLeastNorm
+from ..controllers.controller import Controller
+from ..controllers.online import OnlineSNAC
+from ..controllers.snac import SNAC
+from ..costs import Cost, JointLimitCost
+from ..exceptions import UnknownNameError
+from ..robots.robot import Robot
 
 #: Builds the SNAC for a cost.
 SnacFactory = Callable[[Cost], SNAC]

@@ -2,13 +2,19 @@
 
 from __future__ import annotations
 
+import argparse
 import math
+import sys
+from collections.abc import Sequence
 from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
 
+from ..files import write_text_atomically
 from .dh import DHLink
 from .robot import Robot
+from .urdf import dh_urdf, urdf_string
 
 _DEG = math.pi / 180.0
 
@@ -30,8 +36,6 @@ TIP = "tip"
 @lru_cache(maxsize=1)
 def powercube_urdf() -> str:
     """URDF text of the PowerCube, generated from :data:`POWERCUBE_DH` with yourdfpy."""
-    from .urdf import dh_urdf, urdf_string  # not at import: ``python -m powercube_snac.urdf`` runs it
-
     return urdf_string(dh_urdf(POWERCUBE_DH, name="powercube", tip=TIP))
 
 
@@ -39,7 +43,7 @@ def powercube() -> Robot:
     """The PowerCube of the paper, independent of the working directory.
 
     The URDF is generated in memory from the DH table; ``urdf/powercube.urdf``
-    in the repository is the same text (``python -m powercube_snac.urdf``).
+    in the repository is the same text (``python -m powercube_snac.robots.powercube``).
     """
     return Robot.from_urdf_string(powercube_urdf(), tip=TIP, name="powercube")
 
@@ -62,3 +66,22 @@ def joint_limit_bounds(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
     lower, upper = np.array(robot.lower), np.array(robot.upper)
     lower[3], upper[3] = -1.25, 1.25
     return lower, upper
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Write the PowerCube URDF (paper Tables I and II) to a file."""
+    parser = argparse.ArgumentParser(
+        prog="python -m powercube_snac.robots.powercube", description="Write the PowerCube URDF."
+    )
+    parser.add_argument(
+        "out", nargs="?", default="urdf/powercube.urdf", help="output file [urdf/powercube.urdf]"
+    )
+    args = parser.parse_args(argv)
+    out = Path(args.out)
+    write_text_atomically(out, powercube_urdf())
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,10 +1,10 @@
-"""Train a SNAC critic: ``python -m powercube_snac.train --cost quadratic --out critic.npz``.
+"""Train a SNAC critic: ``python -m powercube_snac.training --cost quadratic --out critic.npz``.
 
 The PowerCube is the default robot; ``--urdf PATH --tip FRAME`` trains for any
 serial arm. The shipped critics are regenerated, bit for bit, by::
 
-    python -m powercube_snac.train --cost quadratic --out src/powercube_snac/data/quadratic.npz
-    python -m powercube_snac.train --cost joint-limit --out src/powercube_snac/data/joint-limit.npz
+    python -m powercube_snac.training --cost quadratic --out src/powercube_snac/data/quadratic.npz
+    python -m powercube_snac.training --cost joint-limit --out src/powercube_snac/data/joint-limit.npz
 """
 
 from __future__ import annotations
@@ -12,16 +12,13 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import types
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
 
-from . import paper
-from .exceptions import PowercubeSnacError
-from .robot import Robot
-from .snac import SNAC
-from .training import TrainingConfig, train
+from .. import paper
+from ..exceptions import PowercubeSnacError
+from ..robots.robot import Robot
+from .loop import TrainingConfig, train
 
 _DEFAULTS = TrainingConfig()
 
@@ -29,7 +26,7 @@ _DEFAULTS = TrainingConfig()
 def build_parser() -> argparse.ArgumentParser:
     """The command-line interface."""
     parser = argparse.ArgumentParser(
-        prog="python -m powercube_snac.train", description="Train a SNAC critic (paper Section V-C)."
+        prog="python -m powercube_snac.training", description="Train a SNAC critic (paper Section V-C)."
     )
     parser.add_argument("--urdf", type=Path, help="URDF of the robot (default: the PowerCube)")
     parser.add_argument("--tip", help="tip frame of the URDF robot")
@@ -63,8 +60,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def load_robot(urdf: Path | None, tip: str | None) -> Robot:
     """The PowerCube, or the chain of ``urdf`` ending at ``tip``."""
-    from .exceptions import InvalidInputError
-    from .powercube import powercube
+    from ..exceptions import InvalidInputError
+    from ..robots.powercube import powercube
 
     if urdf is None:
         if tip is not None:
@@ -98,7 +95,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.out is not None:
             snac.save(args.out)
         if args.report is not None:
-            from .files import write_text_atomically
+            from ..files import write_text_atomically
 
             write_text_atomically(args.report, json.dumps(report, indent=2) + "\n")
     except PowercubeSnacError as exc:
@@ -112,23 +109,3 @@ def main(argv: Sequence[str] | None = None) -> int:
         + (f"; wrote {args.out}" if args.out else "")
     )
     return 0
-
-
-class _CommandModule(types.ModuleType):
-    """This module, callable as the training function it is named after.
-
-    Importing ``powercube_snac.train`` makes Python bind the package attribute
-    ``train`` to this module, where ``ps.train`` was
-    :func:`powercube_snac.training.train`; calling the module calls that
-    function, so ``ps.train(robot, ...)`` works whether or not it was imported.
-    """
-
-    def __call__(self, *args: Any, **kwargs: Any) -> SNAC:
-        """Call :func:`powercube_snac.training.train`."""
-        return train(*args, **kwargs)
-
-
-sys.modules[__name__].__class__ = _CommandModule
-
-if __name__ == "__main__":
-    sys.exit(main())

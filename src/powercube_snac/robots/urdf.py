@@ -1,25 +1,21 @@
 """URDF of serial arms given by standard Denavit-Hartenberg parameters.
 
-Run ``python -m powercube_snac.urdf [OUT]`` to (re)write ``urdf/powercube.urdf``
-from the paper's Tables I and II. The file is written with yourdfpy, not from
-a string template, so what Pinocchio loads is a regular URDF tree.
+The file is written with yourdfpy, not from a string template, so what
+Pinocchio loads is a regular URDF tree. ``python -m powercube_snac.robots.powercube``
+writes the paper's arm to ``urdf/powercube.urdf``.
 """
 
 from __future__ import annotations
 
-import argparse
 import math
-import sys
 from collections.abc import Sequence
-from pathlib import Path
 
 import numpy as np
 import yourdfpy
 from lxml import etree
 
+from ..exceptions import InvalidInputError
 from .dh import DHLink
-from .exceptions import InvalidInputError
-from .files import write_text_atomically
 
 
 def _fixed_part(link: DHLink) -> np.ndarray:
@@ -83,24 +79,3 @@ def urdf_string(urdf: yourdfpy.URDF) -> str:
     """Serialise a yourdfpy model to the exact text ``write_xml_file`` produces."""
     text: bytes = etree.tostring(urdf.write_xml(), xml_declaration=True, pretty_print=True, encoding="utf-8")
     return text.decode("utf-8")
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Write the PowerCube URDF (paper Tables I and II)."""
-    from .powercube import powercube_urdf
-
-    parser = argparse.ArgumentParser(
-        prog="python -m powercube_snac.urdf", description=__doc__.splitlines()[0]
-    )
-    parser.add_argument(
-        "out", nargs="?", default="urdf/powercube.urdf", help="output file [urdf/powercube.urdf]"
-    )
-    args = parser.parse_args(argv)
-    out = Path(args.out)
-    write_text_atomically(out, powercube_urdf())
-    print(f"wrote {out}")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .exceptions import (
+from ..exceptions import (
     FrameNotFound,
     InvalidInputError,
     JointLimitError,
@@ -23,7 +23,7 @@ from .exceptions import (
     URDFError,
     WorkspaceError,
 )
-from .validation import as_box, as_vector
+from ..validation import as_box, as_vector
 
 _ONE_DOF_JOINTS = ("JointModelR", "JointModelP")  # revolute / prismatic, any axis
 _LIMIT_MAGNITUDE = 1e3  # a URDF "limit" beyond this is a placeholder for "none"

@@ -7,8 +7,8 @@ from typing import Any
 
 import numpy as np
 
-from .comparison import Comparison
-from .files import write_atomically
+from ..files import write_atomically
+from .run import Comparison
 
 
 def _pyplot() -> Any:
@@ -185,8 +185,8 @@ def stereo_errors(
 
 def cost_ratios(comparison: Comparison, path: Path) -> Path | None:
     """Per controller, the distribution of cost / optimal cost over the runs (box plots)."""
-    from .optimal import NAME
-    from .optimal import cost_ratios as ratios_of
+    from ..optimal import NAME
+    from ..optimal import cost_ratios as ratios_of
 
     pairs = [(r.experiment, r.cost) for r in comparison.results if r.controller == NAME]
     if not pairs:

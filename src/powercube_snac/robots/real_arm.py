@@ -27,8 +27,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ..exceptions import InvalidInputError
 from .dh import DHLink
-from .exceptions import InvalidInputError
 from .robot import Robot
 
 _DEG = math.pi / 180.0

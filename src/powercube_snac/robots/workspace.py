@@ -35,9 +35,9 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .exceptions import InvalidInputError, WorkspaceError
+from ..exceptions import InvalidInputError, WorkspaceError
+from ..validation import as_box, as_vector
 from .robot import Robot
-from .validation import as_box, as_vector
 
 #: Extents of the paper's cube over the PowerCube's reach (0.3815 + 0.3085 + 0.2656 m).
 BOX_SHAPE = np.array([0.5, 0.5, 0.3]) / 0.9556

@@ -11,12 +11,12 @@ from typing import Any
 
 import numpy as np
 
+from ..costs import Cost, JointLimitCost, cost_from_params
+from ..critic import FuzzyCritic
+from ..exceptions import RobotMismatchError, UnknownNameError
+from ..kernels import get_kernel
+from ..robots.robot import Robot
 from .controller import Controller, LimitSafeguard
-from .costs import Cost, JointLimitCost, cost_from_params
-from .critic import FuzzyCritic
-from .exceptions import RobotMismatchError, UnknownNameError
-from .kernels import get_kernel
-from .robot import Robot
 
 #: Critics shipped with the package, trained with the paper's budget.
 PRETRAINED = {"quadratic": "quadratic.npz", "joint-limit": "joint-limit.npz"}
@@ -190,10 +190,10 @@ def pretrained(name: str, robot: Robot | None = None, *, kernel: str = "auto") -
         robot: The PowerCube model to attach (built if omitted).
         kernel: Backend of the step (see :class:`SNAC`).
 
-    Regenerate the files with ``python -m powercube_snac.train --cost NAME --out ...``
+    Regenerate the files with ``python -m powercube_snac.training --cost NAME --out ...``
     (see the README); they are rebuilt bit for bit.
     """
-    from .powercube import powercube
+    from ..robots.powercube import powercube
 
     path = pretrained_path(name)
     return SNAC.load(path, robot if robot is not None else powercube(), kernel=kernel)

@@ -9,7 +9,7 @@ from __future__ import annotations
 import importlib.metadata
 from pathlib import Path
 
-from .exceptions import UnknownNameError, URDFError
+from ..exceptions import UnknownNameError, URDFError
 from .robot import Robot
 
 #: name -> (URDF path inside example-robot-data's robots folder, tip frame).

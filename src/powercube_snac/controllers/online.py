@@ -36,12 +36,12 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from .costs import Cost
-from .critic import FuzzyCritic
-from .exceptions import InvalidInputError
-from .robot import Robot
+from ..costs import Cost
+from ..critic import FuzzyCritic
+from ..exceptions import InvalidInputError
+from ..robots.robot import Robot
+from ..validation import as_vector
 from .snac import SNAC
-from .validation import as_vector
 
 #: NLMS share of the residual removed per update (averages the noise over ~10 instants).
 DEFAULT_LEARNING_RATE = 0.1

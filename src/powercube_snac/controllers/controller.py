@@ -7,10 +7,10 @@ from typing import ClassVar
 
 import numpy as np
 
-from .exceptions import InvalidInputError
-from .kernels import get_kernel
-from .robot import Robot
-from .validation import as_vector
+from ..exceptions import InvalidInputError
+from ..kernels import get_kernel
+from ..robots.robot import Robot
+from ..validation import as_vector
 
 
 class Controller(abc.ABC):

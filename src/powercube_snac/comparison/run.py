@@ -8,15 +8,15 @@ from typing import Any
 
 import numpy as np
 
-from . import paper
-from .controller import Controller
+from .. import paper
+from ..controllers.controller import Controller
+from ..costs import Cost
+from ..environment import describe_environment
+from ..exceptions import ExperimentNotApplicable, UnknownNameError
+from ..experiments import EllipsePath, ExperimentResult, ellipse, fixed_target, random_targets
+from ..experiments.stereo import StereoSetup, stereo_ellipse
+from ..robots.robot import Robot
 from .controllers import CONTROLLER_NAMES, SnacFactory, build_controller
-from .costs import Cost
-from .environment import describe_environment
-from .exceptions import ExperimentNotApplicable, UnknownNameError
-from .experiments import EllipsePath, ExperimentResult, ellipse, fixed_target, random_targets
-from .experiments.stereo import StereoSetup, stereo_ellipse
-from .robot import Robot
 
 
 @dataclass(frozen=True)
@@ -188,7 +188,7 @@ def run_comparison(
                 if progress is not None:
                     progress(label)
     if settings.optimal:
-        from .optimal import add_optimal_reference
+        from ..optimal import add_optimal_reference
 
         add_optimal_reference(comparison, robot, costs, progress=progress)
     return comparison

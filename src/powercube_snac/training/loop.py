@@ -27,20 +27,20 @@ from typing import Any
 
 import numpy as np
 
-from . import paper
-from .costs import Cost, JointLimitCost, QuadraticCost
-from .critic import Firing, FuzzyCritic, riccati_weights
-from .environment import describe_environment
-from .exceptions import (
+from .. import paper
+from ..controllers.snac import SNAC
+from ..costs import Cost, JointLimitCost, QuadraticCost
+from ..critic import Firing, FuzzyCritic, riccati_weights
+from ..environment import describe_environment
+from ..exceptions import (
     InvalidInputError,
     NotRedundantError,
     TrainingDivergedError,
     UnknownNameError,
     WorkspaceError,
 )
-from .robot import Robot
-from .snac import SNAC
-from .validation import as_box
+from ..robots.robot import Robot
+from ..validation import as_box
 
 #: Learning rate of the effective gain K W; the step on W is this / K^2.
 GAIN_LEARNING_RATE = 0.2
@@ -154,7 +154,7 @@ def make_cost(robot: Robot, cost: str | Cost, feedback_gain: float | None = None
     if cost == QuadraticCost.name:
         return QuadraticCost(robot.nq, feedback_gain=feedback_gain or paper.K_QUADRATIC)
     if cost == JointLimitCost.name:
-        from .powercube import is_powercube, joint_limit_bounds
+        from ..robots.powercube import is_powercube, joint_limit_bounds
 
         lower, upper = joint_limit_bounds(robot) if is_powercube(robot) else (robot.lower, robot.upper)
         return JointLimitCost(lower, upper, feedback_gain=feedback_gain or paper.K_JOINT_LIMIT)
@@ -429,14 +429,14 @@ def _training_box(
     robot: Robot, cube: tuple[object, object] | None, seed: int, q_lower: np.ndarray, q_upper: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """The box of the critic: ``cube`` (checked to be in reach), the paper's, or a sampled one."""
-    from .workspace import check_box, workspace_box
+    from ..robots.workspace import check_box, workspace_box
 
     if cube is not None:
         lower, upper = as_box(*cube, name="training cube")
         # Fail in a second rather than after millions of rejected start draws.
         check_box(robot, lower, upper, seed=seed, joint_lower=q_lower, joint_upper=q_upper)
         return lower, upper
-    from .powercube import is_powercube
+    from ..robots.powercube import is_powercube
 
     if is_powercube(robot):
         return paper.CUBE_LOWER.copy(), paper.CUBE_UPPER.copy()

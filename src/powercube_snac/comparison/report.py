@@ -5,9 +5,9 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from . import paper
-from .comparison import Comparison
-from .experiments import ExperimentResult
+from .. import paper
+from ..experiments import ExperimentResult
+from .run import Comparison
 
 Column = tuple[str, Callable[[ExperimentResult], Any]]
 
