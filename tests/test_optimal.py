@@ -125,12 +125,8 @@ def test_true_cost_is_the_runs_cost(
 ) -> None:
     for cost in (quadratic, joint_limit):
         result = fixed_target(pretrained(cost.name, robot), cost, starts=3, steps=80, seed=3)
-        # Runs the arm never stopped at a hardware limit (there the commanded step is paid in full).
-        unclipped = [
-            t for t in result.trajectories if np.allclose(np.diff(t.q, axis=0), t.dq, rtol=0, atol=1e-15)
-        ]
-        assert unclipped
-        for t in unclipped:
+        # Every run, also one the arm stopped at a hardware limit: both charge the realised step.
+        for t in result.trajectories:
             problem = positioning_problem(robot, cost, t.q[0], t.x_d[0], 80)
             assert true_cost(problem, t.q) == pytest.approx(t.cost, rel=1e-12)
 

@@ -73,10 +73,14 @@ def test_record_and_metrics(
         t.q.shape == (41, 7) and t.x.shape == (41, 3) and t.dq.shape == (40, 7) and t.step_us.shape == (40,)
     )
     np.testing.assert_allclose(t.x_d, np.broadcast_to(ps.paper.FIXED_TARGET, (41, 3)))
-    np.testing.assert_allclose(t.q[1:], np.clip(t.q[:-1] + t.dq, robot.lower, robot.upper))
+    assert t.dq_commanded is not None and t.dq_commanded.shape == (40, 7)
+    np.testing.assert_allclose(t.q[1:], np.clip(t.q[:-1] + t.dq_commanded, robot.lower, robot.upper))
+    np.testing.assert_array_equal(t.dq, np.diff(t.q, axis=0))
     np.testing.assert_allclose(t.x, robot.positions(t.q))
-    expected = quadratic.trajectory_cost(t.q[:-1], t.e[:-1], t.dq)
+    expected = quadratic.trajectory_cost(t.q[:-1], t.e[:-1], np.diff(t.q, axis=0))
     assert t.cost == pytest.approx(expected)
+    commanded = quadratic.trajectory_cost(t.q[:-1], t.e[:-1], t.dq_commanded)
+    assert t.commanded_cost == pytest.approx(commanded)
     m = result.metrics
     reached = [r.first_step_below(1e-4) for r in result.trajectories]
     steps = np.array([np.inf if k is None else k for k in reached])
@@ -84,6 +88,8 @@ def test_record_and_metrics(
     assert m.success_rate == np.isfinite(steps).mean()
     assert m.runs == 6 and m.steps_budget == 40
     assert m.integral_cost == pytest.approx(np.mean([r.cost for r in result.trajectories]))
+    commanded_costs = [r.commanded_cost for r in result.trajectories]
+    assert m.integral_cost_commanded == pytest.approx(np.mean(commanded_costs))
     json = m.to_json()
     assert spec_metrics <= set(json)
     assert json["tracking_error_mm_max"] is None
@@ -126,3 +132,17 @@ def test_bad_arguments(robot: ps.Robot, quadratic: ps.QuadraticCost) -> None:
         run_positioning(controller, quadratic, np.zeros(7), ps.paper.FIXED_TARGET, steps=0)
     with pytest.raises(ps.InvalidInputError, match="positive integer"):
         random_targets(controller, quadratic, runs=0)
+
+
+def test_runs_are_charged_for_the_realised_step(robot: ps.Robot, quadratic: ps.QuadraticCost) -> None:
+    """A step the plant cut at a hardware limit is paid as made, not as commanded."""
+    controller = build_controller("minimum-norm", robot, quadratic)
+    result = fixed_target(controller, quadratic, starts=12, steps=60, seed=1)
+    clipped = [t for t in result.trajectories if not np.allclose(t.dq, t.dq_commanded, rtol=0, atol=1e-15)]
+    assert clipped, "no start of this seed pushed a joint against a hardware limit"
+    for t in result.trajectories:
+        assert t.commanded_cost is not None
+        # R is constant, and a cut step is shorter in every joint: the realised cost is the lower one.
+        assert t.cost <= t.commanded_cost * (1 + 1e-12)
+    for t in clipped:
+        assert t.cost < t.commanded_cost

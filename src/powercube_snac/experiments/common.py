@@ -61,6 +61,7 @@ def common_metrics(
     Q = np.concatenate([t.q for t in trajectories])
     outside = np.any((lower >= Q) | (upper <= Q), axis=1)
     costs = np.array([t.cost for t in trajectories])
+    commanded = [t.commanded_cost for t in trajectories if t.commanded_cost is not None]
     finite = np.isfinite(costs)
     times = np.concatenate([t.step_us for t in trajectories])
     notes = []
@@ -80,6 +81,7 @@ def common_metrics(
         "limit_violations": int(outside.sum()),
         "integral_cost": finite_or_none(costs.mean()),
         "integral_cost_finite_runs": int(finite.sum()),
+        "integral_cost_commanded": finite_or_none(float(np.mean(commanded))) if commanded else None,
         "step_us_median": float(np.median(times)) if times.size else None,
         "runs": len(trajectories),
         "safeguard_activations": int(getattr(safeguard, "activations", 0)),

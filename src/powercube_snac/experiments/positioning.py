@@ -23,7 +23,8 @@ def run_positioning(
 
     The run always takes all ``steps`` (so integral costs compare like with
     like); a target out of reach simply never gets close. A controller error
-    ends the run early and is recorded in ``failure``.
+    ends the run early and is recorded in ``failure``. The run's cost charges
+    the realised steps; the commanded ones are kept beside them.
     """
     if int(steps) != steps or steps < 1:
         raise InvalidInputError(f"steps must be a positive integer, got {steps}")
@@ -45,16 +46,20 @@ def run_positioning(
         Q.append(q)
         X.append(robot.position(q))
     q_arr, x_arr = np.array(Q), np.array(X)
-    dq_arr = np.array(DQ).reshape(-1, robot.nq)
+    commanded = np.array(DQ).reshape(-1, robot.nq)
+    realised = np.diff(q_arr, axis=0)
     e = x_d - x_arr
     return Trajectory(
         q=q_arr,
         x=x_arr,
         x_d=np.broadcast_to(x_d, x_arr.shape).copy(),
-        dq=dq_arr,
+        dq=realised,
         step_us=np.array(times),
-        cost=cost.trajectory_cost(q_arr[:-1], e[:-1], dq_arr),
+        # One accounting: every run and the optimum pay for the step the arm made.
+        cost=cost.trajectory_cost(q_arr[:-1], e[:-1], realised),
         failure=failure,
+        dq_commanded=commanded,
+        commanded_cost=cost.trajectory_cost(q_arr[:-1], e[:-1], commanded),
     )
 
 

@@ -17,11 +17,17 @@ class Trajectory:
         q: Configurations theta_0..theta_T [rad], ``(T+1, nq)``.
         x: Tip positions [m], ``(T+1, 3)``.
         x_d: Desired tip positions at those instants [m], ``(T+1, 3)``.
-        dq: Applied joint increments dtheta_0..dtheta_{T-1} [rad], ``(T, nq)``.
+        dq: Realised joint increments theta_{k+1} - theta_k [rad], ``(T, nq)``: the step
+            the arm made after the plant stopped it at its hardware limits.
         step_us: Wall time of every controller call [us].
-        cost: Integral cost 1/2 sum(e^T Q e + dtheta^T R dtheta) of the run.
+        cost: Integral cost 1/2 sum(e^T Q e + dtheta^T R dtheta) of the run, charged for the
+            realised steps ``dq`` (one accounting for every controller and the optimum).
         iterations: Controller iterations per instant (ellipse), else ``None``.
         failure: Why the run stopped early (solver failure, non-finite step), else ``None``.
+        dq_commanded: The steps the controller asked for, where they can differ from ``dq``
+            (positioning runs), else ``None``.
+        commanded_cost: The integral cost charged for ``dq_commanded`` instead (reported
+            beside ``cost``, labelled), else ``None``.
     """
 
     q: np.ndarray
@@ -32,6 +38,8 @@ class Trajectory:
     cost: float
     iterations: np.ndarray | None = None
     failure: str | None = None
+    dq_commanded: np.ndarray | None = None
+    commanded_cost: float | None = None
 
     @property
     def e(self) -> np.ndarray:
@@ -69,6 +77,11 @@ class Metrics:
     over the runs with a finite cost; :mod:`powercube_snac.optimal`), and
     ``integral_cost_lower_bound`` is the mean lower bound on the optimum where
     the reference is only an upper bound (joint-limit cost).
+
+    ``integral_cost`` charges the realised steps theta_{k+1} - theta_k (after the
+    plant's clip to the hardware limits), as the optimum is charged;
+    ``integral_cost_commanded`` charges the commanded steps instead, where they
+    differ (positioning runs), and is reported beside it, labelled.
     """
 
     steps_to_accuracy_median: float | None = None
@@ -95,6 +108,7 @@ class Metrics:
     cost_ratio_to_optimal_min: float | None = None
     cost_ratio_to_lower_bound_mean: float | None = None
     integral_cost_lower_bound: float | None = None
+    integral_cost_commanded: float | None = None
     notes: list[str] = field(default_factory=list)
 
     def to_json(self) -> dict[str, Any]:
