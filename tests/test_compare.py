@@ -46,7 +46,7 @@ def test_json_follows_spec_section_8(quick_run: tuple[dict, Path, str], spec_met
     document, _, _ = quick_run
     assert document["robot"] == "powercube"
     rows = document["results"]
-    experiments = {"fixed-target", "random-targets", "ellipse"}
+    experiments = {"fixed-target", "random-targets", "ellipse", "ellipse-starts"}
     controllers = {
         "snac",
         "minimum-norm",
@@ -65,16 +65,38 @@ def test_json_follows_spec_section_8(quick_run: tuple[dict, Path, str], spec_met
         assert isinstance(m["limit_violations"], int)
         # The optimal reference row is not a controller: it has no step time.
         assert (m["step_us_median"] is None) == (row["controller"] == "optimal")
-        if row["experiment"] in ("ellipse", "stereo-ellipse"):
+        if row["experiment"] in ("ellipse", "ellipse-starts", "stereo-ellipse"):
             assert m["steps_to_0.1mm_median"] is None and m["tracking_error_mm_max"] is not None
         else:
             assert m["tracking_error_mm_max"] is None and m["error_after_10_steps_mm_median"] is not None
 
 
+def test_baselines_have_paper_and_tuned_rows(quick_run: tuple[dict, Path, str]) -> None:
+    document, _, text = quick_run
+    rows = document["results"]
+    for row in rows:
+        if row["controller"] == "optimal":
+            assert "settings" not in row  # a reference, not a setting of a controller
+            continue
+        assert row["settings"] in ("paper", "tuned") and row["params"]
+        if row["settings"] == "paper" and row["controller"] not in ("snac", "snac-online"):
+            assert row["params"]["gain"] == ps.paper.K_QUADRATIC
+    tuned = {(r["experiment"], r["cost"], r["controller"]) for r in rows if r.get("settings") == "tuned"}
+    # Every baseline of the positioning and ellipse experiments, never the SNAC or the stereo loop.
+    assert tuned == {
+        (e, c, n)
+        for e in ("fixed-target", "random-targets", "ellipse", "ellipse-starts")
+        for c in ("quadratic", "joint-limit")
+        for n in ("minimum-norm", "damped-least-squares", "nullspace-gradient", "weighted-least-norm", "qp")
+    }
+    assert "minimum-norm [tuned]" in text and document["settings"]["tuned"]
+
+
 def test_tables_name_the_paper(quick_run: tuple[dict, Path, str]) -> None:
     _, _, text = quick_run
-    for title in ("== fixed-target ==", "== random-targets ==", "== ellipse =="):
+    for title in ("== fixed-target ==", "== random-targets ==", "== ellipse ==", "== ellipse-starts =="):
         assert title in text
+    assert "reached: within 10% of the paper's value" in text
     assert "paper" in text and "snac" in text and "weighted-least-norm" in text
 
 
@@ -98,7 +120,7 @@ def test_unknown_names_list_the_valid_ones(capsys: pytest.CaptureFixture[str]) -
 # -- other robots, through --urdf ----------------------------------------
 
 TINY = {"targets": 300, "pool": 300, "held_out": 50, "targets_per_pass": 100, "progress": False}
-SHORT = ["--runs", "2", "--steps", "25", "--no-progress"]
+SHORT = ["--runs", "2", "--steps", "25", "--ellipse-starts", "2", "--no-progress"]
 
 
 def urdf(name: str) -> list[str]:
@@ -134,7 +156,7 @@ def test_every_experiment_and_controller_on_the_panda(
     # snac-online learns from the stereo loop's measurements, which only the PowerCube has.
     assert runs == {
         (e, c, k)
-        for e in ("fixed-target", "random-targets", "ellipse")
+        for e in ("fixed-target", "random-targets", "ellipse", "ellipse-starts")
         for c in ("quadratic", "joint-limit")
         for k in CONTROLLER_NAMES
         if k not in ONLY_IN
@@ -145,8 +167,10 @@ def test_every_experiment_and_controller_on_the_panda(
     for result in document["results"]:
         metrics = result["metrics"]
         assert len(metrics["joint_min_rad"]) == 7
-        if result["experiment"] == "ellipse":
-            # A fitted ellipse inside the box, tracked by every controller from one start.
+        # No tuned gains for the panda (the package's are the PowerCube's): paper rows only.
+        assert result.get("settings") in ("paper", None)
+        if result["experiment"] in ("ellipse", "ellipse-starts"):
+            # A fitted ellipse inside the box, tracked by every controller from one or more starts.
             assert metrics["tracking_error_mm_max"] is not None and metrics["success_rate"] > 0.5
         else:
             assert metrics["error_after_10_steps_mm_median"] is not None

@@ -1,10 +1,16 @@
 """The paper's Section VI figures with the shipped critics (SPEC section 4).
 
-Each figure the reproduction reaches is asserted at the paper's value. Each it
-misses is a strict ``xfail`` whose reason gives our measured value and why; a
-strict xfail fails the suite if the figure is suddenly met, so the README's
-table cannot silently go stale. ``python -m powercube_snac.compare`` prints the
-same numbers.
+One rule decides "reached" for every figure (:mod:`powercube_snac.comparison.labels`):
+ours at most the paper's value plus 10 % of it (a range: each end within 10 %; a
+stated bound: no tolerance). Each figure reached is asserted under that rule. Each
+missed is a strict ``xfail`` whose reason gives our measured value and why; a strict
+xfail fails the suite if the figure is suddenly met, so the README's table cannot
+silently go stale. ``python -m powercube_snac.compare`` prints the same numbers.
+
+The ellipse figures are asserted twice: from the paper-like start (picked on the
+quadratic SNAC's own theta_4 range, so what that start was picked for holds by
+construction and is labelled so) and from 20 seeded starts chosen without any
+controller, which decide.
 """
 
 from __future__ import annotations
@@ -13,12 +19,16 @@ import numpy as np
 import pytest
 
 import powercube_snac as ps
+from powercube_snac.comparison.labels import reached
 from powercube_snac.experiments import ExperimentResult, ellipse, fixed_target, random_targets
+from powercube_snac.experiments.ellipse_starts import ellipse_from_starts
 from powercube_snac.training.loop import initial_critic, make_cost
 
 pytestmark = pytest.mark.slow
 
 RUNS = 50  # as in `python -m powercube_snac.compare`
+STARTS = 20  # seeded ellipse starts, likewise
+FIGURES = ps.paper.FIGURES
 OPTIMUM_IS_SLOWER = (
     "the optimum of the paper's own cost (Q = R = I), computed by powercube_snac.optimal, is as slow: "
     "24.5 steps to 0.1 mm and 6.9 mm after 10 steps (median, fixed target); the critic is the "
@@ -34,6 +44,8 @@ def _run(kind: str, cost_name: str) -> ExperimentResult:
         return fixed_target(snac, cost, starts=RUNS)
     if kind == "random-targets":
         return random_targets(snac, cost, runs=RUNS)
+    if kind == "ellipse-starts":
+        return ellipse_from_starts(snac, cost, starts=STARTS)
     return ellipse(snac, cost)
 
 
@@ -41,7 +53,7 @@ def _run(kind: str, cost_name: str) -> ExperimentResult:
 def results() -> dict[tuple[str, str], ExperimentResult]:
     return {
         (kind, cost): _run(kind, cost)
-        for kind in ("fixed-target", "random-targets", "ellipse")
+        for kind in ("fixed-target", "random-targets", "ellipse", "ellipse-starts")
         for cost in ("quadratic", "joint-limit")
     }
 
@@ -72,40 +84,54 @@ def test_untrained_critic_misses_what_the_trained_one_reaches(results: dict) -> 
 
 def test_fixed_target_joint_limit_within_50_steps(results: dict) -> None:
     m = results["fixed-target", "joint-limit"].metrics
-    assert m.steps_to_accuracy_median <= 50
+    figure = FIGURES["fixed-target", "joint-limit"]["steps_to_0.1mm_median"]
+    assert reached(m.steps_to_accuracy_median, figure)
     assert m.limit_violations == 0 and -1.25 < m.joint_min_rad[3] and m.joint_max_rad[3] < 1.25
 
 
-@pytest.mark.xfail(strict=True, reason=f"measured 25 steps (median of 50 starts); {OPTIMUM_IS_SLOWER}")
+@pytest.mark.xfail(strict=True, reason=f"measured 25 steps (median of 50 starts; > 22); {OPTIMUM_IS_SLOWER}")
 def test_fixed_target_quadratic_within_20_steps(results: dict) -> None:
-    assert results["fixed-target", "quadratic"].metrics.steps_to_accuracy_median <= 20
+    m = results["fixed-target", "quadratic"].metrics
+    assert reached(m.steps_to_accuracy_median, FIGURES["fixed-target", "quadratic"]["steps_to_0.1mm_median"])
 
 
 def test_random_targets_reach_0_1_mm_by_about_20_steps(results: dict) -> None:
     m = results["random-targets", "quadratic"].metrics
     assert m.success_rate == 1.0
-    assert m.steps_to_accuracy_median <= 25  # the paper: "0.1 mm on average in 20 steps"
+    # The paper: "0.1 mm on average in 20 steps"; we measure 22, the edge of the 10 % rule.
+    figure = FIGURES["random-targets", "quadratic"]["steps_to_0.1mm_median"]
+    assert reached(m.steps_to_accuracy_median, figure)
 
 
 @pytest.mark.xfail(strict=True, reason=f"measured ~5 mm median after 10 steps; {OPTIMUM_IS_SLOWER}")
 def test_random_targets_below_1_mm_after_10_steps(results: dict) -> None:
-    assert results["random-targets", "quadratic"].metrics.error_after_10_steps_mm_median < 1.0
+    m = results["random-targets", "quadratic"].metrics
+    assert reached(m.error_after_10_steps_mm_median, 1.0)
 
 
-def test_ellipse_quadratic_iterations_and_theta4(results: dict) -> None:
+def test_ellipse_quadratic_iterations(results: dict) -> None:
     m = results["ellipse", "quadratic"].metrics
-    assert m.iterations_per_instant_mean <= 1.2
-    assert m.joint_max_rad[3] > 1.25  # theta_4 leaves (-1.25, 1.25), as in the paper (1.04 .. 1.53)
-    assert m.limit_violations == 0  # and no joint touches a hardware limit
+    figure = FIGURES["ellipse", "quadratic"]["iterations_per_instant_mean"]
+    assert reached(m.iterations_per_instant_mean, figure)
+
+
+def test_paper_like_start_leaves_theta4_bound_by_construction(results: dict) -> None:
+    # Holds by construction: the paper-like start was picked (experiments/start_search.py) for
+    # this theta_4 range of the quadratic SNAC's run. It documents the start; it is no result.
+    m = results["ellipse", "quadratic"].metrics
+    figure = FIGURES["ellipse", "quadratic"]["theta4_range_rad"]
+    assert reached((m.joint_min_rad[3], m.joint_max_rad[3]), figure)
+    assert m.limit_violations == 0
 
 
 @pytest.mark.xfail(
     strict=True,
-    reason="measured 9.2 mm max (6.4 mm rms): one iteration per instant leaves "
+    reason="measured 9.2 mm max (6.4 mm rms; > 7.7): one iteration per instant leaves "
     "up to epsilon_max = 1 cm, and the critic's step is the optimum's, not more aggressive",
 )
-def test_ellipse_quadratic_within_7_5_mm(results: dict) -> None:
-    assert results["ellipse", "quadratic"].metrics.tracking_error_mm_max <= 7.5
+def test_ellipse_quadratic_within_7_mm(results: dict) -> None:
+    m = results["ellipse", "quadratic"].metrics
+    assert reached(m.tracking_error_mm_max, FIGURES["ellipse", "quadratic"]["tracking_error_mm_max"])
 
 
 def test_ellipse_joint_limit_keeps_theta4_inside(results: dict) -> None:
@@ -116,10 +142,49 @@ def test_ellipse_joint_limit_keeps_theta4_inside(results: dict) -> None:
 
 @pytest.mark.xfail(
     strict=True,
-    reason="measured 10 mm and ~4 iterations per instant (one instant of 126 "
+    reason="measured 10 mm and ~4 iterations per instant (> 8.1 mm, > 1.66; one instant of 126 "
     "stalls at the 50-iteration cap with joint 6 near its bound): the step that takes ~50 steps "
     "to 0.1 mm (f ~ 0.85 per step) needs ~4 iterations per 7.5 mm instant to stay under 1 cm",
 )
-def test_ellipse_joint_limit_within_8_mm_and_1_6_iterations(results: dict) -> None:
+def test_ellipse_joint_limit_within_7_4_mm_and_1_5_iterations(results: dict) -> None:
     m = results["ellipse", "joint-limit"].metrics
-    assert m.tracking_error_mm_max <= 8.0 and m.iterations_per_instant_mean <= 1.6
+    figures = FIGURES["ellipse", "joint-limit"]
+    assert reached(m.tracking_error_mm_max, figures["tracking_error_mm_max"])
+    assert reached(m.iterations_per_instant_mean, figures["iterations_per_instant_mean"])
+
+
+# -- the ellipse from 20 seeded starts (chosen without a controller): these decide -----------
+
+
+@pytest.mark.parametrize(
+    "cost",
+    [
+        pytest.param(
+            "quadratic",
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="measured median over 20 starts 1.22 iterations per instant (worst start 1.69; "
+                "> 1.133) and 9.98 mm max error (> 7.7): from the paper-like start it was 1.00",
+            ),
+        ),
+        pytest.param(
+            "joint-limit",
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="measured median over 20 starts 2.70 iterations per instant (worst start 3.83; "
+                "> 1.66), max error median 10.0 mm (worst start 37 mm): the slow joint-limit step",
+            ),
+        ),
+    ],
+)
+def test_ellipse_starts_iterations_and_error(results: dict, cost: str) -> None:
+    m = results["ellipse-starts", cost].metrics
+    figures = FIGURES["ellipse", cost]
+    assert reached(m.iterations_per_instant_median, figures["iterations_per_instant_mean"])
+    assert reached(m.tracking_error_mm_max_median, figures["tracking_error_mm_max"])
+
+
+def test_ellipse_starts_joint_limit_keeps_theta4_inside(results: dict) -> None:
+    m = results["ellipse-starts", "joint-limit"].metrics
+    assert -1.25 < m.joint_min_rad[3] and m.joint_max_rad[3] < 1.25
+    assert m.starts_with_violations == 0

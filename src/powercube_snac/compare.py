@@ -46,6 +46,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--seed", type=int, default=0, help="seed of starts and targets [0]")
     parser.add_argument("--runs", type=int, help="runs per positioning experiment [50; 5 with --quick]")
     parser.add_argument("--steps", type=int, help="steps per positioning run [150; 60 with --quick]")
+    parser.add_argument(
+        "--ellipse-starts", type=int, help="seeded starts of the ellipse-starts experiment [20; 3 --quick]"
+    )
     parser.add_argument("--quick", action="store_true", help="a fast smoke run")
     parser.add_argument(
         "--json", type=Path, metavar="FILE", help="write the results as JSON (SPEC section 8)"
@@ -73,6 +76,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="skip the optimal reference row and the cost ratios to it (the optimum of the integral "
         "cost of every positioning run; about 1 s per joint-limit run, most of the default run's time)",
     )
+    parser.add_argument(
+        "--tuned",
+        type=Path,
+        metavar="FILE",
+        help="tuned baseline gains (default: the package's, python -m powercube_snac.comparison.tuning); "
+        "each adds a 'tuned' row beside the baseline's 'paper' row",
+    )
+    parser.add_argument("--no-tuned", action="store_true", help="only the paper's settings (K = 0.5)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser
 
@@ -80,8 +91,13 @@ def build_parser() -> argparse.ArgumentParser:
 def _settings(args: argparse.Namespace, box: tuple[np.ndarray, np.ndarray] | None) -> Settings:
     runs = args.runs if args.runs is not None else (5 if args.quick else 50)
     steps = args.steps if args.steps is not None else (60 if args.quick else 150)
+    starts = args.ellipse_starts if args.ellipse_starts is not None else (3 if args.quick else 20)
+    if starts < 1:
+        raise InvalidInputError(f"--ellipse-starts must be a positive integer, got {starts}")
     if box is None:
-        return Settings(seed=args.seed, runs=runs, steps=steps, optimal=not args.no_optimal)
+        return Settings(
+            seed=args.seed, runs=runs, steps=steps, optimal=not args.no_optimal, ellipse_starts=starts
+        )
     lower, upper = box
     # The paper's fixed target and ellipse, at the same places relative to the box.
     relative = (paper.FIXED_TARGET - paper.CUBE_LOWER) / (paper.CUBE_UPPER - paper.CUBE_LOWER)
@@ -93,6 +109,7 @@ def _settings(args: argparse.Namespace, box: tuple[np.ndarray, np.ndarray] | Non
         fixed_target=lower + relative * (upper - lower),
         ellipse=EllipsePath.fitted(lower, upper),
         optimal=not args.no_optimal,
+        ellipse_starts=starts,
     )
 
 
@@ -173,6 +190,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         robot = load_robot(args.urdf, args.tip)
         factory, box = _snac_factory(robot, args)
         settings = _settings(args, box)
+        if not args.no_tuned:
+            from dataclasses import replace
+
+            from .comparison.tuning import load_tuned
+
+            settings = replace(settings, tuned=load_tuned(robot, args.tuned))
         costs = [make_cost(robot, name) for name in args.costs]
         total = len(args.experiments) * len(costs) * len(args.controllers)
         if settings.optimal:

@@ -3,12 +3,15 @@
 The SNAC needs a critic trained for the robot and cost; the caller passes a
 ``snac`` factory (the shipped critics for the PowerCube, a file or a fresh
 training run for another arm). The baselines get the joint bounds of the
-joint-limit cost where they use bounds, and the quadratic cost's K otherwise.
+joint-limit cost where they use bounds, and their gains from ``params``: the
+paper's setting (:data:`PAPER_PARAMS`, K = 0.5 as the quadratic SNAC) by default,
+or the tuned ones of :mod:`.tuning`.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
+from typing import Any
 
 from .. import paper
 from ..baselines import QP, DampedLeastSquares, MinimumNorm, NullspaceGradient, WeightedLeastNorm
@@ -16,7 +19,7 @@ from ..controllers.controller import Controller
 from ..controllers.online import OnlineSNAC
 from ..controllers.snac import SNAC
 from ..costs import Cost, JointLimitCost
-from ..exceptions import UnknownNameError
+from ..exceptions import InvalidInputError, UnknownNameError
 from ..robots.robot import Robot
 
 #: Builds the SNAC for a cost.
@@ -29,37 +32,74 @@ def _bounds(robot: Robot, cost: Cost) -> dict[str, object]:
     return {"lower": robot.lower, "upper": robot.upper}
 
 
-_BUILDERS: dict[str, Callable[[Robot, Cost], Controller]] = {
-    MinimumNorm.name: lambda robot, cost: MinimumNorm(robot, gain=paper.K_QUADRATIC),
-    DampedLeastSquares.name: lambda robot, cost: DampedLeastSquares(robot, gain=paper.K_QUADRATIC),
-    NullspaceGradient.name: lambda robot, cost: NullspaceGradient(
-        robot,
-        gain=paper.K_QUADRATIC,
-        **_bounds(robot, cost),
+#: The paper's setting of every baseline: the quadratic SNAC's K = 0.5, the classes' other defaults.
+PAPER_PARAMS: dict[str, dict[str, float]] = {
+    MinimumNorm.name: {"gain": paper.K_QUADRATIC},
+    DampedLeastSquares.name: {"gain": paper.K_QUADRATIC, "damping": 0.05},
+    NullspaceGradient.name: {"gain": paper.K_QUADRATIC, "k0": 0.01},
+    WeightedLeastNorm.name: {"gain": paper.K_QUADRATIC},
+    QP.name: {"gain": paper.K_QUADRATIC, "regularization": 1e-3},
+}
+
+_BUILDERS: dict[str, Callable[..., Controller]] = {
+    MinimumNorm.name: lambda robot, cost, **params: MinimumNorm(robot, **params),
+    DampedLeastSquares.name: lambda robot, cost, **params: DampedLeastSquares(robot, **params),
+    NullspaceGradient.name: lambda robot, cost, **params: NullspaceGradient(
+        robot, **_bounds(robot, cost), **params
     ),
-    WeightedLeastNorm.name: lambda robot, cost: WeightedLeastNorm(
-        robot,
-        gain=paper.K_QUADRATIC,
-        **_bounds(robot, cost),
+    WeightedLeastNorm.name: lambda robot, cost, **params: WeightedLeastNorm(
+        robot, **_bounds(robot, cost), **params
     ),
-    QP.name: lambda robot, cost: QP(robot, gain=paper.K_QUADRATIC, **_bounds(robot, cost)),
+    QP.name: lambda robot, cost, **params: QP(robot, **_bounds(robot, cost), **params),
 }
 
 #: Names of the controllers, in report order.
 CONTROLLER_NAMES: tuple[str, ...] = (SNAC.name, OnlineSNAC.name, *_BUILDERS)
 
 
-def build_controller(name: str, robot: Robot, cost: Cost, snac: SnacFactory | None = None) -> Controller:
+def build_controller(
+    name: str,
+    robot: Robot,
+    cost: Cost,
+    snac: SnacFactory | None = None,
+    *,
+    params: Mapping[str, float] | None = None,
+) -> Controller:
     """The controller ``name`` for ``robot`` under ``cost``.
+
+    Args:
+        name: One of :data:`CONTROLLER_NAMES`.
+        robot: The robot.
+        cost: The cost (the SNAC's, and the bounds of the limit-aware baselines).
+        snac: Builds the SNAC for a cost.
+        params: A baseline's gains (``gain``, ``damping``, ``k0``, ``regularization``);
+            :data:`PAPER_PARAMS` by default. The SNAC takes none.
 
     Raises:
         UnknownNameError: ``name`` is not one of :data:`CONTROLLER_NAMES`.
+        InvalidInputError: ``params`` names a gain the controller does not have.
     """
     if name in (SNAC.name, OnlineSNAC.name):
         if snac is None:
             raise UnknownNameError("controller", name, _BUILDERS)
+        if params:
+            raise InvalidInputError(f"{name} takes no params (its gains are its cost's), got {dict(params)}")
         # snac-online learns on a copy of the critic: the factory's SNAC is never changed.
         return snac(cost) if name == SNAC.name else OnlineSNAC.from_snac(snac(cost))
     if name not in _BUILDERS:
         raise UnknownNameError("controller", name, CONTROLLER_NAMES)
-    return _BUILDERS[name](robot, cost)
+    chosen = {**PAPER_PARAMS[name], **(params or {})}
+    unknown = set(chosen) - set(PAPER_PARAMS[name])
+    if unknown:
+        raise InvalidInputError(
+            f"{name} has no gain(s) {sorted(unknown)}; it takes {sorted(PAPER_PARAMS[name])}"
+        )
+    return _BUILDERS[name](robot, cost, **chosen)
+
+
+def controller_params(name: str, cost: Cost, params: Mapping[str, float] | None = None) -> dict[str, Any]:
+    """The gains a controller built by :func:`build_controller` runs with (for the report)."""
+    if name in (SNAC.name, OnlineSNAC.name):
+        shape = {k: v for k, v in cost.params().items() if k not in ("lower", "upper", "feedback_gain")}
+        return {"K": cost.feedback_gain, **shape}
+    return {**PAPER_PARAMS.get(name, {}), **(params or {})}

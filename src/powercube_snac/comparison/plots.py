@@ -38,7 +38,7 @@ def positioning_errors(comparison: Comparison, experiment: str, cost: str, path:
         errors = np.array([t.error_norm[:length] for t in result.trajectories]) * 1e3
         low, median, high = np.percentile(errors, [25, 50, 75], axis=0)
         steps = np.arange(length)
-        (line,) = ax.semilogy(steps, np.maximum(median, 1e-6), label=result.controller)
+        (line,) = ax.semilogy(steps, np.maximum(median, 1e-6), label=result.label)
         ax.fill_between(
             steps, np.maximum(low, 1e-6), np.maximum(high, 1e-6), color=line.get_color(), alpha=0.15
         )
@@ -65,8 +65,8 @@ def ellipse_tracking(
     ax3.plot(*desired.T, "k--", lw=1, label="desired")
     for result in results:
         t = result.trajectories[0]
-        ax3.plot(*t.x.T, lw=1, label=result.controller)
-        ax.plot(np.arange(1, len(t.error_norm)), t.error_norm[1:] * 1e3, lw=1, label=result.controller)
+        ax3.plot(*t.x.T, lw=1, label=result.label)
+        ax.plot(np.arange(1, len(t.error_norm)), t.error_norm[1:] * 1e3, lw=1, label=result.label)
     ax3.set(xlabel="x [m]", ylabel="y [m]", zlabel="z [m]", title=f"{experiment}, {cost} cost")
     ax3.legend(fontsize=7)
     ax.set(xlabel="instant k", ylabel="tracking error [mm]", title="tracking error")
@@ -86,7 +86,7 @@ def theta4(
     fig, ax = plt.subplots(figsize=(7, 4.5))
     for result in results:
         style = "-" if result.controller == "snac" else ":"
-        ax.plot(result.trajectories[0].q[:, 3], style, lw=1.2, label=f"{result.controller} ({result.cost})")
+        ax.plot(result.trajectories[0].q[:, 3], style, lw=1.2, label=f"{result.label} ({result.cost})")
     for sign in (1, -1):
         ax.axhline(sign * bound, color="r", lw=0.8, ls="--")
     ax.set(
@@ -145,7 +145,7 @@ def vision_space(
         ax.plot(desired[:, camera, 0], desired[:, camera, 1], "k--", lw=1, label="desired")
         for result in results:
             uv = result.trajectories[0].pixels[:, camera]  # type: ignore[attr-defined]
-            ax.plot(uv[:, 0], uv[:, 1], lw=0.8, marker=".", ms=2, label=result.controller)
+            ax.plot(uv[:, 0], uv[:, 1], lw=0.8, marker=".", ms=2, label=result.label)
         name = ("left", "right")[camera]
         ax.set(
             xlabel=f"u_{camera + 1} [px]", ylabel=f"v_{camera + 1} [px]", title=f"{name} camera, {cost} cost"
@@ -173,8 +173,8 @@ def stereo_errors(
     for result in results:
         t = result.trajectories[0]
         k = np.arange(1, len(t.error_norm))
-        axes[0].plot(k, t.error_norm[1:] * 1e3, lw=1, label=result.controller)
-        axes[1].plot(k, t.camera_error_norm[1:] * 1e3, lw=1, label=result.controller)  # type: ignore[attr-defined]
+        axes[0].plot(k, t.error_norm[1:] * 1e3, lw=1, label=result.label)
+        axes[1].plot(k, t.camera_error_norm[1:] * 1e3, lw=1, label=result.label)  # type: ignore[attr-defined]
     axes[0].set(xlabel="instant k", ylabel="||x_d - x|| [mm]", title=f"true tip, {cost} cost")
     axes[1].set(xlabel="instant k", title="as the cameras measure it")
     for ax in axes:

@@ -7,6 +7,7 @@ from typing import Any
 
 from .. import paper
 from ..experiments import ExperimentResult
+from .labels import TOLERANCE, verdict
 from .run import Comparison
 
 Column = tuple[str, Callable[[ExperimentResult], Any]]
@@ -52,11 +53,21 @@ _POSITIONING: list[Column] = [
     ("paper", lambda r: "< 1" if _paper(r, "error_after_10_steps_mm_median") else "-"),
     ("success", lambda r: _number(r.metrics.success_rate, 2)),
     ("integral cost", lambda r: _number(r.metrics.integral_cost, 4)),
-    ("cost/optimal mean (max)", lambda r: _ratio(r)),
+    ("commanded-step cost", lambda r: _number(r.metrics.integral_cost_commanded, 4)),
+    ("cost/best-found mean (max)", lambda r: _ratio(r)),
     ("theta4 range [rad]", _theta4),
     ("violations", lambda r: str(r.metrics.limit_violations)),
     ("step [us]", lambda r: _number(r.metrics.step_us_median, 1)),
 ]
+
+
+def _params(result: ExperimentResult) -> str:
+    """The gains of the row, short (``K=0.3 damping=0.02``)."""
+    short = {"gain": "K", "regularization": "reg"}
+    return " ".join(
+        f"{short.get(k, k)}={v:g}" for k, v in result.params.items() if isinstance(v, (int, float))
+    )
+
 
 _TRACKING: list[Column] = [
     ("tracking max [mm]", lambda r: _number(r.metrics.tracking_error_mm_max, 2)),
@@ -85,12 +96,67 @@ _STEREO: list[Column] = [
     *_TRACKING[3:],
 ]
 
+
+def _spread(name: str, digits: int = 2) -> Callable[[ExperimentResult], str]:
+    """``median / worst`` of a per-start figure."""
+    return lambda r: f"{_metric(r, name + '_median', digits)} / {_metric(r, name + '_worst', digits)}"
+
+
+#: Ellipse from seeded starts: median / worst over the starts.
+_STARTS: list[Column] = [
+    ("max err [mm] med/worst", _spread("tracking_error_mm_max")),
+    ("rms [mm] med/worst", _spread("tracking_error_mm_rms")),
+    ("iter/instant med/worst", _spread("iterations_per_instant", 3)),
+    ("violating instants med/worst", _spread("limit_violations", 0)),
+    ("starts violating", lambda r: _number(r.metrics.starts_with_violations)),
+    ("cost med/worst", _spread("integral_cost", 4)),
+    ("step [us]", lambda r: _number(r.metrics.step_us_median, 1)),
+]
+
 #: Columns of each experiment's table; experiments not listed use the tracking columns.
 COLUMNS: dict[str, list[Column]] = {
     "fixed-target": _POSITIONING,
     "random-targets": _POSITIONING,
+    "ellipse-starts": _STARTS,
     "stereo-ellipse": _STEREO,
 }
+
+#: What each experiment's table is, printed under its title.
+CAPTIONS: dict[str, str] = {
+    "fixed-target": "integral cost: realised steps q(k+1) - q(k); commanded-step cost beside it; "
+    "cost/best-found: over the optimal row, the best local optimum found (not certified)",
+    "random-targets": "as fixed-target",
+    "ellipse": "from the paper-like start (chosen on the quadratic SNAC's theta_4 range: SNAC's "
+    "ground; see ellipse-starts for seeded starts)",
+    "ellipse-starts": "seeded starts on x_d(t_0) inside the experiment's bounds, chosen without "
+    "running any controller; median / worst over the starts",
+}
+
+
+def paper_lines(results: Sequence[ExperimentResult]) -> list[str]:
+    """The SNAC rows' paper figures, each reached or missed by the one rule of :mod:`.labels`."""
+    names = {
+        "steps_to_0.1mm_median": ("steps to 0.1 mm (median)", "steps_to_accuracy_median"),
+        "error_after_10_steps_mm_median": ("error after 10 steps [mm]", "error_after_10_steps_mm_median"),
+        "tracking_error_mm_max": ("max tracking error [mm]", "tracking_error_mm_max"),
+        "iterations_per_instant_mean": ("iterations per instant", "iterations_per_instant_mean"),
+    }
+    lines = []
+    for r in results:
+        if r.controller != "snac":
+            continue
+        for key, figure in paper.FIGURES.get((r.experiment, r.cost), {}).items():
+            if key == "theta4_range_rad":
+                ours: Any = (r.metrics.joint_min_rad[3], r.metrics.joint_max_rad[3])
+                text, shown = "theta_4 range [rad]", f"({ours[0]:.2f}, {ours[1]:.2f})"
+            elif key in names:
+                text, field_name = names[key]
+                ours = getattr(r.metrics, field_name)
+                shown = _number(ours, 2)
+            else:
+                continue
+            lines.append(f"{r.cost}/snac {text}: paper {figure}, ours {shown}: {verdict(ours, figure)}")
+    return lines
 
 
 def table(rows: Sequence[Sequence[str]], header: Sequence[str]) -> str:
@@ -106,10 +172,18 @@ def experiment_table(comparison: Comparison, experiment: str) -> str:
     """The table of one experiment: a row per cost x controller."""
     columns = COLUMNS.get(experiment, _TRACKING)
     results = [r for r in comparison.results if r.experiment == experiment]
-    rows = [[r.cost, r.controller, *[fn(r) for _, fn in columns]] for r in results]
-    notes = sorted({f"{r.cost}/{r.controller}: {note}" for r in results for note in r.metrics.notes})
-    text = table(rows, ["cost", "controller", *[name for name, _ in columns]])
-    return f"== {experiment} ==\n{text}" + ("".join(f"\n  note: {n}" for n in notes) if notes else "")
+    rows = [[r.cost, r.label, _params(r) or "-", *[fn(r) for _, fn in columns]] for r in results]
+    notes = sorted({f"{r.cost}/{r.label}: {note}" for r in results for note in r.metrics.notes})
+    text = table(rows, ["cost", "controller", "params", *[name for name, _ in columns]])
+    caption = f"\n({CAPTIONS[experiment]})" if experiment in CAPTIONS else ""
+    verdicts = paper_lines(results)
+    rule = f"paper figures (reached: within {TOLERANCE:.0%} of the paper's value):"
+    tail = (f"\n  {rule}" + "".join(f"\n    {line}" for line in verdicts)) if verdicts else ""
+    return (
+        f"== {experiment} =={caption}\n{text}"
+        + tail
+        + ("".join(f"\n  note: {n}" for n in notes) if notes else "")
+    )
 
 
 def render(comparison: Comparison) -> str:

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -14,9 +14,11 @@ from ..costs import Cost
 from ..environment import describe_environment
 from ..exceptions import ExperimentNotApplicable, UnknownNameError
 from ..experiments import EllipsePath, ExperimentResult, ellipse, fixed_target, random_targets
+from ..experiments.ellipse_starts import STARTS as ELLIPSE_STARTS
+from ..experiments.ellipse_starts import ellipse_from_starts
 from ..experiments.stereo import StereoSetup, stereo_ellipse
 from ..robots.robot import Robot
-from .controllers import CONTROLLER_NAMES, SnacFactory, build_controller
+from .controllers import CONTROLLER_NAMES, SnacFactory, build_controller, controller_params
 
 
 @dataclass(frozen=True)
@@ -36,6 +38,9 @@ class Settings:
         optimal: Add the ``optimal`` reference row (the optimum of the integral cost, run by
             run) and the controllers' cost ratios to it after the positioning experiments
             (:mod:`powercube_snac.optimal`).
+        ellipse_starts: Seeded starts of the ``ellipse-starts`` experiment.
+        tuned: Tuned gains by (experiment, cost, baseline) (:func:`.tuning.load_tuned`); each
+            entry adds a ``tuned`` row beside the baseline's ``paper`` row. ``None``: none.
     """
 
     seed: int = 0
@@ -48,6 +53,8 @@ class Settings:
     ellipse_start: np.ndarray | None = None
     stereo: StereoSetup = field(default_factory=StereoSetup)
     optimal: bool = True
+    ellipse_starts: int = ELLIPSE_STARTS
+    tuned: Mapping[tuple[str, str, str], Mapping[str, float]] | None = None
 
 
 #: An experiment: (controller, cost, settings) -> result.
@@ -68,6 +75,12 @@ def _ellipse(controller: Controller, cost: Cost, s: Settings) -> ExperimentResul
     return ellipse(controller, cost, path=s.ellipse, start=s.ellipse_start, cycles=s.cycles)
 
 
+def _ellipse_starts(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult:
+    return ellipse_from_starts(
+        controller, cost, path=s.ellipse, starts=s.ellipse_starts, seed=s.seed, cycles=s.cycles
+    )
+
+
 def _stereo(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult:
     return stereo_ellipse(
         controller, cost, setup=s.stereo, seed=s.seed, path=s.ellipse, start=s.ellipse_start, cycles=s.cycles
@@ -79,6 +92,7 @@ EXPERIMENTS: dict[str, Experiment] = {
     "fixed-target": _fixed,
     "random-targets": _random,
     "ellipse": _ellipse,
+    "ellipse-starts": _ellipse_starts,
     "stereo-ellipse": _stereo,
 }
 
@@ -106,10 +120,17 @@ class Comparison:
     meta: dict[str, Any] = field(default_factory=dict)
     skipped: list[str] = field(default_factory=list)
 
-    def find(self, experiment: str, cost: str, controller: str) -> ExperimentResult | None:
-        """The result of one experiment x cost x controller, if it was run."""
+    def find(
+        self, experiment: str, cost: str, controller: str, settings: str | None = "paper"
+    ) -> ExperimentResult | None:
+        """The result of one experiment x cost x controller (``paper`` or ``tuned`` row), if run.
+
+        The optimal reference row is found under any ``settings``.
+        """
         for result in self.results:
-            if (result.experiment, result.cost, result.controller) == (experiment, cost, controller):
+            if (result.experiment, result.cost, result.controller) == (experiment, cost, controller) and (
+                result.settings in (settings, None)
+            ):
                 return result
         return None
 
@@ -126,6 +147,11 @@ class Comparison:
                 "box": [np.asarray(b).tolist() for b in self.settings.box],
                 "stereo": self.settings.stereo.to_json(),
                 "optimal": self.settings.optimal,
+                "ellipse_starts": self.settings.ellipse_starts,
+                "tuned": [
+                    {"experiment": e, "cost": c, "controller": n, "params": dict(p)}
+                    for (e, c, n), p in (self.settings.tuned or {}).items()
+                ],
             },
             "skipped": self.skipped,
             "paper": [
@@ -180,11 +206,17 @@ def run_comparison(
                 if only is not None and experiment not in only:
                     comparison.skipped.append(f"{label}: {name} runs only in {', '.join(only)}")
                 else:
-                    controller = build_controller(name, robot, cost, snac)
-                    try:
-                        comparison.results.append(EXPERIMENTS[experiment](controller, cost, settings))
-                    except ExperimentNotApplicable as exc:
-                        comparison.skipped.append(f"{label}: {exc}")
+                    tuned = (settings.tuned or {}).get((experiment, cost.name, name))
+                    rows = [("paper", None)] + ([("tuned", tuned)] if tuned is not None else [])
+                    for kind, params in rows:
+                        controller = build_controller(name, robot, cost, snac, params=params)
+                        try:
+                            result = EXPERIMENTS[experiment](controller, cost, settings)
+                        except ExperimentNotApplicable as exc:
+                            comparison.skipped.append(f"{label} ({kind}): {exc}")
+                            continue
+                        used = controller_params(name, cost, params)
+                        comparison.results.append(replace(result, settings=kind, params=used))
                 if progress is not None:
                     progress(label)
     if settings.optimal:

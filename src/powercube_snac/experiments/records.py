@@ -82,6 +82,11 @@ class Metrics:
     plant's clip to the hardware limits), as the optimum is charged;
     ``integral_cost_commanded`` charges the commanded steps instead, where they
     differ (positioning runs), and is reported beside it, labelled.
+
+    The ``*_median`` and ``*_worst`` fields (``ellipse-starts``) give, over the
+    seeded starts, the median and the worst (largest) of each start's max and
+    rms tracking error [mm], mean iterations per instant, violating instants and
+    integral cost; ``starts_with_violations`` counts starts that left the bounds.
     """
 
     steps_to_accuracy_median: float | None = None
@@ -109,6 +114,17 @@ class Metrics:
     cost_ratio_to_lower_bound_mean: float | None = None
     integral_cost_lower_bound: float | None = None
     integral_cost_commanded: float | None = None
+    tracking_error_mm_max_median: float | None = None
+    tracking_error_mm_max_worst: float | None = None
+    tracking_error_mm_rms_median: float | None = None
+    tracking_error_mm_rms_worst: float | None = None
+    iterations_per_instant_median: float | None = None
+    iterations_per_instant_worst: float | None = None
+    limit_violations_median: float | None = None
+    limit_violations_worst: float | None = None
+    integral_cost_median: float | None = None
+    integral_cost_worst: float | None = None
+    starts_with_violations: int | None = None
     notes: list[str] = field(default_factory=list)
 
     def to_json(self) -> dict[str, Any]:
@@ -132,6 +148,10 @@ class ExperimentResult:
         controller: Controller name.
         trajectories: The runs.
         metrics: Their metrics.
+        settings: ``"paper"`` (the paper's gains), ``"tuned"`` (gains from the tuning
+            search of :mod:`powercube_snac.comparison.tuning`), or ``None`` (the
+            optimal reference, which has no gains).
+        params: The gains the controller ran with.
     """
 
     experiment: str
@@ -139,15 +159,26 @@ class ExperimentResult:
     controller: str
     trajectories: tuple[Trajectory, ...]
     metrics: Metrics
+    settings: str | None = "paper"
+    params: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def label(self) -> str:
+        """The row's name in tables: the controller, ``[tuned]`` appended for tuned gains."""
+        return self.controller if self.settings != "tuned" else f"{self.controller} [tuned]"
 
     def to_json(self) -> dict[str, Any]:
         """One row of the ``results`` list of the compare JSON."""
-        return {
+        row: dict[str, Any] = {
             "experiment": self.experiment,
             "cost": self.cost,
             "controller": self.controller,
             "metrics": self.metrics.to_json(),
         }
+        if self.settings is not None:
+            row["settings"] = self.settings
+            row["params"] = dict(self.params)
+        return row
 
 
 def finite_or_none(value: float) -> float | None:

@@ -51,7 +51,7 @@ def cost_ratios(comparison: Comparison, experiment: str, cost: str) -> dict[str,
     optimum = np.array([t.cost for t in reference.trajectories])
     results = [r for r in comparison.results if (r.experiment, r.cost) == (experiment, cost)]
     results = [r for r in results if r.controller != NAME]
-    return {r.controller: ratio for r, ratio in zip(results, _ratios(results, optimum))}
+    return {r.label: ratio for r, ratio in zip(results, _ratios(results, optimum))}
 
 
 def _summary(values: np.ndarray) -> tuple[float | None, float | None, float | None, float | None]:
@@ -92,7 +92,7 @@ def reference_runs(
     """
     runs = []
     for i in range(_shared_runs(results)):
-        trajectories = {r.controller: r.trajectories[i] for r in results}
+        trajectories = {r.label: r.trajectories[i] for r in results}
         first = next(iter(trajectories.values()))
         finite = {name: t for name, t in trajectories.items() if math.isfinite(t.cost)}
         guesses = {}
@@ -160,7 +160,7 @@ def optimal_result(
         integral_cost_lower_bound=float(np.mean(bounds)) if bounds else None,
         notes=_notes(cost, runs, results),
     )
-    return ExperimentResult(experiment, cost.name, NAME, tuple(trajectories), metrics)
+    return ExperimentResult(experiment, cost.name, NAME, tuple(trajectories), metrics, settings=None)
 
 
 def _notes(cost: Cost, runs: Sequence[OptimalRun], results: Sequence[ExperimentResult]) -> list[str]:
