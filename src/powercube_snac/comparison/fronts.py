@@ -211,6 +211,8 @@ def plot(points: Sequence[FrontPoint], path: Path) -> Path:
     ax2.axhline(20, color="k", ls=":", lw=0.8, label="paper: 20 steps")
     ax2.axhline(22, color="k", ls="--", lw=0.6, label="20 + 10 %")
     ax2.set(xlabel="R_gain", ylabel="steps to 0.1 mm (median)", title="quadratic SNAC: speed against R_gain")
+    ax2.set_xticks([p.value for p in snac], [f"{p.value:g}" for p in snac])
+    ax2.minorticks_off()
     ax2.legend(fontsize=7)
     ax2.grid(True, which="both", alpha=0.3)
     return _save(fig, path)

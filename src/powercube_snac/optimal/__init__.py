@@ -1,4 +1,7 @@
-"""The true optimum of the integral cost of a positioning run, the reference for every controller.
+"""The best local optimum found of a positioning run's integral cost, the reference for every controller.
+
+Not certified global: the problem is non-convex (nonlinear kinematics), so the
+reference is the best of several local solves; no controller run has beaten it.
 
 The paper claims SNAC reaches the optimum of J_c = 1/2 sum(e^T Q e + dtheta^T R dtheta)
 (eqs. 7, 17, 19). This subpackage computes that optimum over the whole sequence of

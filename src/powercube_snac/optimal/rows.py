@@ -185,7 +185,8 @@ def _notes(cost: Cost, runs: Sequence[OptimalRun], results: Sequence[ExperimentR
         bounds = np.array([run.lower_bound for run in runs], dtype=float)
         notes.append(
             "joint-limit cost: the reference is the true cost (eq. 16, exact rule) of a feasible path, an "
-            "upper bound U on the optimum; the relaxed cost (R = 1 after step 0) gives a lower bound L; "
+            "upper bound U on the optimum; the relaxed cost (R = 1 after step 0), solved locally, gives L "
+            "(a lower bound only if that non-convex solve is global: not certified); "
             f"L/U median {float(np.median(bounds / costs)):.3f}, min {float(np.min(bounds / costs)):.3f}"
         )
         plain = np.array([min(v for k, v in run.costs.items() if not k.startswith("zigzag")) for run in runs])
