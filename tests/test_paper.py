@@ -30,9 +30,10 @@ RUNS = 50  # as in `python -m powercube_snac.compare`
 STARTS = 20  # seeded ellipse starts, likewise
 FIGURES = ps.paper.FIGURES
 OPTIMUM_IS_SLOWER = (
-    "the optimum of the paper's own cost (Q = R = I), computed by powercube_snac.optimal, is as slow: "
-    "24.5 steps to 0.1 mm and 6.9 mm after 10 steps (median, fixed target); the critic is the "
-    "controller nearest that optimum (1.16 x its cost); the paper's speed would take it further away (README)"
+    "the best local optimum found of the paper's own cost (Q = R = I, realised steps; "
+    "powercube_snac.optimal) is as slow: 24.5 steps to 0.1 mm and 6.9 mm after 10 steps (median, "
+    "fixed target); the critic costs 1.10 x it on average, second only to the tuned QP (1.03 x); the "
+    "paper's speed would take it further away (README)"
 )
 
 
