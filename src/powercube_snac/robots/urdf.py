@@ -16,6 +16,7 @@ from lxml import etree
 
 from ..exceptions import InvalidInputError
 from .dh import DHLink
+from .geometry import base_body, link_body
 
 
 def _fixed_part(link: DHLink) -> np.ndarray:
@@ -37,7 +38,10 @@ def dh_urdf(links: Sequence[DHLink], name: str, tip: str = "tip") -> yourdfpy.UR
     Link frame ``link{i}`` sits right after the rotation of ``joint{i}``; the
     fixed remainder of DH row ``i`` is the origin of the next joint, and that
     of the last row is the origin of a fixed joint to the ``tip`` link, whose
-    frame is DH frame N.
+    frame is DH frame N. Every link carries the simple body of
+    :func:`~powercube_snac.robots.geometry.link_body` (a cube per joint
+    module, a tube to the next joint, their inertial), which leaves the
+    kinematics as they are.
 
     Args:
         links: DH rows, base first.
@@ -49,14 +53,14 @@ def dh_urdf(links: Sequence[DHLink], name: str, tip: str = "tip") -> yourdfpy.UR
     """
     if not links:
         raise InvalidInputError("a DH table needs at least one row")
-    urdf_links = [yourdfpy.Link(name="base_link")]
+    urdf_links = [base_body(len(links))]
     joints = []
     parent, origin = "base_link", np.eye(4)
     for i, link in enumerate(links, start=1):
         if not link.lower < link.upper or link.velocity <= 0.0:
             raise InvalidInputError(f"DH row {i}: need lower < upper and a positive speed limit, got {link}")
         child = f"link{i}"
-        urdf_links.append(yourdfpy.Link(name=child))
+        urdf_links.append(link_body(link, i - 1, len(links)))
         joints.append(
             yourdfpy.Joint(
                 name=f"joint{i}",
