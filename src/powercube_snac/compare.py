@@ -51,6 +51,22 @@ def build_parser() -> argparse.ArgumentParser:
         "--json", type=Path, metavar="FILE", help="write the results as JSON (SPEC section 8)"
     )
     parser.add_argument("--plots", type=Path, metavar="DIR", help="write PNG figures into DIR")
+    add_robot_options(parser)
+    parser.add_argument(
+        "--no-optimal",
+        action="store_true",
+        help="skip the optimal reference row and the cost ratios to it (the optimum of the integral "
+        "cost of every positioning run; about 1 s per joint-limit run, most of the default run's time)",
+    )
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return parser
+
+
+def add_robot_options(parser: argparse.ArgumentParser) -> None:
+    """Add the options choosing the robot and its critics (``--urdf``, ``--tip``, ``--critic``, ...).
+
+    :func:`_snac_factory` reads them; ``view`` takes the same ones.
+    """
     parser.add_argument("--urdf", type=Path, help="another robot: its URDF (default: the PowerCube)")
     parser.add_argument("--tip", help="tip frame of the --urdf robot")
     parser.add_argument(
@@ -67,14 +83,6 @@ def build_parser() -> argparse.ArgumentParser:
         default=50_000,
         help="budget of the critic trained on the fly for a --urdf robot without --critic [50000]",
     )
-    parser.add_argument(
-        "--no-optimal",
-        action="store_true",
-        help="skip the optimal reference row and the cost ratios to it (the optimum of the integral "
-        "cost of every positioning run; about 1 s per joint-limit run, most of the default run's time)",
-    )
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
-    return parser
 
 
 def _settings(args: argparse.Namespace, box: tuple[np.ndarray, np.ndarray] | None) -> Settings:
@@ -214,4 +222,4 @@ if __name__ == "__main__":
     sys.exit(main())
 
 
-__all__ = ["COST_NAMES", "build_parser", "main", "paper"]
+__all__ = ["COST_NAMES", "add_robot_options", "build_parser", "main", "paper"]

@@ -206,3 +206,22 @@ class BenchmarkFileError(_FileError):
     """A benchmark JSON file is missing, unreadable or not pytest-benchmark's format."""
 
     kind = "benchmark file"
+
+
+class ViewerLibraryMissing(PowercubeSnacError, ImportError):
+    """Something the 3-D viewer or its browser check needs is not installed."""
+
+    def __init__(self, package: str, needed_for: str, install: str) -> None:
+        """Create the exception.
+
+        Args:
+            package: What is missing (``"meshcat"``, ``"playwright"``, ``"chromium"``).
+            needed_for: What it is needed for.
+            install: The command that installs it.
+        """
+        super().__init__(
+            f"{package} is not installed, and {needed_for} needs it; `{install}` and run it again"
+        )
+        # ImportError.__init__ resets ``name``, so set it afterwards.
+        self.name = package
+        self.install = install

@@ -1,0 +1,182 @@
+from __future__ import annotations
+
+import io
+import json
+import os
+import urllib.error
+import urllib.request
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import powercube_snac as ps
+from powercube_snac import view
+from powercube_snac.exceptions import URDFError, ViewerLibraryMissing
+from powercube_snac.robots.examples import example_robot_data_path
+from powercube_snac.viewer import arm_geometry, page, serve
+from powercube_snac.viewer.browser import chromium_path, open_page
+
+
+@pytest.fixture(scope="module")
+def geometry(robot: ps.Robot) -> ps.viewer.ArmGeometry:
+    return arm_geometry(robot, ps.powercube_urdf())
+
+
+def test_shapes_sit_where_pinocchio_puts_the_link_frames(robot: ps.Robot, geometry, rng) -> None:
+    q = rng.uniform(robot.lower, robot.upper, (3, robot.nq))
+    poses = geometry.poses(q)
+    assert poses.shape == (3, len(geometry.drawn), 7)
+    data = robot.model.createData()
+    for k in range(3):
+        pin.forwardKinematics(robot.model, data, q[k])
+        pin.updateFramePlacements(robot.model, data)
+        for s, obj in enumerate(geometry.geometry.geometryObjects):
+            expected = data.oMf[obj.parentFrame] * obj.placement
+            np.testing.assert_allclose(poses[k, s], pin.SE3ToXYZQUAT(expected), atol=1e-9)
+    # The tool tube of joint 7 ends at the tip: its centre plus half its length along its axis.
+    tube = geometry.geometry.geometryObjects[len(geometry.drawn) - 1]
+    rotation = pin.Quaternion(*poses[0, -1, [6, 3, 4, 5]]).toRotationMatrix()
+    end = poses[0, -1, :3] + rotation[:, 2] * tube.geometry.halfLength
+    np.testing.assert_allclose(end, robot.position(q[0]), atol=1e-9)
+
+
+def test_an_arm_with_meshes_brings_them(panda: ps.Robot) -> None:
+    collision = arm_geometry(panda, example_robot_data_path("panda_description/urdf/panda.urdf"), "collision")
+    meshes = [shape for shape in collision.drawn if shape["type"] == "mesh"]
+    assert len(meshes) >= 8
+    assert {shape["format"] for shape in meshes} == {"stl"}
+    assert not collision.skipped
+    # The locked fingers are still drawn, on the hand.
+    assert len(collision.drawn) == len(collision.geometry.geometryObjects) >= 10
+
+
+def test_a_urdf_that_is_not_the_robots_is_refused(robot: ps.Robot) -> None:
+    with pytest.raises(URDFError, match="are not in it; pass the robot's own URDF"):
+        arm_geometry(robot, example_robot_data_path("panda_description/urdf/panda.urdf"))
+
+
+def test_missing_meshcat_says_how_to_install_it(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(page.importlib.util, "find_spec", lambda name: None)
+    with pytest.raises(ViewerLibraryMissing, match=r'pip install "powercube-snac\[view\]"') as info:
+        page.library_script()
+    assert isinstance(info.value, ImportError) and info.value.name == "meshcat"
+
+
+def test_the_server_serves_the_page_on_localhost() -> None:
+    server = serve("<html>the page</html>", port=0)
+    try:
+        host, port = server.server_address[:2]
+        assert host == "127.0.0.1"
+        with urllib.request.urlopen(f"http://{host}:{port}/") as response:
+            assert response.read().decode() == "<html>the page</html>"
+        with pytest.raises(urllib.error.HTTPError, match="404"):
+            urllib.request.urlopen(f"http://{host}:{port}/elsewhere")
+    finally:
+        server.shutdown()
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--controllers", "snac,nope"], "unknown controller 'nope'"),
+        (["--experiment", "fixed-target", "--run", "3", "--runs", "2"], "--run must be in"),
+        (["--experiment", "ellipse", "--controllers", "snac-online"], "none of the controllers"),
+        (["--tip", "tip"], "--tip needs --urdf"),
+    ],
+)
+def test_bad_options_exit_2_with_the_reason(argv: list[str], message: str, capsys, tmp_path: Path) -> None:
+    assert view.main([*argv, "--html", str(tmp_path / "page.html")]) == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "page.html").exists()
+
+
+def test_the_scene_holds_each_controllers_run(tmp_path: Path) -> None:
+    out = tmp_path / "fixed.html"
+    argv = ["--experiment", "fixed-target", "--cost", "joint-limit", "--controllers", "snac,qp", "--run", "1"]
+    assert view.main([*argv, "--steps", "20", "--html", str(out)]) == 0
+    text = out.read_text(encoding="utf-8")
+    start = text.index('<script id="scene-data" type="application/json">') + 48
+    scene = json.loads(text[start : text.index("</script>", start)])
+    assert [arm["name"] for arm in scene["arms"]] == ["snac", "qp"]
+    assert scene["steps"] == 21 and scene["title"] == "powercube: fixed-target, run 1, joint-limit cost"
+    assert scene["joints"]["banded"] == [False, False, False, True, False, False, False]
+    assert scene["joints"]["band_lower"][3] == -1.25 and scene["joints"]["band_upper"][3] == 1.25
+    # The same run for both controllers: the same start, and the fixed target.
+    assert scene["arms"][0]["q"][0] == scene["arms"][1]["q"][0]
+    np.testing.assert_allclose(scene["target"], [ps.paper.FIXED_TARGET] * 21)
+    assert "http://" not in text.replace("http://www.w3.org/", "") and "https://" not in text
+
+
+# --- in a real browser -----------------------------------------------------------------------------
+
+
+def _browser_or_skip() -> None:
+    """Skip without Chromium or Playwright, except in CI (.ci/run installs both): there it fails."""
+    try:
+        import playwright  # noqa: F401
+    except ImportError:
+        missing = "playwright"
+    else:
+        missing = "" if chromium_path() else "chromium"
+    if missing:
+        if os.environ.get("CI"):
+            pytest.fail(f"{missing} is missing in CI; .ci/run installs it")
+        pytest.skip(f"{missing} is not installed")
+
+
+@pytest.fixture(scope="module", params=["quadratic", "joint-limit"])
+def ellipse_page(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    _browser_or_skip()
+    out = tmp_path_factory.mktemp("view") / f"ellipse-{request.param}.html"
+    argv = ["--experiment", "ellipse", "--cost", request.param, "--controllers", "snac,weighted-least-norm"]
+    assert view.main([*argv, "--html", str(out)]) == 0
+    return out
+
+
+def _pixels(png: bytes) -> np.ndarray:
+    from PIL import Image
+
+    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=float)
+
+
+@pytest.mark.slow  # about 10 s each: an ellipse run per controller and a browser
+def test_the_page_draws_the_arms_and_the_timeline_moves_them(ellipse_page: Path) -> None:
+    with open_page(ellipse_page) as opened:
+        before = _pixels(opened.canvas_png())
+        # Not blank: many colours, not one background (sky gradient, arm, grid, path).
+        assert len(np.unique(before.reshape(-1, 3), axis=0)) > 500
+        assert before.std(axis=(0, 1)).max() > 20.0
+        shapes = opened.page.evaluate(
+            "window.powercubeView.viewer.scene_tree.find(['arms']).object.children.length"
+        )
+        assert shapes == 2
+        # Shape 11 is the tool tube of joint 7 (test_shapes_sit_where_pinocchio_puts_the_link_frames).
+        tool = opened.page.evaluate("window.powercubeView.worldPosition(0, 11)")
+        opened.show_step(63)
+        moved = opened.page.evaluate("window.powercubeView.worldPosition(0, 11)")
+        after = _pixels(opened.canvas_png())
+        label = opened.page.inner_text("#step-label")
+        errors = opened.page.inner_text("#arms")
+    # Half an ellipse cycle later the tool has moved (the ellipse's diameter is 0.3 m) ...
+    assert np.linalg.norm(np.subtract(moved, tool)) > 0.05
+    # ... and so have the pixels.
+    assert np.abs(after - before).max(axis=2).mean() > 1.0
+    assert label == "step 63 / 126"
+    assert errors.count(" mm") == 2
+    assert opened.errors == []
+    # Nothing but the page itself was loaded: no script, font or texture from anywhere.
+    assert opened.requests == [ellipse_page.resolve().as_uri()]
+
+
+@pytest.mark.slow
+def test_play_runs_the_timeline(ellipse_page: Path) -> None:
+    with open_page(ellipse_page) as opened:
+        opened.page.click("#play")
+        opened.page.wait_for_function("Number(document.getElementById('step').value) > 5", timeout=20_000)
+        opened.page.click("#play")
+        paused = opened.page.evaluate("Number(document.getElementById('step').value)")
+        opened.page.wait_for_timeout(300)
+        assert opened.page.evaluate("Number(document.getElementById('step').value)") == paused
+        assert opened.page.inner_text("#play") == "play"
