@@ -145,9 +145,15 @@ def _pixels(png: bytes) -> np.ndarray:
 def test_the_page_draws_the_arms_and_the_timeline_moves_them(ellipse_page: Path) -> None:
     with open_page(ellipse_page) as opened:
         before = _pixels(opened.canvas_png())
-        # Not blank: many colours, not one background (sky gradient, arm, grid, path).
+        # Not blank: WebGL drew the sky gradient, the grid and the arms ...
         assert len(np.unique(before.reshape(-1, 3), axis=0)) > 500
-        assert before.std(axis=(0, 1)).max() > 20.0
+        # ... and the arms are a real part of it: hiding them (the legend's boxes) changes many pixels.
+        for box in opened.page.locator("#arms input").all():
+            box.uncheck()
+        without_arms = _pixels(opened.canvas_png())
+        for box in opened.page.locator("#arms input").all():
+            box.check()
+        assert (np.abs(before - without_arms).max(axis=2) > 30).mean() > 0.01
         shapes = opened.page.evaluate(
             "window.powercubeView.viewer.scene_tree.find(['arms']).object.children.length"
         )
