@@ -13,8 +13,11 @@ import pytest
 
 import powercube_snac as ps
 from powercube_snac import view
+from powercube_snac.comparison import build_controller
 from powercube_snac.exceptions import URDFError, ViewerLibraryMissing
+from powercube_snac.experiments import fixed_target
 from powercube_snac.robots.examples import example_robot_data_path
+from powercube_snac.training.loop import make_cost
 from powercube_snac.viewer import arm_geometry, page, serve
 from powercube_snac.viewer.browser import chromium_path, open_page
 
@@ -92,7 +95,7 @@ def test_bad_options_exit_2_with_the_reason(argv: list[str], message: str, capsy
     assert not (tmp_path / "page.html").exists()
 
 
-def test_the_scene_holds_each_controllers_run(tmp_path: Path) -> None:
+def test_the_scene_holds_each_controllers_run(robot: ps.Robot, tmp_path: Path) -> None:
     out = tmp_path / "fixed.html"
     argv = ["--experiment", "fixed-target", "--cost", "joint-limit", "--controllers", "snac,qp", "--run", "1"]
     assert view.main([*argv, "--steps", "20", "--html", str(out)]) == 0
@@ -106,6 +109,10 @@ def test_the_scene_holds_each_controllers_run(tmp_path: Path) -> None:
     # The same run for both controllers: the same start, and the fixed target.
     assert scene["arms"][0]["q"][0] == scene["arms"][1]["q"][0]
     np.testing.assert_allclose(scene["target"], [ps.paper.FIXED_TARGET] * 21)
+    # Run 1 is compare's run 1 (whatever --runs): the seeded starts do not depend on their count.
+    cost = make_cost(robot, "joint-limit")
+    compare_run = fixed_target(build_controller("qp", robot, cost), cost, starts=5, steps=1).trajectories[1]
+    np.testing.assert_allclose(scene["arms"][1]["q"][0], compare_run.q[0], atol=1e-5)
     assert "http://" not in text.replace("http://www.w3.org/", "") and "https://" not in text
 
 
