@@ -3,6 +3,9 @@ from __future__ import annotations
 import io
 import json
 import os
+import re
+import subprocess
+import sys
 import urllib.error
 import urllib.request
 from pathlib import Path
@@ -14,7 +17,7 @@ import pytest
 import powercube_snac as ps
 from powercube_snac import view
 from powercube_snac.comparison import build_controller
-from powercube_snac.exceptions import URDFError, ViewerLibraryMissing
+from powercube_snac.exceptions import UnknownNameError, URDFError, ViewerLibraryMissing
 from powercube_snac.experiments import fixed_target
 from powercube_snac.robots.examples import example_robot_data_path
 from powercube_snac.training.loop import make_cost
@@ -60,6 +63,11 @@ def test_a_urdf_that_is_not_the_robots_is_refused(robot: ps.Robot) -> None:
         arm_geometry(robot, example_robot_data_path("panda_description/urdf/panda.urdf"))
 
 
+def test_an_unknown_geometry_kind_is_refused(robot: ps.Robot) -> None:
+    with pytest.raises(UnknownNameError, match="valid geometry kinds: collision, visual"):
+        arm_geometry(robot, ps.powercube_urdf(), "inertial")
+
+
 def test_missing_meshcat_says_how_to_install_it(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(page.importlib.util, "find_spec", lambda name: None)
     with pytest.raises(ViewerLibraryMissing, match=r'pip install "powercube-snac\[view\]"') as info:
@@ -78,6 +86,35 @@ def test_the_server_serves_the_page_on_localhost() -> None:
             urllib.request.urlopen(f"http://{host}:{port}/elsewhere")
     finally:
         server.shutdown()
+
+
+def test_the_command_serves_the_page_and_prints_its_url() -> None:
+    argv = ["--experiment", "fixed-target", "--controllers", "minimum-norm", "--steps", "3", "--port", "0"]
+    process = subprocess.Popen(
+        [sys.executable, "-m", "powercube_snac.view", *argv], stdout=subprocess.PIPE, text=True
+    )
+    try:
+        assert process.stdout is not None
+        line = process.stdout.readline()
+        url = re.fullmatch(r"serving the viewer on (http://127\.0\.0\.1:\d+/) \(Ctrl-C to stop\)\n", line)
+        assert url is not None, line
+        with urllib.request.urlopen(url.group(1), timeout=30) as response:
+            text = response.read().decode()
+        assert "window.powercubeView" in text and '"name":"minimum-norm"' in text
+    finally:
+        process.terminate()
+        process.wait(timeout=30)
+
+
+def test_another_arm_brings_its_meshes(tmp_path: Path) -> None:
+    out = tmp_path / "panda.html"
+    urdf = str(example_robot_data_path("panda_description/urdf/panda.urdf"))
+    argv = ["--urdf", urdf, "--tip", "panda_hand_tcp", "--controllers", "minimum-norm"]
+    argv += ["--geometry", "collision", "--experiment", "fixed-target", "--steps", "3"]
+    assert view.main([*argv, "--html", str(out)]) == 0
+    text = out.read_text(encoding="utf-8")
+    assert text.count('"type":"mesh","format":"stl"') >= 8
+    assert '"banded":[false,false,false,false,false,false,false]' in text
 
 
 @pytest.mark.parametrize(

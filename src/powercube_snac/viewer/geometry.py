@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import URDFError
+from ..exceptions import UnknownNameError, URDFError
 from ..robots.robot import Robot
 
 #: Mesh formats the viewer's loaders read, and how their bytes go into the page.
@@ -73,7 +73,10 @@ def arm_geometry(robot: Robot, urdf: str | Path, kind: str = "visual") -> ArmGeo
 
     Raises:
         URDFError: The URDF's joints are not the robot's, or its meshes cannot be found.
+        UnknownNameError: ``kind`` is neither.
     """
+    if kind not in GEOMETRY_KINDS:
+        raise UnknownNameError("geometry kind", kind, GEOMETRY_KINDS)
     text = isinstance(urdf, str) and urdf.lstrip().startswith("<")
     source = "<string>" if text else str(urdf)
     try:
