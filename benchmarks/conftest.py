@@ -11,7 +11,7 @@ import pytest
 
 import powercube_snac as ps
 from operating_points import OperatingPoints, record_points
-from powercube_snac.training.loop import make_cost
+from powercube_snac.experiments import paper_setup
 
 
 @pytest.fixture(scope="session")
@@ -21,12 +21,12 @@ def robot() -> ps.Robot:
 
 @pytest.fixture(scope="session")
 def quadratic(robot: ps.Robot) -> ps.Cost:
-    return make_cost(robot, "quadratic")
+    return paper_setup().cost(robot, "quadratic")
 
 
 @pytest.fixture(scope="session")
 def joint_limit(robot: ps.Robot) -> ps.Cost:
-    return make_cost(robot, "joint-limit")
+    return paper_setup().cost(robot, "joint-limit")
 
 
 @pytest.fixture(scope="session")

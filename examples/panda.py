@@ -19,8 +19,8 @@ import numpy as np
 import powercube_snac as ps
 from powercube_snac.comparison.report import render
 from powercube_snac.comparison.run import Settings, run_comparison
+from powercube_snac.costs import make_cost
 from powercube_snac.experiments import EllipsePath
-from powercube_snac.training.loop import make_cost
 
 
 def main(targets: int = 80_000, runs: int = 20, out: Path = Path(".")) -> None:

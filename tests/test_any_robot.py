@@ -9,10 +9,10 @@ import pinocchio as pin
 import pytest
 
 import powercube_snac as ps
+from powercube_snac.costs import make_cost
 from powercube_snac.exceptions import TipFrameError
 from powercube_snac.experiments import EllipsePath, ellipse_start, random_targets
 from powercube_snac.robots.examples import EXAMPLE_ROBOTS, example_robot, example_robot_data_path
-from powercube_snac.training.loop import make_cost
 
 #: Training budget [targets] per robot for the accuracy tests (measured; see the README).
 BUDGET = {"panda": 80_000, "ur5": 40_000, "talos": 20_000}

@@ -11,9 +11,9 @@ import pytest
 import powercube_snac as ps
 from powercube_snac import kernels
 from powercube_snac.critic import FuzzyCritic
+from powercube_snac.experiments import paper_setup
 from powercube_snac.experiments.ellipse import ellipse_start
 from powercube_snac.kernels import numpy_
-from powercube_snac.training.loop import make_cost
 
 compiled_only = pytest.mark.skipif(
     "compiled" not in kernels.available_kernels,
@@ -166,7 +166,7 @@ def test_updates_reach_the_hot_path(kernel: str, robot: ps.Robot) -> None:
 @compiled_only
 def test_joint_limit_helpers_agree_with_numpy(robot: ps.Robot) -> None:
     compiled = kernels.get_kernel("compiled")
-    cost = make_cost(robot, "joint-limit")
+    cost = paper_setup().cost(robot, "joint-limit")
     table = cost.kernel_table
     rng = np.random.default_rng(7)
     span = cost.upper - cost.lower

@@ -53,9 +53,7 @@ def limit_starts(robot: ps.Robot, joint_limit: ps.JointLimitCost, count: int, *,
 
 def random_problem(robot: ps.Robot, cost: ps.Cost, rng: np.random.Generator, horizon: int = 6):
     """A short problem and a random path inside the middle of the joint box."""
-    lower, upper = (
-        (cost.lower, cost.upper) if isinstance(cost, ps.JointLimitCost) else (robot.lower, robot.upper)
-    )
+    lower, upper = cost.joint_bounds(robot)
     centre, half = (lower + upper) / 2, (upper - lower) / 2
     q0 = rng.uniform(centre - 0.7 * half, centre + 0.7 * half)
     problem = positioning_problem(robot, cost, q0, paper.FIXED_TARGET, horizon)
@@ -274,8 +272,9 @@ def test_bad_input_is_explained(
             return {}
 
     q0 = np.zeros(robot.nq)
-    with pytest.raises(ps.InvalidInputError, match="knows the quadratic and joint-limit costs, got Other"):
-        positioning_problem(robot, Other(robot.nq, 0.5), q0, paper.FIXED_TARGET, 10)
+    other = positioning_problem(robot, Other(robot.nq, 0.5), q0, paper.FIXED_TARGET, 10)
+    with pytest.raises(ps.InvalidInputError, match="'other' cost has no smooth model of R for the optimum"):
+        evaluate(other, np.tile(q0, 10))
     with pytest.raises(ps.InvalidInputError, match="horizon must be an integer >= 2"):
         positioning_problem(robot, quadratic, q0, paper.FIXED_TARGET, 1)
     outside = q0.copy()

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 import powercube_snac as ps
-from powercube_snac.experiments import ExperimentResult, ellipse, fixed_target, random_targets
-from powercube_snac.training.loop import initial_critic, make_cost
+from powercube_snac.experiments import ExperimentResult, ellipse, fixed_target, paper_setup, random_targets
+from powercube_snac.training.start import initial_critic
 
 pytestmark = pytest.mark.slow
 
@@ -28,7 +28,7 @@ OPTIMUM_IS_SLOWER = (
 
 def _run(kind: str, cost_name: str) -> ExperimentResult:
     robot = ps.powercube()
-    cost = make_cost(robot, cost_name)
+    cost = paper_setup().cost(robot, cost_name)
     snac = ps.pretrained(cost_name, robot)
     if kind == "fixed-target":
         return fixed_target(snac, cost, starts=RUNS)
@@ -57,7 +57,7 @@ def test_shipped_critics_were_trained_for_real() -> None:
 
 def test_untrained_critic_misses_what_the_trained_one_reaches(results: dict) -> None:
     robot = ps.powercube()
-    cost = make_cost(robot, "quadratic")
+    cost = paper_setup().cost(robot, "quadratic")
     starts = robot.sample_configurations(64, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER, seed=0)
     untrained = ps.SNAC(
         robot, initial_critic(robot, cost, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER, grid=5, starts=starts)

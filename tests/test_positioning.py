@@ -8,7 +8,6 @@ import pytest
 import powercube_snac as ps
 from powercube_snac.comparison.controllers import build_controller
 from powercube_snac.experiments import fixed_target, random_targets, run_positioning
-from powercube_snac.experiments.common import experiment_bounds
 
 BASELINES = ["minimum-norm", "damped-least-squares", "nullspace-gradient", "weighted-least-norm", "qp"]
 LIMIT_AWARE = ["nullspace-gradient", "weighted-least-norm", "qp"]
@@ -16,7 +15,7 @@ LIMIT_AWARE = ["nullspace-gradient", "weighted-least-norm", "qp"]
 
 def pinned(robot: ps.Robot, cost: ps.Cost, q: np.ndarray, share: float = 0.05) -> bool:
     """Whether some joint ends within ``share`` of its range of a bound (a local minimum at a limit)."""
-    lower, upper = experiment_bounds(robot, cost)
+    lower, upper = cost.joint_bounds(robot)
     return bool(np.any(np.minimum(q - lower, upper - q) < share * (upper - lower)))
 
 
@@ -50,7 +49,7 @@ def test_limit_aware_baselines_stay_inside(
         random_targets(controller, cost, runs=15, steps=100, seed=2),
     ):
         assert result.metrics.limit_violations == 0
-        lower, upper = experiment_bounds(robot, cost)
+        lower, upper = cost.joint_bounds(robot)
         Q = np.concatenate([t.q for t in result.trajectories])
         assert np.all((lower < Q) & (upper > Q))
 

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 import powercube_snac as ps
-from powercube_snac.training.loop import initial_critic, make_cost
+from powercube_snac.experiments import paper_setup
+from powercube_snac.training.start import initial_critic
 
 
 @pytest.fixture(scope="module")
@@ -18,7 +19,7 @@ def starts(robot: ps.Robot) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def snac_quadratic(robot: ps.Robot, starts: np.ndarray) -> ps.SNAC:
-    cost = make_cost(robot, "quadratic")
+    cost = paper_setup().cost(robot, "quadratic")
     return ps.SNAC(
         robot, initial_critic(robot, cost, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER, grid=5, starts=starts)
     )
@@ -26,7 +27,7 @@ def snac_quadratic(robot: ps.Robot, starts: np.ndarray) -> ps.SNAC:
 
 @pytest.fixture(scope="module")
 def snac_joint_limit(robot: ps.Robot, starts: np.ndarray) -> ps.SNAC:
-    cost = make_cost(robot, "joint-limit")
+    cost = paper_setup().cost(robot, "joint-limit")
     return ps.SNAC(
         robot, initial_critic(robot, cost, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER, grid=5, starts=starts)
     )
@@ -100,7 +101,7 @@ def test_save_and_load(tmp_path: Path, snac_joint_limit: ps.SNAC, robot: ps.Robo
     path = snac_joint_limit.save(tmp_path / "jl.npz")
     loaded = ps.SNAC.load(path, robot)
     assert loaded.critic.weights.tobytes() == snac_joint_limit.critic.weights.tobytes()
-    assert isinstance(loaded.cost, ps.JointLimitCost)
+    assert loaded.cost.name == "joint-limit"
     np.testing.assert_array_equal(loaded.cost.upper, snac_joint_limit.cost.upper)
     with pytest.raises(ps.RobotMismatchError):
         ps.SNAC.load(path, panda)

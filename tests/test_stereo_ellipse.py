@@ -21,9 +21,9 @@ COSTS = ("quadratic", "joint-limit")
 
 @pytest.fixture(scope="module")
 def costs(robot: ps.Robot) -> dict[str, ps.Cost]:
-    from powercube_snac.training.loop import make_cost
+    from powercube_snac.experiments import paper_setup
 
-    return {name: make_cost(robot, name) for name in COSTS}
+    return {name: paper_setup().cost(robot, name) for name in COSTS}
 
 
 def frozen(name: str, robot: ps.Robot) -> ps.SNAC:
@@ -136,7 +136,9 @@ def test_other_robots_are_not_applicable(panda: ps.Robot) -> None:
     from powercube_snac.baselines import MinimumNorm
     from powercube_snac.exceptions import ExperimentNotApplicable
 
-    with pytest.raises(ExperimentNotApplicable, match="perturbed DH table; 'panda' has none"):
+    with pytest.raises(
+        ExperimentNotApplicable, match="perturbed DH table of 'powercube'; 'panda' is another chain"
+    ):
         stereo_ellipse(MinimumNorm(panda), ps.QuadraticCost(panda.nq))
 
 
@@ -163,12 +165,12 @@ def test_bad_setup_names_say_what_is_valid() -> None:
 def test_comparison_runs_stereo_and_skips_snac_online_elsewhere(robot: ps.Robot, tmp_path: Path) -> None:
     from powercube_snac.comparison.plots import write_plots
     from powercube_snac.comparison.report import render
-    from powercube_snac.training.loop import make_cost
+    from powercube_snac.experiments import paper_setup
 
     assert "stereo-ellipse" in EXPERIMENTS
     comparison = run_comparison(
         robot,
-        [make_cost(robot, "quadratic")],
+        [paper_setup().cost(robot, "quadratic")],
         snac=lambda cost: ps.pretrained(cost.name, robot),
         experiments=["ellipse", "stereo-ellipse"],
         controllers=["snac", "snac-online"],

@@ -8,9 +8,19 @@ import numpy as np
 import pytest
 
 import powercube_snac as ps
-from powercube_snac.training.loop import TrainingReport, make_cost, train
+from powercube_snac.costs import make_cost
+from powercube_snac.experiments import paper_setup
+from powercube_snac.training import TrainingReport, train
 
-SMALL = {"targets": 3000, "pool": 3000, "held_out": 300, "targets_per_pass": 500, "progress": False}
+SETUP = paper_setup()
+SMALL = {
+    "cube": SETUP.box,
+    "targets": 3000,
+    "pool": 3000,
+    "held_out": 300,
+    "targets_per_pass": 500,
+    "progress": False,
+}
 
 
 @pytest.fixture(scope="module")
@@ -36,8 +46,8 @@ def test_same_seed_same_weights(robot: ps.Robot, trained: ps.SNAC) -> None:
 
 
 def test_joint_limit_training_keeps_theta4_bound(robot: ps.Robot) -> None:
-    snac = train(robot, "joint-limit", seed=0, **SMALL)
-    assert isinstance(snac.cost, ps.JointLimitCost)
+    snac = train(robot, SETUP.cost(robot, "joint-limit"), seed=0, **SMALL)
+    assert snac.cost.name == "joint-limit"
     assert snac.cost.upper[3] == 1.25 and snac.critic.feedback_gain == 0.1
     assert snac.safeguard is not None
 

@@ -17,20 +17,23 @@ from copy import deepcopy
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
-from . import paper
+from .cli import load_robot
 from .comparison.controllers import CONTROLLER_NAMES, SnacFactory
+from .comparison.plots import write_plots
+from .comparison.report import render
 from .comparison.run import EXPERIMENTS, Comparison, Settings, run_comparison
 from .controllers.snac import SNAC, pretrained
-from .costs import Cost
+from .costs import COSTS, Cost
 from .critic import FuzzyCritic
 from .exceptions import InvalidInputError, NotRedundantError, PowercubeSnacError
-from .experiments import EllipsePath
+from .experiments import Setup, paper_setup
 from .files import write_text_atomically
+from .optimal import POSITIONING
 from .robots.robot import Robot
-from .training.loop import make_cost, train
-
-COST_NAMES = ("quadratic", "joint-limit")
+from .robots.workspace import workspace_box
+from .training.loop import train
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -41,7 +44,7 @@ def build_parser() -> argparse.ArgumentParser:
         "weighted least norm and QP: accuracy, integral cost, joint limits, speed.",
     )
     parser.add_argument("--experiments", nargs="+", default=list(EXPERIMENTS), choices=list(EXPERIMENTS))
-    parser.add_argument("--costs", nargs="+", default=list(COST_NAMES), choices=COST_NAMES)
+    parser.add_argument("--costs", nargs="+", default=list(COSTS), choices=list(COSTS))
     parser.add_argument("--controllers", nargs="+", default=list(CONTROLLER_NAMES), choices=CONTROLLER_NAMES)
     parser.add_argument("--seed", type=int, default=0, help="seed of starts and targets [0]")
     parser.add_argument("--runs", type=int, help="runs per positioning experiment [50; 5 with --quick]")
@@ -77,34 +80,29 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _settings(args: argparse.Namespace, box: tuple[np.ndarray, np.ndarray] | None) -> Settings:
+def _settings(args: argparse.Namespace, setup: Setup) -> Settings:
     runs = args.runs if args.runs is not None else (5 if args.quick else 50)
     steps = args.steps if args.steps is not None else (60 if args.quick else 150)
-    if box is None:
-        return Settings(seed=args.seed, runs=runs, steps=steps, optimal=not args.no_optimal)
-    lower, upper = box
-    # The paper's fixed target and ellipse, at the same places relative to the box.
-    relative = (paper.FIXED_TARGET - paper.CUBE_LOWER) / (paper.CUBE_UPPER - paper.CUBE_LOWER)
     return Settings(
         seed=args.seed,
         runs=runs,
         steps=steps,
-        box=box,
-        fixed_target=lower + relative * (upper - lower),
-        ellipse=EllipsePath.fitted(lower, upper),
+        box=setup.box,
+        fixed_target=setup.fixed_target,
+        ellipse=setup.ellipse,
         optimal=not args.no_optimal,
     )
 
 
-def _snac_factory(
-    robot: Robot, args: argparse.Namespace
-) -> tuple[SnacFactory, tuple[np.ndarray, np.ndarray] | None]:
-    """How to get the SNAC for each cost, and the box of the experiments (``None``: the paper's).
+def _snac_factory(robot: Robot, args: argparse.Namespace) -> tuple[SnacFactory, Setup]:
+    """How to get the SNAC for each cost, and the setup of the experiments.
 
     ``--critic`` files come first (any robot; they must share one box, which
     becomes the experiments' box). A cost without one gets the shipped critic
     on the PowerCube, else a critic trained here in the box of
-    :func:`~powercube_snac.workspace.workspace_box`. Every call returns a
+    :func:`~powercube_snac.robots.workspace_box`. The PowerCube in the paper's
+    cube runs the paper's setup; any other box the same experiments fitted to
+    it (:meth:`Setup.fitted`). Every call returns a
     fresh copy of the critic, so that its counters belong to one run.
     """
     if SNAC.name in args.controllers and robot.nq < 4:
@@ -128,11 +126,10 @@ def _snac_factory(
         critic = next(iter(loaded.values())).critic
         box = (critic.lower.copy(), critic.upper.copy())
     elif args.urdf is not None:
-        from .robots.workspace import workspace_box
-
         box = workspace_box(robot, seed=args.seed)
-    if box is not None and all(map(np.array_equal, box, (paper.CUBE_LOWER, paper.CUBE_UPPER))):
-        box = None  # the paper's cube: keep the paper's fixed target and ellipse
+    setup = paper_setup()
+    if box is not None and (args.urdf is not None or not all(map(np.array_equal, box, setup.box))):
+        setup = Setup.fitted(*box)
     trained: dict[str, SNAC] = {}
 
     def factory(cost: Cost) -> SNAC:
@@ -151,7 +148,7 @@ def _snac_factory(
             )
         return SNAC(robot, _fresh(trained[cost.name].critic), cost)
 
-    return factory, box
+    return factory, setup
 
 
 def _fresh(critic: FuzzyCritic) -> FuzzyCritic:
@@ -164,20 +161,13 @@ def _fresh(critic: FuzzyCritic) -> FuzzyCritic:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command; returns the exit status."""
     args = build_parser().parse_args(argv)
-    from tqdm import tqdm
-
-    from .comparison.report import render
-    from .training.command import load_robot
-
     try:
         robot = load_robot(args.urdf, args.tip)
-        factory, box = _snac_factory(robot, args)
-        settings = _settings(args, box)
-        costs = [make_cost(robot, name) for name in args.costs]
+        factory, setup = _snac_factory(robot, args)
+        settings = _settings(args, setup)
+        costs = [setup.cost(robot, name) for name in args.costs]
         total = len(args.experiments) * len(costs) * len(args.controllers)
         if settings.optimal:
-            from .optimal import POSITIONING
-
             total += sum(e in POSITIONING for e in args.experiments) * len(costs)
         bar = tqdm(total=total, disable=args.no_progress, unit="run", desc="compare")
 
@@ -203,8 +193,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         write_text_atomically(args.json, json.dumps(comparison.to_json(), indent=1) + "\n")
         print(f"\nwrote {args.json}")
     if args.plots is not None:
-        from .comparison.plots import write_plots
-
         for path in write_plots(comparison, args.plots):
             print(f"wrote {path}")
     return 0
@@ -214,4 +202,4 @@ if __name__ == "__main__":
     sys.exit(main())
 
 
-__all__ = ["COST_NAMES", "build_parser", "main", "paper"]
+__all__ = ["build_parser", "main"]

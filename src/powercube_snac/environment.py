@@ -6,6 +6,8 @@ import os
 import platform
 
 import numpy as np
+import pinocchio
+import scipy
 
 
 def describe_environment() -> dict[str, str]:
@@ -14,9 +16,6 @@ def describe_environment() -> dict[str, str]:
     Bit-for-bit reproduction of training depends on these: LAPACK kernels and
     numpy's SIMD loops are chosen by CPU at run time.
     """
-    import pinocchio
-    import scipy
-
     cpu, extensions = platform.processor() or platform.machine(), ""
     try:
         with open("/proc/cpuinfo", encoding="utf-8") as stream:

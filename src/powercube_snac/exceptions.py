@@ -177,6 +177,10 @@ class VisionError(PowercubeSnacError, ValueError):
     """A camera cannot see a point (behind it or outside its image), or views cannot be triangulated."""
 
 
+class StepFailure(PowercubeSnacError, RuntimeError):
+    """A controller could not produce a usable step: the run stops and its record says why."""
+
+
 class ExperimentNotApplicable(PowercubeSnacError, ValueError):
     """An experiment cannot run with this robot or controller (the comparison skips it and says why)."""
 

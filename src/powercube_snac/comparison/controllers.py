@@ -15,7 +15,7 @@ from ..baselines import QP, DampedLeastSquares, MinimumNorm, NullspaceGradient, 
 from ..controllers.controller import Controller
 from ..controllers.online import OnlineSNAC
 from ..controllers.snac import SNAC
-from ..costs import Cost, JointLimitCost
+from ..costs import Cost
 from ..exceptions import UnknownNameError
 from ..robots.robot import Robot
 
@@ -24,9 +24,8 @@ SnacFactory = Callable[[Cost], SNAC]
 
 
 def _bounds(robot: Robot, cost: Cost) -> dict[str, object]:
-    if isinstance(cost, JointLimitCost):
-        return {"lower": cost.lower, "upper": cost.upper}
-    return {"lower": robot.lower, "upper": robot.upper}
+    lower, upper = cost.joint_bounds(robot)
+    return {"lower": lower, "upper": upper}
 
 
 _BUILDERS: dict[str, Callable[[Robot, Cost], Controller]] = {

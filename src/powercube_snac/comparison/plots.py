@@ -8,6 +8,8 @@ from typing import Any
 import numpy as np
 
 from ..files import write_atomically
+from ..optimal import NAME
+from ..optimal import cost_ratios as ratios_of
 from .run import Comparison
 
 
@@ -185,9 +187,6 @@ def stereo_errors(
 
 def cost_ratios(comparison: Comparison, path: Path) -> Path | None:
     """Per controller, the distribution of cost / optimal cost over the runs (box plots)."""
-    from ..optimal import NAME
-    from ..optimal import cost_ratios as ratios_of
-
     pairs = [(r.experiment, r.cost) for r in comparison.results if r.controller == NAME]
     if not pairs:
         return None

@@ -15,6 +15,7 @@ from ..environment import describe_environment
 from ..exceptions import ExperimentNotApplicable, UnknownNameError
 from ..experiments import EllipsePath, ExperimentResult, ellipse, fixed_target, random_targets
 from ..experiments.stereo import StereoSetup, stereo_ellipse
+from ..optimal import add_optimal_reference
 from ..robots.robot import Robot
 from .controllers import CONTROLLER_NAMES, SnacFactory, build_controller
 
@@ -188,7 +189,5 @@ def run_comparison(
                 if progress is not None:
                     progress(label)
     if settings.optimal:
-        from ..optimal import add_optimal_reference
-
         add_optimal_reference(comparison, robot, costs, progress=progress)
     return comparison

@@ -11,10 +11,11 @@ from typing import Any
 
 import numpy as np
 
-from ..costs import Cost, JointLimitCost, cost_from_params
+from ..costs import Cost, cost_from_params
 from ..critic import FuzzyCritic
 from ..exceptions import RobotMismatchError, UnknownNameError
 from ..kernels import get_kernel
+from ..robots.powercube import powercube
 from ..robots.robot import Robot
 from .controller import Controller, LimitSafeguard
 
@@ -87,17 +88,16 @@ class SNAC(Controller):
         self.cost = cost
         self.kernel = get_kernel(kernel)
         self.safeguard = (
-            LimitSafeguard(cost.lower, cost.upper, kernel=self.kernel.name)
-            if safeguard and isinstance(cost, JointLimitCost)
+            LimitSafeguard(*cost.joint_bounds(robot), kernel=self.kernel.name)
+            if safeguard and cost.bounded
             else None
         )
         self._law = self.kernel.snac_law
-        constant = getattr(cost, "R_gain", None)
+        constant = cost.constant_R
         # A constant R is inverted once (eq. 13's R^-1); R(theta) is divided by, every step.
-        self._inv_R = None if constant is None else np.full(robot.nq, 1.0 / constant)
-        # The joint-limit cost's R(theta) through the same backend; any other cost: its own method.
-        self._table = cost.kernel_table if isinstance(cost, JointLimitCost) else None
-        self._weights = self.kernel.joint_limit_weights
+        self._inv_R = None if constant is None else 1.0 / np.asarray(constant, dtype=float)
+        # R(theta) through the same backend where the cost has a kernel helper.
+        self._weights = cost.weights_function(self.kernel)
         self._cost_state: Any = None
         self.reset()
 
@@ -121,10 +121,7 @@ class SNAC(Controller):
         if self._inv_R is not None:
             dq, clamped = self._law(params, cells, x, x_d, J, self._inv_R, True)
         else:
-            if self._table is not None:
-                R, self._cost_state = self._weights(self._table, q, self._cost_state)
-            else:
-                R, self._cost_state = self.cost.input_weights(q, self._cost_state)
+            R, self._cost_state = self._weights(q, self._cost_state)
             dq, clamped = self._law(params, cells, x, x_d, J, R, False)
             if self.safeguard is not None:
                 dq = self.safeguard(q, dq)
@@ -193,7 +190,5 @@ def pretrained(name: str, robot: Robot | None = None, *, kernel: str = "auto") -
     Regenerate the files with ``python -m powercube_snac.training --cost NAME --out ...``
     (see the README); they are rebuilt bit for bit.
     """
-    from ..robots.powercube import powercube
-
     path = pretrained_path(name)
     return SNAC.load(path, robot if robot is not None else powercube(), kernel=kernel)

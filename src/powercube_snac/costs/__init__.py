@@ -1,29 +1,63 @@
-"""Integral costs: the additional task expressed as the input weight R."""
+"""Integral costs: the additional task expressed as the input weight R.
+
+One registry, :data:`COSTS`, names every cost; the commands' choices, the
+error messages and the reports read it. Adding a cost is one module here and
+one line in the registry.
+"""
 
 from __future__ import annotations
 
-from typing import Any
-
-import numpy as np
+from typing import TYPE_CHECKING, Any
 
 from ..exceptions import UnknownNameError
-from .cost import Cost, InputWeights
+from .cost import Cost, InputWeights, SmoothWeights, WeightsFunction
 from .joint_limit import JointLimitCost
 from .quadratic import QuadraticCost
 
-#: Cost classes by their report name.
+if TYPE_CHECKING:
+    from ..robots.robot import Robot
+
+#: Cost classes by their report name, in report order.
 COSTS: dict[str, type[Cost]] = {QuadraticCost.name: QuadraticCost, JointLimitCost.name: JointLimitCost}
+
+
+def cost_class(name: str) -> type[Cost]:
+    """The cost class registered as ``name``.
+
+    Raises:
+        UnknownNameError: No cost has that name (the message lists them).
+    """
+    if name not in COSTS:
+        raise UnknownNameError("cost", name, COSTS)
+    return COSTS[name]
+
+
+def make_cost(robot: Robot, cost: str | Cost, **params: Any) -> Cost:
+    """The cost ``cost`` for ``robot`` (a name of :data:`COSTS`, or a cost, returned as is).
+
+    Parameters not given keep the paper's values; bounds default to the
+    robot's own limits (the paper's theta_4 bound is passed by the PowerCube's
+    setup, :func:`powercube_snac.experiments.paper_setup`).
+    """
+    if isinstance(cost, Cost):
+        return cost
+    return cost_class(cost).for_robot(robot, **params)
 
 
 def cost_from_params(name: str, nq: int, params: dict[str, Any]) -> Cost:
     """Rebuild a cost saved with :meth:`Cost.params`."""
-    if name == QuadraticCost.name:
-        return QuadraticCost(nq, **params)
-    if name == JointLimitCost.name:
-        return JointLimitCost(
-            np.asarray(params["lower"]), np.asarray(params["upper"]), feedback_gain=params["feedback_gain"]
-        )
-    raise UnknownNameError("cost", name, COSTS)
+    return cost_class(name).from_params(nq, params)
 
 
-__all__ = ["COSTS", "Cost", "InputWeights", "JointLimitCost", "QuadraticCost", "cost_from_params"]
+__all__ = [
+    "COSTS",
+    "Cost",
+    "InputWeights",
+    "JointLimitCost",
+    "QuadraticCost",
+    "SmoothWeights",
+    "WeightsFunction",
+    "cost_class",
+    "cost_from_params",
+    "make_cost",
+]

@@ -1,11 +1,28 @@
-"""Base class of the integral costs J_c = 1/2 sum(e^T Q e + dtheta^T R dtheta), eq. (7)."""
+"""Base class of the integral costs J_c = 1/2 sum(e^T Q e + dtheta^T R dtheta), eq. (7).
+
+A cost answers every question generic code asks of it: its joint bounds for a
+robot, whether R is constant (and its value), the weights function on a
+kernel, its state, its name and parameters, and a smooth model of sqrt(R) for
+the optimum. The training loop, the controllers, the experiments and the
+optimum never ask which cost they hold.
+"""
 
 from __future__ import annotations
 
 import abc
-from typing import Any, ClassVar, NamedTuple
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any, ClassVar, NamedTuple
 
 import numpy as np
+
+from ..exceptions import InvalidInputError
+
+if TYPE_CHECKING:
+    from ..kernels import Kernel
+    from ..robots.robot import Robot
+
+#: ``(q, state) -> (R diagonal, next state)``: R(theta) of one step, eq. (16) and the like.
+WeightsFunction = Callable[[np.ndarray, Any], tuple[np.ndarray, Any]]
 
 
 class InputWeights(NamedTuple):
@@ -20,6 +37,20 @@ class InputWeights(NamedTuple):
     state: Any
 
 
+class SmoothWeights(NamedTuple):
+    """sqrt(R_k) along a path and its derivatives, for the optimum's Gauss-Newton solver.
+
+    Attributes:
+        sqrt_R: sqrt(R_k), ``(H, nq)``.
+        d_this: d sqrt(R_k) / d theta_k, ``(H, nq)`` (diagonal).
+        d_prev: d sqrt(R_k) / d theta_{k-1}, ``(H, nq)`` (diagonal).
+    """
+
+    sqrt_R: np.ndarray
+    d_this: np.ndarray
+    d_prev: np.ndarray
+
+
 class Cost(abc.ABC):
     """An additional task written as the input weight R of a quadratic cost.
 
@@ -30,9 +61,19 @@ class Cost(abc.ABC):
     Attributes:
         feedback_gain: The critic input is ``K e``; this is ``K`` (Section V-B2).
         nq: Number of joints.
+        kernel_table: Read-only rows a kernel's weights helper reads, or ``None``
+            when R is computed in Python (:meth:`weights_function`).
     """
 
+    #: Report name ("quadratic", "joint-limit", ...), the key of the cost registry.
     name: ClassVar[str]
+    #: Infinite at its joint bounds: starts, runs and the optimum keep strictly inside them,
+    #: and limit-aware controllers guard them.
+    bounded: ClassVar[bool] = False
+    #: R_k depends on the previous step (a switching rule such as eq. 16).
+    switching: ClassVar[bool] = False
+
+    kernel_table: np.ndarray | None = None
 
     def __init__(self, nq: int, feedback_gain: float) -> None:
         """Initialise the common attributes.
@@ -41,12 +82,38 @@ class Cost(abc.ABC):
             nq: Number of joints.
             feedback_gain: K, in (0, 1].
         """
-        from ..exceptions import InvalidInputError
-
         if not 0.0 < feedback_gain <= 1.0:
             raise InvalidInputError(f"feedback gain K must be in (0, 1], got {feedback_gain}")
         self.nq = int(nq)
         self.feedback_gain = float(feedback_gain)
+
+    # -- construction -------------------------------------------------------------
+    @classmethod
+    def for_robot(cls, robot: Robot, **params: Any) -> Cost:
+        """The cost for ``robot`` with the given parameters (the others at the paper's values)."""
+        return cls(robot.nq, **params)
+
+    @classmethod
+    def from_params(cls, nq: int, params: dict[str, Any]) -> Cost:
+        """Rebuild a cost saved with :meth:`params` (stored with a trained critic)."""
+        return cls(nq, **params)
+
+    @abc.abstractmethod
+    def params(self) -> dict[str, Any]:
+        """Parameters that rebuild this cost (saved with a trained critic)."""
+
+    # -- what generic code asks ---------------------------------------------------
+    def joint_bounds(self, robot: Robot) -> tuple[np.ndarray, np.ndarray]:
+        """Joint bounds [rad] that starts respect and violations count under this cost.
+
+        The robot's limits unless the cost has bounds of its own.
+        """
+        return np.asarray(robot.lower), np.asarray(robot.upper)
+
+    @property
+    def constant_R(self) -> np.ndarray | None:
+        """R's diagonal if it is the same at every step, else ``None``."""
+        return None
 
     def initial_state(self, batch: tuple[int, ...] = ()) -> Any:
         """State before the first step of a run (``batch`` leading axes)."""
@@ -64,9 +131,13 @@ class Cost(abc.ABC):
             R's diagonal and the state for the next step.
         """
 
-    @abc.abstractmethod
-    def params(self) -> dict[str, Any]:
-        """Parameters that rebuild this cost (saved with a trained critic)."""
+    def weights_function(self, kernel: Kernel) -> WeightsFunction:
+        """R(theta) of one configuration through ``kernel`` (the hot path of a controller).
+
+        By default :meth:`input_weights` itself; a cost with a kernel helper
+        returns that helper bound to its :attr:`kernel_table`.
+        """
+        return self.input_weights
 
     def stage_cost(self, e: np.ndarray, dq: np.ndarray, R: np.ndarray) -> float:
         """One term 1/2 (e^T Q e + dtheta^T R dtheta) with Q = I."""
@@ -89,3 +160,29 @@ class Cost(abc.ABC):
             R, state = self.input_weights(q_k, state)
             total += self.stage_cost(e_k, dq_k, R)
         return total
+
+    # -- what the optimum asks ----------------------------------------------------
+    def switching_pattern(self, Q: np.ndarray) -> np.ndarray | None:
+        """Where a switching rule raises R_k on theta_0..theta_{H-1}, ``(H, nq)`` bool; ``None``: no rule."""
+        return None
+
+    def smooth_weights(self, Q: np.ndarray, switch: float | str) -> SmoothWeights:
+        """A differentiable model of sqrt(R_k) at the configurations ``Q`` = theta_0..theta_{H-1}.
+
+        Args:
+            Q: Where the steps are applied, inside the problem's box [rad], ``(H, nq)``.
+            switch: For a switching cost, how R_k (k >= 1) is modelled (see
+                :mod:`powercube_snac.optimal.problem`); others ignore it.
+
+        Raises:
+            InvalidInputError: The cost has neither a constant R nor a model.
+        """
+        R = self.constant_R
+        if R is None:
+            raise InvalidInputError(
+                f"the {self.name!r} cost has no smooth model of R for the optimum; implement "
+                "Cost.smooth_weights for it"
+            )
+        H = len(Q)
+        zeros = np.zeros((H, self.nq))
+        return SmoothWeights(np.broadcast_to(np.sqrt(R), (H, self.nq)).copy(), zeros, zeros.copy())

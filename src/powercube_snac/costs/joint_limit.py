@@ -2,14 +2,24 @@
 
 from __future__ import annotations
 
-from typing import Any
+from functools import partial
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .. import kernels, paper
 from ..exceptions import InvalidInputError
+from ..kernels import Kernel
 from ..kernels import numpy_ as numpy_kernel
-from .cost import Cost, InputWeights
+from .cost import Cost, InputWeights, SmoothWeights, WeightsFunction
+
+if TYPE_CHECKING:
+    from ..robots.robot import Robot
+
+#: Model of R_k for k >= 1 in the optimum: R_k,i = 1 + |dH/dtheta_i| at every step (an upper bound).
+PESSIMISTIC = "pessimistic"
+#: R_k,i = 1 after the first step: a lower bound on the true cost.
+RELAXED = "relaxed"
 
 #: Joints at or past a limit are evaluated this fraction of their range inside it.
 _EDGE = 1e-9
@@ -32,6 +42,8 @@ class JointLimitCost(Cost):
     """
 
     name = "joint-limit"
+    bounded = True
+    switching = True
 
     def __init__(
         self,
@@ -67,6 +79,30 @@ class JointLimitCost(Cost):
             [lower, upper, self._quarter_span_sq, upper + lower, lower + _EDGE * span, upper - _EDGE * span]
         )
         self.kernel_table.setflags(write=False)
+
+    @classmethod
+    def for_robot(cls, robot: Robot, **params: Any) -> JointLimitCost:
+        """The cost on ``lower``/``upper`` if given, else on the robot's own limits."""
+        lower = params.pop("lower", robot.lower)
+        upper = params.pop("upper", robot.upper)
+        return cls(lower, upper, **params)
+
+    @classmethod
+    def from_params(cls, nq: int, params: dict[str, Any]) -> JointLimitCost:
+        """Rebuild a cost saved with :meth:`params`."""
+        rest = {k: v for k, v in params.items() if k not in ("lower", "upper")}
+        cost = cls(np.asarray(params["lower"]), np.asarray(params["upper"]), **rest)
+        if cost.nq != nq:
+            raise InvalidInputError(f"saved joint-limit cost has {cost.nq} joints, expected {nq}")
+        return cost
+
+    def joint_bounds(self, robot: Robot) -> tuple[np.ndarray, np.ndarray]:
+        """The cost's own bounds (theta_4 in (-1.25, 1.25) in the paper's runs)."""
+        return np.asarray(self.lower), np.asarray(self.upper)
+
+    def weights_function(self, kernel: Kernel) -> WeightsFunction:
+        """``kernel.joint_limit_weights`` on this cost's table: eq. (16) in the backend's code."""
+        return partial(kernel.joint_limit_weights, self.kernel_table)
 
     def criterion(self, q: np.ndarray) -> np.ndarray:
         """Zghal's H(theta), eq. (14), summed over the last axis (``inf`` past a limit)."""
@@ -120,3 +156,59 @@ class JointLimitCost(Cost):
             "upper": self.upper.tolist(),
             "feedback_gain": self.feedback_gain,
         }
+
+    def switching_pattern(self, Q: np.ndarray) -> np.ndarray:
+        """Where R_k,i = 1 + |dH/dtheta_i| on theta_0..theta_{H-1}, ``(H, nq)`` bool (eq. 16).
+
+        The rule of :meth:`input_weights`: |dH/dtheta| not smaller than at the
+        previous step, and every joint at k = 0.
+        """
+        magnitude = np.abs(self.gradient(Q))
+        growing = np.ones_like(magnitude, dtype=bool)
+        growing[1:] = ~(magnitude[1:] < magnitude[:-1])
+        return growing
+
+    def smooth_weights(self, Q: np.ndarray, switch: float | str) -> SmoothWeights:
+        """sqrt(R_k) with R_k = 1 + |dH/dtheta(theta_k)| w_k, w_0 = 1 (the rule's first step).
+
+        For k >= 1:
+
+        * :data:`PESSIMISTIC`: w_k = 1, never below the true cost;
+        * :data:`RELAXED`: w_k = 0, never above it;
+        * a width [rad]: the smooth switch w_k = sigmoid((rho_k - rho_{k-1}) / width),
+          rho = |theta - centre| the distance from mid-range, whose growth is exactly
+          the growth of |dH/dtheta| (even in theta - centre, increasing in rho). As
+          the width goes to 0, w_k tends to the step of eq. (16).
+        """
+        H, n = Q.shape
+        zeros = np.zeros((H, n))
+        if switch == RELAXED:
+            sqrt_R = np.ones((H, n))
+            sqrt_R[0] = np.sqrt(1.0 + np.abs(self.gradient(Q[0])))
+            return SmoothWeights(sqrt_R, zeros, zeros.copy())
+        if not (switch == PESSIMISTIC or (isinstance(switch, float) and switch > 0.0)):
+            raise InvalidInputError(
+                f"switch must be {PESSIMISTIC!r}, {RELAXED!r} or a positive width [rad], got {switch!r}"
+            )
+        centre = 0.5 * (self.upper + self.lower)
+        gradient = self.gradient(Q)
+        # d/dq of dH/dq = span^2/4 (2/p^2 + 2 (2q - l - u)^2 / p^3), p = (u - q)(q - l): always > 0.
+        product = (self.upper - Q) * (Q - self.lower)
+        curvature = self._quarter_span_sq * (2.0 / product**2 + 8.0 * (Q - centre) ** 2 / product**3)
+        magnitude, d_magnitude = np.abs(gradient), np.sign(gradient) * curvature
+        w, d_w_this, d_w_prev = np.ones((H, n)), zeros.copy(), zeros.copy()
+        if isinstance(switch, float) and H > 1:
+            side = np.sign(Q - centre)
+            rho = np.abs(Q - centre)
+            w[1:] = _sigmoid((rho[1:] - rho[:-1]) / switch)
+            slope = w[1:] * (1.0 - w[1:]) / switch
+            d_w_this[1:] = slope * side[1:]
+            d_w_prev[1:] = -slope * side[:-1]
+        sqrt_R = np.sqrt(1.0 + magnitude * w)
+        half = 0.5 / sqrt_R
+        d_this = half * (d_magnitude * w + magnitude * d_w_this)
+        return SmoothWeights(sqrt_R, d_this, half * magnitude * d_w_prev)
+
+
+def _sigmoid(u: np.ndarray) -> np.ndarray:
+    return 0.5 * (1.0 + np.tanh(0.5 * u))

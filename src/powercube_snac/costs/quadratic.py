@@ -37,6 +37,11 @@ class QuadraticCost(Cost):
         self._R = np.full(self.nq, self.R_gain)
         self._R.setflags(write=False)
 
+    @property
+    def constant_R(self) -> np.ndarray:
+        """R_gain on every joint."""
+        return self._R
+
     def input_weights(self, q: np.ndarray, state: Any) -> InputWeights:
         """Constant R; ``q`` only sets the batch shape."""
         if np.ndim(q) == 1:

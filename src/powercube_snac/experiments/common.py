@@ -9,21 +9,9 @@ from functools import partial
 import numpy as np
 
 from ..controllers.controller import Controller
-from ..costs import Cost, JointLimitCost
-from ..exceptions import PowercubeSnacError
+from ..exceptions import PowercubeSnacError, StepFailure
 from ..robots.robot import Robot
 from .records import Metrics, Trajectory, finite_or_none
-
-
-def experiment_bounds(robot: Robot, cost: Cost) -> tuple[np.ndarray, np.ndarray]:
-    """Joint bounds that starts respect and violations count: the cost's, else the robot's."""
-    if isinstance(cost, JointLimitCost):
-        return np.asarray(cost.lower), np.asarray(cost.upper)
-    return np.asarray(robot.lower), np.asarray(robot.upper)
-
-
-class StepFailure(Exception):
-    """The controller could not produce a usable step (the run stops and says why)."""
 
 
 def timed_call(call: Callable[[], np.ndarray], times: list[float]) -> np.ndarray:

@@ -16,10 +16,10 @@ import numpy as np
 from .. import paper
 from ..controllers.controller import Controller
 from ..costs import Cost
-from ..exceptions import InvalidInputError, WorkspaceError
+from ..exceptions import InvalidInputError, StepFailure, WorkspaceError
 from ..robots.robot import Robot
 from ..validation import as_box
-from .common import StepFailure, common_metrics, experiment_bounds, make_metrics, move, timed_step
+from .common import common_metrics, make_metrics, move, timed_step
 from .records import ExperimentResult, Trajectory
 
 #: Start of the PowerCube on the ellipse (tip at x_d(t_0)), printed by
@@ -39,12 +39,16 @@ class EllipsePath:
         radii: Semi-axes (a, b) along x and y [m].
         rate: Angle per instant [rad].
         instants_per_cycle: Instants in one cycle.
+        start_seed: Joint configuration [rad] the IK of the start x_d(t_0) begins
+            from (:func:`ellipse_start`); the paper's ellipse carries
+            :data:`POWERCUBE_START`, a fitted one none.
     """
 
     centre: tuple[float, float, float] = (paper.ELLIPSE_CENTRE_X, 0.0, paper.ELLIPSE_Z)
     radii: tuple[float, float] = (paper.ELLIPSE_RADIUS, paper.ELLIPSE_RADIUS)
     rate: float = paper.ELLIPSE_RATE
     instants_per_cycle: int = paper.INSTANTS_PER_CYCLE
+    start_seed: tuple[float, ...] | None = tuple(POWERCUBE_START.tolist())
 
     def point(self, k: int | np.ndarray) -> np.ndarray:
         """Desired tip position(s) at instant(s) ``k`` [m]."""
@@ -66,6 +70,7 @@ class EllipsePath:
         return cls(
             centre=(float(centre[0]), float(centre[1]), float(centre[2])),
             radii=(0.3 * float(extent[0]), 0.3 * float(extent[1])),
+            start_seed=None,
         )
 
 
@@ -81,9 +86,9 @@ def ellipse_start(
 ) -> np.ndarray:
     """A configuration whose tip is at the ellipse's first point x_d(t_0).
 
-    With a ``seed_configuration``, Newton steps from it. Otherwise, for the
-    PowerCube on the paper's ellipse, from :data:`POWERCUBE_START`; for any
-    other robot or ellipse, from the middle of the joint range, kept if every
+    With a ``seed_configuration``, Newton steps from it; else from the path's
+    ``start_seed`` if it has one for this many joints (the paper's ellipse:
+    :data:`POWERCUBE_START`). Otherwise from the middle of the joint range, kept if every
     joint ends ``clearance`` of its range inside its limits (a start on a limit
     stalls that joint and makes the joint-limit cost infinite). Failing that,
     from the ``attempts`` of ``candidates`` seeded uniform configurations whose
@@ -93,13 +98,14 @@ def ellipse_start(
     Raises:
         WorkspaceError: No seed reaches x_d(t_0) inside the limits.
     """
-    from ..robots.powercube import is_powercube
-
     target = path.point(0)
     if seed_configuration is not None:
         return robot.solve_position(target, seed_configuration)
-    if is_powercube(robot) and path == EllipsePath():
-        return robot.solve_position(target, POWERCUBE_START)
+    if path.start_seed is not None and len(path.start_seed) == robot.nq:
+        try:
+            return robot.solve_position(target, np.array(path.start_seed))
+        except WorkspaceError:
+            pass  # a seed for another arm or place: search as for any path
     lower, upper = np.asarray(robot.lower), np.asarray(robot.upper)
 
     def margin(q: np.ndarray) -> float:
@@ -264,7 +270,7 @@ def tracking_metrics(
     iterations = (
         np.zeros(0) if trajectory.iterations is None else np.asarray(trajectory.iterations, dtype=float)
     )
-    lower, upper = experiment_bounds(controller.robot, cost)
+    lower, upper = cost.joint_bounds(controller.robot)
     return {
         "tracking_error_mm_max": max_or_none(tracking),
         "tracking_error_mm_rms": rms_or_none(tracking),

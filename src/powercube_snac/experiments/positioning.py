@@ -7,9 +7,9 @@ import numpy as np
 from .. import paper
 from ..controllers.controller import Controller
 from ..costs import Cost
-from ..exceptions import InvalidInputError
+from ..exceptions import InvalidInputError, StepFailure
 from ..validation import as_box, as_vector
-from .common import StepFailure, common_metrics, experiment_bounds, make_metrics, move, timed_step
+from .common import common_metrics, make_metrics, move, timed_step
 from .records import ExperimentResult, Trajectory, finite_or_none
 
 #: Steps a positioning run may take.
@@ -69,7 +69,7 @@ def positioning_metrics(
         errors = [t.error_norm[min(k, len(t.error_norm) - 1)] for t in trajectories]
         return float(np.median(errors) * 1e3)
 
-    lower, upper = experiment_bounds(controller.robot, cost)
+    lower, upper = cost.joint_bounds(controller.robot)
     metrics = make_metrics(
         steps_to_accuracy_median=finite_or_none(np.median(steps_to)),
         steps_to_accuracy_max=finite_or_none(steps_to.max()),
@@ -130,7 +130,7 @@ def random_targets(
 
 def _starts(controller: Controller, cost: Cost, n: int, seed: int, box: tuple[object, object]) -> np.ndarray:
     """Seeded starts inside the experiment's joint bounds whose tip lies in ``box``."""
-    lower, upper = experiment_bounds(controller.robot, cost)
+    lower, upper = cost.joint_bounds(controller.robot)
     return controller.robot.sample_configurations(
         n, *box, seed=np.random.default_rng([seed, 0]), joint_lower=lower, joint_upper=upper
     )

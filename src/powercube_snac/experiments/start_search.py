@@ -20,8 +20,8 @@ from .. import paper
 from ..controllers.snac import pretrained
 from ..exceptions import WorkspaceError
 from ..robots.powercube import joint_limit_bounds, powercube
-from ..training.loop import make_cost
 from .ellipse import EllipsePath, run_ellipse
+from .setup import paper_setup
 
 #: theta_4 range of the quadratic run in the paper (Fig. 19) [rad].
 PAPER_THETA4_RANGE = (1.04, 1.53)
@@ -36,7 +36,7 @@ def search_start(
         The start configuration and its theta_4 range [rad].
     """
     robot = powercube()
-    cost = make_cost(robot, "quadratic")
+    cost = paper_setup().cost(robot, "quadratic")
     snac = pretrained("quadratic", robot)
     lower, upper = joint_limit_bounds(robot)
     path = EllipsePath()

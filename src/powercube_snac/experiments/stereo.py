@@ -37,11 +37,12 @@ from .. import paper
 from ..controllers.controller import Controller
 from ..controllers.online import OnlineLearner
 from ..costs import Cost
-from ..exceptions import ExperimentNotApplicable, PowercubeSnacError, UnknownNameError
+from ..exceptions import ExperimentNotApplicable, PowercubeSnacError, StepFailure, UnknownNameError
+from ..robots.powercube import powercube
 from ..robots.real_arm import DEFAULT_KINEMATIC_ERROR, KinematicError, real_powercube
 from ..robots.robot import Robot
 from ..vision import StereoRig, default_rig
-from .common import StepFailure, move, timed_call
+from .common import move, timed_call
 from .ellipse import (
     EllipsePath,
     check_tracking,
@@ -90,6 +91,10 @@ class StereoSetup:
         """The simulated real PowerCube (built once per kinematic error)."""
         return _real_arm(self.kinematic_error)
 
+    def nominal_arm(self) -> Robot:
+        """The model the real arm perturbs, the only arm this setup can simulate: the PowerCube."""
+        return _nominal_arm()
+
     def to_json(self) -> dict[str, Any]:
         """The setup in plain JSON types (mm, deg, px)."""
         cameras = [
@@ -112,6 +117,11 @@ class StereoSetup:
             "learning_target": self.learning_target,
             "sampling_period_s": paper.SAMPLING_PERIOD,
         }
+
+
+@lru_cache(maxsize=1)
+def _nominal_arm() -> Robot:
+    return powercube()
 
 
 @lru_cache(maxsize=8)
@@ -324,15 +334,14 @@ def stereo_ellipse(
         ExperimentNotApplicable: The controller's robot is not the PowerCube
             (the real arm is the perturbed PowerCube DH table).
     """
-    from ..robots.powercube import is_powercube
-
     robot = controller.robot
-    if not is_powercube(robot):
-        raise ExperimentNotApplicable(
-            f"stereo-ellipse simulates the real PowerCube from its perturbed DH table; {robot.name!r} "
-            "has none. Run it on the PowerCube (no --urdf)"
-        )
     setup = StereoSetup() if setup is None else setup
+    if robot.identity != setup.nominal_arm().identity:
+        raise ExperimentNotApplicable(
+            f"stereo-ellipse simulates the real arm as the perturbed DH table of "
+            f"{setup.nominal_arm().name!r}; {robot.name!r} is another chain. "
+            "Run it on that arm (for the PowerCube: no --urdf)"
+        )
     q0 = ellipse_start(robot, path) if start is None else robot.check_configuration(start)
     trajectory, converged = run_stereo_ellipse(
         controller,

@@ -22,10 +22,10 @@ from ..controllers.snac import pretrained
 from ..exceptions import PowercubeSnacError
 from ..robots.powercube import powercube
 from ..robots.real_arm import DEFAULT_KINEMATIC_ERROR
-from ..training.loop import make_cost
 from ..vision import default_rig
 from ..vision.stereo import DEFAULT_NOISE_PX
 from .records import ExperimentResult
+from .setup import paper_setup
 from .stereo import LEARNING_TARGETS, PREDICTIONS, StereoSetup, stereo_ellipse
 
 
@@ -59,7 +59,7 @@ def study(
     robot = powercube()
     pairs = []
     for name in costs:
-        cost = make_cost(robot, name)
+        cost = paper_setup().cost(robot, name)
         for seed in seeds:
             frozen = stereo_ellipse(pretrained(name, robot), cost, setup=setup, seed=seed, cycles=cycles)
             adaptive = OnlineSNAC.from_snac(pretrained(name, robot), learning_rate=learning_rate)

@@ -13,7 +13,8 @@ and cost definition as a controller's run:
 
 from __future__ import annotations
 
-from .problem import PESSIMISTIC, RELAXED, PositioningProblem, evaluate, positioning_problem, true_cost, value
+from ..costs.joint_limit import PESSIMISTIC, RELAXED
+from .problem import PositioningProblem, evaluate, positioning_problem, true_cost, value
 from .reference import OptimalRun, optimal_run, riccati_rollout, zigzag
 from .rows import NAME, POSITIONING, TOLERANCE, add_optimal_reference, cost_ratios
 from .solver import SolverResult, solve

@@ -25,17 +25,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..costs import Cost, JointLimitCost, QuadraticCost
+from ..costs import Cost
+from ..costs.joint_limit import PESSIMISTIC
 from ..exceptions import InvalidInputError
 from ..robots.robot import Robot
 from ..validation import as_vector
 
-#: Model of R_k for k >= 1 (joint-limit cost): a switch width [rad], or one of these.
+#: Model of R_k for k >= 1 (a switching cost): a switch width [rad], ``PESSIMISTIC`` or ``RELAXED``.
 Switch = float | str
-#: R_k,i = 1 + |dH/dtheta_i| at every step: an upper bound on the true cost.
-PESSIMISTIC = "pessimistic"
-#: R_k,i = 1 after the first step: a lower bound on the true cost.
-RELAXED = "relaxed"
 
 #: Joint-limit bounds are kept this share of each joint's range away (R is infinite at a bound).
 BOUND_MARGIN = 1e-6
@@ -78,22 +75,18 @@ def positioning_problem(
     :data:`BOUND_MARGIN` of the range inward (the cost is infinite at them).
 
     Raises:
-        InvalidInputError: Another cost class, a horizon below 2, or a start
+        InvalidInputError: A horizon below 2, or a start
             outside the box.
     """
-    if not isinstance(cost, (QuadraticCost, JointLimitCost)):
-        raise InvalidInputError(
-            f"the optimal reference knows the quadratic and joint-limit costs, got {type(cost).__name__}; "
-            "write R(theta) and its derivative in powercube_snac.optimal.problem for a new cost"
-        )
     if int(horizon) != horizon or horizon < 2:
         raise InvalidInputError(f"horizon must be an integer >= 2, got {horizon}")
     q_start = robot.check_configuration(q0)
     target = as_vector(x_d, 3, "target x_d")
     lower, upper = np.array(robot.lower), np.array(robot.upper)
-    if isinstance(cost, JointLimitCost):
-        margin = BOUND_MARGIN * (cost.upper - cost.lower)
-        lower, upper = np.maximum(lower, cost.lower + margin), np.minimum(upper, cost.upper - margin)
+    if cost.bounded:
+        cost_lower, cost_upper = cost.joint_bounds(robot)
+        margin = BOUND_MARGIN * (cost_upper - cost_lower)
+        lower, upper = np.maximum(lower, cost_lower + margin), np.minimum(upper, cost_upper - margin)
     if not np.all((lower <= q_start) & (q_start <= upper)):
         raise InvalidInputError(
             f"start {q_start.tolist()} is outside the joint box {lower.tolist()} .. {upper.tolist()} "
@@ -103,22 +96,11 @@ def positioning_problem(
 
 
 def switching_pattern(problem: PositioningProblem, Q: np.ndarray) -> np.ndarray | None:
-    """Where R_k,i = 1 + |dH/dtheta_i| on a path theta_0..theta_H (eq. 16), ``(H, nq)`` bool.
+    """Where a switching cost raises R_k on a path theta_0..theta_H, ``(H, nq)`` bool.
 
-    The rule of :meth:`JointLimitCost.input_weights`: |dH/dtheta| not smaller
-    than at the previous step, and every joint at k = 0. ``None`` for the
-    quadratic cost, which has no pattern.
+    ``None`` for a cost without a switching rule (the quadratic cost).
     """
-    if not isinstance(problem.cost, JointLimitCost):
-        return None
-    magnitude = np.abs(problem.cost.gradient(Q[: problem.horizon]))
-    growing = np.ones_like(magnitude, dtype=bool)
-    growing[1:] = ~(magnitude[1:] < magnitude[:-1])
-    return growing
-
-
-def _sigmoid(u: np.ndarray) -> np.ndarray:
-    return 0.5 * (1.0 + np.tanh(0.5 * u))
+    return problem.cost.switching_pattern(Q[: problem.horizon])
 
 
 def _sqrt_weights(
@@ -126,50 +108,10 @@ def _sqrt_weights(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """sqrt(R_k) and its derivatives with respect to theta_k and theta_{k-1}, each ``(H, nq)``.
 
-    Joint-limit cost: R_k = 1 + |dH/dtheta(theta_k)| w_k with w_0 = 1 (the
-    rule's first step) and, for k >= 1:
-
-    * :data:`PESSIMISTIC`: w_k = 1, never below the true cost;
-    * :data:`RELAXED`: w_k = 0, never above it;
-    * a width [rad]: the smooth switch w_k = sigmoid((rho_k - rho_{k-1}) / width),
-      rho = |theta - centre| the distance from mid-range, whose growth is exactly
-      the growth of |dH/dtheta| (even in theta - centre, increasing in rho). As
-      the width goes to 0, w_k tends to the step of eq. (16).
+    The cost's own smooth model (:meth:`Cost.smooth_weights`) at theta_0..theta_{H-1}
+    held inside the problem's box.
     """
-    H, cost, n = problem.horizon, problem.cost, problem.robot.nq
-    zeros = np.zeros((H, n))
-    if isinstance(cost, QuadraticCost):
-        return np.full((H, n), np.sqrt(cost.R_gain)), zeros, zeros.copy()
-    if not isinstance(cost, JointLimitCost):
-        raise InvalidInputError(f"no R(theta) model for {type(cost).__name__}")
-    if switch == RELAXED:
-        sqrt_R = np.ones((H, n))
-        sqrt_R[0] = np.sqrt(1.0 + np.abs(cost.gradient(problem.q0)))
-        return sqrt_R, zeros, zeros.copy()
-    if not (switch == PESSIMISTIC or (isinstance(switch, float) and switch > 0.0)):
-        raise InvalidInputError(
-            f"switch must be {PESSIMISTIC!r}, {RELAXED!r} or a positive width [rad], got {switch!r}"
-        )
-    q = np.clip(Q[:H], problem.lower, problem.upper)
-    centre = 0.5 * (cost.upper + cost.lower)
-    gradient = cost.gradient(q)
-    # d/dq of dH/dq = span^2/4 (2/p^2 + 2 (2q - l - u)^2 / p^3), p = (u - q)(q - l): always > 0.
-    product = (cost.upper - q) * (q - cost.lower)
-    curvature = (
-        0.25 * (cost.upper - cost.lower) ** 2 * (2.0 / product**2 + 8.0 * (q - centre) ** 2 / product**3)
-    )
-    magnitude, d_magnitude = np.abs(gradient), np.sign(gradient) * curvature
-    w, d_w_this, d_w_prev = np.ones((H, n)), zeros.copy(), zeros.copy()
-    if isinstance(switch, float) and H > 1:
-        side = np.sign(q - centre)
-        rho = np.abs(q - centre)
-        w[1:] = _sigmoid((rho[1:] - rho[:-1]) / switch)
-        slope = w[1:] * (1.0 - w[1:]) / switch
-        d_w_this[1:] = slope * side[1:]
-        d_w_prev[1:] = -slope * side[:-1]
-    sqrt_R = np.sqrt(1.0 + magnitude * w)
-    half = 0.5 / sqrt_R
-    return sqrt_R, half * (d_magnitude * w + magnitude * d_w_this), half * magnitude * d_w_prev
+    return problem.cost.smooth_weights(np.clip(Q[: problem.horizon], problem.lower, problem.upper), switch)
 
 
 @dataclass(frozen=True)

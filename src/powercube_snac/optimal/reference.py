@@ -32,10 +32,11 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import scipy.linalg
 
-from ..costs import Cost, JointLimitCost
+from ..costs import Cost
+from ..costs.joint_limit import PESSIMISTIC, RELAXED
 from ..exceptions import InvalidInputError
 from ..robots.robot import Robot
-from .problem import PESSIMISTIC, RELAXED, PositioningProblem, Switch, positioning_problem, true_cost
+from .problem import PositioningProblem, Switch, positioning_problem, true_cost
 from .solver import solve
 
 #: Widths of the smooth switch [rad] that polish a start, widest first (a continuation toward
@@ -145,13 +146,11 @@ def _start_box(problem: PositioningProblem) -> tuple[np.ndarray, np.ndarray]:
     start pressed against a bound (a clipped run) would begin where the problem is hopelessly
     stiff; the solver may still move back out toward the edge if that pays.
     """
-    if not isinstance(problem.cost, JointLimitCost):
+    if not problem.cost.bounded:
         return problem.lower, problem.upper
-    margin = START_MARGIN * (problem.cost.upper - problem.cost.lower)
-    return (
-        np.maximum(problem.lower, problem.cost.lower + margin),
-        np.minimum(problem.upper, problem.cost.upper - margin),
-    )
+    cost_lower, cost_upper = problem.cost.joint_bounds(problem.robot)
+    margin = START_MARGIN * (cost_upper - cost_lower)
+    return np.maximum(problem.lower, cost_lower + margin), np.minimum(problem.upper, cost_upper - margin)
 
 
 def zigzag(problem: PositioningProblem, Q: np.ndarray, step: float = ZIGZAG_STEP) -> np.ndarray:
@@ -163,10 +162,8 @@ def zigzag(problem: PositioningProblem, Q: np.ndarray, step: float = ZIGZAG_STEP
     and the tiny inward moves cost almost nothing. The moves come half as
     often, so the errors are paid longer: a start, to be polished.
     """
-    cost = problem.cost
-    centre = (
-        0.5 * (cost.upper + cost.lower) if isinstance(cost, JointLimitCost) else np.zeros(len(problem.q0))
-    )
+    lower, upper = problem.cost.joint_bounds(problem.robot)
+    centre = 0.5 * (lower + upper)
     P = np.array(Q, dtype=float)
     for k in range(1, len(P), 2):
         P[k] = P[k - 1] - step * np.sign(P[k - 1] - centre)
@@ -243,10 +240,11 @@ def optimal_run(
     relaxed_path = None
     if cold:
         starts["riccati"] = riccati
-    if isinstance(cost, JointLimitCost):
+    if cost.switching:
         # R = 1 after the first step, inside the closed joint bounds: below every path's true cost.
+        cost_lower, cost_upper = cost.joint_bounds(robot)
         closed = replace(
-            problem, lower=np.maximum(robot.lower, cost.lower), upper=np.minimum(robot.upper, cost.upper)
+            problem, lower=np.maximum(robot.lower, cost_lower), upper=np.minimum(robot.upper, cost_upper)
         )
         relaxed = solve(closed, riccati[1:], RELAXED)
         lower_bound = relaxed.value
@@ -259,9 +257,9 @@ def optimal_run(
     best = _Best()
     # Quadratic: one smooth solve. Joint-limit: narrow switches keep a start's own pattern
     # (steps toward mid-range stay cheap, the others pay 1 + |dH/dtheta|) while they polish it.
-    switches = SWITCH_WIDTHS if isinstance(cost, JointLimitCost) else (PESSIMISTIC,)
+    switches = SWITCH_WIDTHS if cost.switching else (PESSIMISTIC,)
     costs = {name: _chain(problem, name, path, switches, best) for name, path in starts.items()}
-    if isinstance(cost, JointLimitCost) and best.q is not None:
+    if cost.switching and best.q is not None:
         bases: list[tuple[str, np.ndarray | None]] = [("relaxed-optimum", relaxed_path if cold else None)]
         bases.append((f"best: {best.start}", best.q))
         from_cold = {"relaxed-optimum": True, f"best: {best.start}": best.start in cold_names}

@@ -13,20 +13,26 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import replace
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
 from .. import paper
-from ..costs import Cost, JointLimitCost
+from ..costs import Cost
 from ..exceptions import InvalidInputError
-from ..experiments.common import experiment_bounds
 from ..experiments.records import ExperimentResult, Metrics, Trajectory, finite_or_none
 from ..robots.robot import Robot
 from .reference import OptimalRun, optimal_run
 
-if TYPE_CHECKING:
-    from ..comparison.run import Comparison
+
+class Comparison(Protocol):
+    """What the rows need of a comparison (:class:`powercube_snac.comparison.Comparison`)."""
+
+    results: list[ExperimentResult]
+
+    def find(self, experiment: str, cost: str, controller: str) -> ExperimentResult | None:
+        """The result of one experiment x cost x controller, if it was run."""
+
 
 #: Name of the reference row.
 NAME = "optimal"
@@ -130,7 +136,7 @@ def optimal_result(
     horizon = len(runs[0].q) - 1
     reached = [t.first_step_below(paper.ACCURACY) for t in trajectories]
     steps_to = np.array([np.inf if r is None else r for r in reached], dtype=float)
-    lower, upper = experiment_bounds(robot, cost)
+    lower, upper = cost.joint_bounds(robot)
     Q = np.concatenate([t.q for t in trajectories])
     costs = np.array([run.cost for run in runs])
     bounds = [run.lower_bound for run in runs if run.lower_bound is not None]
@@ -174,17 +180,17 @@ def _notes(cost: Cost, runs: Sequence[OptimalRun], results: Sequence[ExperimentR
     notes = [
         f"reference: J_c minimised over all {len(runs[0].q) - 1} steps (projected Gauss-Newton on "
         "theta_1..theta_H); starts: local LQR policy"
-        + (", relaxed optimum, zig-zags" if isinstance(cost, JointLimitCost) else "")
+        + (", relaxed optimum, zig-zags" if cost.switching else "")
         + " and the best controller's run",
         f"controller-free starts alone reach the reference within {TOLERANCE:g} in "
         f"{int(np.sum(gap <= TOLERANCE))} of {len(runs)} runs (worst {100 * float(gap.max()):+.3g} %); "
         f"controller runs cheaper than that controller-free reference: {sum(beaten)}"
         + (f" (by up to {100 * margin:.3g} %)" if sum(beaten) else ""),
     ]
-    if isinstance(cost, JointLimitCost):
+    if cost.switching:
         bounds = np.array([run.lower_bound for run in runs], dtype=float)
         notes.append(
-            "joint-limit cost: the reference is the true cost (eq. 16, exact rule) of a feasible path, an "
+            f"{cost.name} cost: the reference is the true cost (eq. 16, exact rule) of a feasible path, an "
             "upper bound U on the optimum; the relaxed cost (R = 1 after step 0) gives a lower bound L; "
             f"L/U median {float(np.median(bounds / costs)):.3f}, min {float(np.min(bounds / costs)):.3f}"
         )
@@ -266,7 +272,7 @@ def add_optimal_reference(
         reference = optimal_result(robot, cost, experiment, runs, results)
         optimum = np.array([run.cost for run in runs])
         bounds = None
-        if isinstance(cost, JointLimitCost):
+        if cost.switching:
             bounds = np.array([run.lower_bound for run in runs], dtype=float)
         for i, ratio in zip(indices, _ratios(results, optimum)):
             comparison.results[i] = with_ratios(comparison.results[i], ratio, bounds)

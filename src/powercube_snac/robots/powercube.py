@@ -48,16 +48,6 @@ def powercube() -> Robot:
     return Robot.from_urdf_string(powercube_urdf(), tip=TIP, name="powercube")
 
 
-@lru_cache(maxsize=1)
-def _powercube_identity() -> str:
-    return powercube().identity
-
-
-def is_powercube(robot: Robot) -> bool:
-    """Whether ``robot`` has the PowerCube's kinematic chain (same ``identity``)."""
-    return robot.identity == _powercube_identity()
-
-
 def joint_limit_bounds(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
     """Joint bounds of the paper's joint-limit runs: theta_4 in (-1.25, 1.25) rad, eq. (20).
 

@@ -29,7 +29,9 @@ import numpy as np
 
 from ..exceptions import InvalidInputError
 from .dh import DHLink
+from .powercube import POWERCUBE_DH, TIP
 from .robot import Robot
+from .urdf import dh_urdf, urdf_string
 
 _DEG = math.pi / 180.0
 
@@ -120,8 +122,6 @@ def perturbed_robot(
     Rz(delta_i) Rz(theta_i), so it is folded into joint i's URDF origin; the
     robot then takes encoder angles, as the controller's commands are.
     """
-    from .urdf import dh_urdf, urdf_string
-
     urdf = dh_urdf(perturbed_rows(rows, error), name=name, tip=tip)
     for joint, delta in zip(urdf.robot.joints, error.joint_offset):
         c, s = math.cos(delta), math.sin(delta)
@@ -133,8 +133,6 @@ def perturbed_robot(
 
 def real_powercube(error: KinematicError = DEFAULT_KINEMATIC_ERROR) -> Robot:
     """The simulated real PowerCube: Tables I and II with ``error`` (default: module docstring)."""
-    from .powercube import POWERCUBE_DH, TIP
-
     return perturbed_robot(POWERCUBE_DH, error, name="powercube-real", tip=TIP)
 
 

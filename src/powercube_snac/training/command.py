@@ -16,8 +16,11 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from .. import paper
+from ..cli import load_robot
+from ..costs import COSTS
 from ..exceptions import PowercubeSnacError
-from ..robots.robot import Robot
+from ..experiments.setup import paper_setup
+from ..files import write_text_atomically
 from .loop import TrainingConfig, train
 
 _DEFAULTS = TrainingConfig()
@@ -30,7 +33,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--urdf", type=Path, help="URDF of the robot (default: the PowerCube)")
     parser.add_argument("--tip", help="tip frame of the URDF robot")
-    parser.add_argument("--cost", default="quadratic", choices=("quadratic", "joint-limit"))
+    parser.add_argument("--cost", default="quadratic", choices=list(COSTS))
     parser.add_argument("--targets", type=int, default=paper.TRAINING_TARGETS, help="random targets [500000]")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--grid", type=int, default=paper.GRID, help="Gaussian centres per axis [5]")
@@ -58,29 +61,19 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def load_robot(urdf: Path | None, tip: str | None) -> Robot:
-    """The PowerCube, or the chain of ``urdf`` ending at ``tip``."""
-    from ..exceptions import InvalidInputError
-    from ..robots.powercube import powercube
-
-    if urdf is None:
-        if tip is not None:
-            raise InvalidInputError("--tip needs --urdf")
-        return powercube()
-    if tip is None:
-        raise InvalidInputError("--urdf needs --tip FRAME (the frame whose origin is the tool tip)")
-    return Robot.from_urdf(urdf, tip=tip)
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command; returns the exit status."""
     args = build_parser().parse_args(argv)
     try:
         robot = load_robot(args.urdf, args.tip)
+        # The PowerCube (no --urdf) trains in the paper's setup: its cube and theta_4 bound.
+        setup = paper_setup() if args.urdf is None else None
         cube = None if args.cube is None else (args.cube[:3], args.cube[3:])
+        if cube is None and setup is not None:
+            cube = setup.box
         snac = train(
             robot,
-            args.cost,
+            args.cost if setup is None else setup.cost(robot, args.cost),
             cube=cube,
             targets=args.targets,
             seed=args.seed,
@@ -95,8 +88,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.out is not None:
             snac.save(args.out)
         if args.report is not None:
-            from ..files import write_text_atomically
-
             write_text_atomically(args.report, json.dumps(report, indent=2) + "\n")
     except PowercubeSnacError as exc:
         print(f"error: {exc}", file=sys.stderr)

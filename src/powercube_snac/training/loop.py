@@ -22,201 +22,29 @@ from __future__ import annotations
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from .. import paper
 from ..controllers.snac import SNAC
-from ..costs import Cost, JointLimitCost, QuadraticCost
-from ..critic import Firing, FuzzyCritic, riccati_weights
+from ..costs import Cost, make_cost
+from ..critic import Firing, FuzzyCritic
 from ..environment import describe_environment
 from ..exceptions import (
     InvalidInputError,
     NotRedundantError,
     TrainingDivergedError,
-    UnknownNameError,
-    WorkspaceError,
 )
 from ..robots.robot import Robot
+from ..robots.workspace import check_box, workspace_box
 from ..validation import as_box
+from .config import TrainingConfig, TrainingReport
+from .start import initial_critic
 
-#: Learning rate of the effective gain K W; the step on W is this / K^2.
-GAIN_LEARNING_RATE = 0.2
 #: Numerical floor of the NLMS normaliser.
 _NLMS_FLOOR = 1e-18
-
-
-@dataclass(frozen=True)
-class TrainingConfig:
-    """Every setting of a training run (saved with the critic).
-
-    Attributes:
-        targets: Total random targets (the paper: 500 000).
-        seed: Seed of every random draw.
-        learning_rate: Gradient step on W; ``None`` (default) takes
-            ``GAIN_LEARNING_RATE / K^2``, so the effective costate gain K W learns
-            at the same rate whatever K (0.8 for the quadratic cost, 20 for the
-            joint-limit cost). The paper's 0.01 moves the weights little in
-            metres (see the README).
-        normalized: Divide each sample's step by ||d lambda_hat / d W||^2
-            (normalised LMS), which makes the step independent of the error's
-            size in metres. ``False`` is the plain gradient of the paper.
-        epsilon_e: Episode accuracy [m].
-        n_max: Step cap of an episode.
-        zones: Number of target balls S_i (the last covers the whole box).
-        targets_per_pass: N_D, targets per pass over a ball.
-        epsilon_lambda: Relative residual below which training moves to the next ball.
-        batch: Episodes advanced in lock step.
-        pool: Random start configurations drawn once (starts are picked from them).
-        held_out: Size of the fixed held-out set the report measures.
-    """
-
-    targets: int = paper.TRAINING_TARGETS
-    seed: int = 0
-    learning_rate: float | None = None
-    normalized: bool = False
-    epsilon_e: float = paper.EPSILON_E
-    n_max: int = paper.N_MAX
-    zones: int = 5
-    targets_per_pass: int = 2000
-    epsilon_lambda: float = 0.3
-    batch: int = 256
-    pool: int = 50_000
-    held_out: int = 2000
-
-    def check(self) -> None:
-        """Raise :class:`InvalidInputError` for unusable settings."""
-        for name in ("targets", "n_max", "zones", "targets_per_pass", "batch", "pool", "held_out"):
-            value = getattr(self, name)
-            if not isinstance(value, (int, np.integer)) or value < 1:
-                raise InvalidInputError(f"{name} must be a positive integer, got {value!r}")
-        if self.learning_rate is not None and not self.learning_rate > 0.0:
-            raise InvalidInputError(f"learning_rate must be positive, got {self.learning_rate}")
-        if not self.epsilon_e > 0.0 or not self.epsilon_lambda > 0.0:
-            raise InvalidInputError("epsilon_e and epsilon_lambda must be positive")
-
-    def step_size(self, feedback_gain: float) -> float:
-        """The learning rate on W for a critic with gain K (see ``learning_rate``)."""
-        if self.learning_rate is not None:
-            return self.learning_rate
-        return GAIN_LEARNING_RATE / feedback_gain**2
-
-
-@dataclass(frozen=True)
-class TrainingReport:
-    """What a training run did and how well.
-
-    Attributes:
-        config: The settings.
-        residual_before: Relative costate residual of the Riccati-initialised
-            critic on the held-out set.
-        residual_after: The same for the trained critic.
-        episodes: Targets trained on.
-        steps: Closed-loop steps (weight updates) taken.
-        reached: Share of episodes that reached epsilon_e.
-        seconds: Wall time [s].
-        learning_rate: The step on W actually used.
-        passes: Per pass: ball radius [m], targets, residual, reached share.
-    """
-
-    config: TrainingConfig
-    residual_before: float
-    residual_after: float
-    episodes: int
-    steps: int
-    reached: float
-    seconds: float
-    learning_rate: float
-    passes: list[dict[str, float]] = field(default_factory=list)
-
-    def to_json(self) -> dict[str, Any]:
-        """The report as plain JSON types."""
-        out = asdict(self)
-        out["config"] = asdict(self.config)
-        return out
-
-    @classmethod
-    def from_json(cls, data: dict[str, Any]) -> TrainingReport:
-        """Rebuild a report saved with :meth:`to_json`."""
-        return cls(**{**data, "config": TrainingConfig(**data["config"])})
-
-
-def make_cost(robot: Robot, cost: str | Cost, feedback_gain: float | None = None) -> Cost:
-    """The cost ``"quadratic"`` or ``"joint-limit"`` for ``robot`` (or ``cost`` itself).
-
-    The joint-limit cost uses theta_4 in (-1.25, 1.25) on the PowerCube (eq. 20)
-    and the URDF limits on any other robot.
-    """
-    if isinstance(cost, Cost):
-        return cost
-    if cost == QuadraticCost.name:
-        return QuadraticCost(robot.nq, feedback_gain=feedback_gain or paper.K_QUADRATIC)
-    if cost == JointLimitCost.name:
-        from ..robots.powercube import is_powercube, joint_limit_bounds
-
-        lower, upper = joint_limit_bounds(robot) if is_powercube(robot) else (robot.lower, robot.upper)
-        return JointLimitCost(lower, upper, feedback_gain=feedback_gain or paper.K_JOINT_LIMIT)
-    raise UnknownNameError("cost", str(cost), (QuadraticCost.name, JointLimitCost.name))
-
-
-def cost_bounds(robot: Robot, cost: Cost) -> tuple[np.ndarray, np.ndarray]:
-    """Joint bounds random starts must respect under ``cost``."""
-    if isinstance(cost, JointLimitCost):
-        return np.asarray(cost.lower), np.asarray(cost.upper)
-    return np.asarray(robot.lower), np.asarray(robot.upper)
-
-
-def initial_critic(
-    robot: Robot,
-    cost: Cost,
-    lower: np.ndarray,
-    upper: np.ndarray,
-    *,
-    grid: int,
-    starts: np.ndarray,
-    centre: np.ndarray | None = None,
-) -> FuzzyCritic:
-    """The critic with every zone at the Riccati optimum of the centre zone, eq. (10).
-
-    The linearisation point theta_f0 puts the tip at ``centre`` (the box centre
-    by default): the pool start nearest to it, moved onto it by Newton steps.
-    """
-    x_f0 = (lower + upper) / 2.0 if centre is None else np.asarray(centre, dtype=float)
-    theta_f0 = _place_tip(robot, x_f0, starts[:512])
-    _, J = robot.kinematics(theta_f0)
-    R, _ = cost.input_weights(theta_f0, cost.initial_state())
-    W = riccati_weights(J, np.asarray(R))
-    return FuzzyCritic.uniform(
-        W,
-        grid=grid,
-        lower=lower,
-        upper=upper,
-        feedback_gain=cost.feedback_gain,
-        cost={"name": cost.name, "params": cost.params()},
-        robot_identity=robot.identity,
-        robot_name=robot.name,
-        info={"theta_f0": theta_f0.tolist(), "x_f0": x_f0.tolist()},
-    )
-
-
-def _place_tip(robot: Robot, x: np.ndarray, seeds: np.ndarray, attempts: int = 16) -> np.ndarray:
-    """Newton steps from the seed whose tip is nearest ``x``, else from the next nearest.
-
-    One seed can stall at a joint limit short of ``x``; the next one rarely does.
-    """
-    order = np.argsort(np.linalg.norm(robot.positions(seeds) - x, axis=1), kind="stable")
-    for index in order[:attempts]:
-        try:
-            return robot.solve_position(x, seeds[index])
-        except WorkspaceError:
-            continue
-    raise WorkspaceError(
-        f"could not place the tip of {robot.name} at the box centre {np.round(x, 4).tolist()} [m] from "
-        f"the {min(attempts, len(seeds))} nearest random starts; move the box (or its centre) "
-        "further inside the reachable workspace"
-    )
 
 
 class _Batch:
@@ -338,7 +166,7 @@ def held_out_set(
 ) -> tuple[np.ndarray, np.ndarray]:
     """A fixed set of (start, target) pairs in the box, the same for every training seed."""
     rng = np.random.default_rng(20_240_611)
-    q_lo, q_hi = cost_bounds(robot, cost)
+    q_lo, q_hi = cost.joint_bounds(robot)
     q = robot.sample_configurations(n, lower, upper, seed=rng, joint_lower=q_lo, joint_upper=q_hi)
     return q, rng.uniform(lower, upper, size=(n, 3))
 
@@ -360,12 +188,15 @@ def train(
 
     Args:
         robot: The robot (``powercube()`` or ``Robot.from_urdf``).
-        cost: ``"quadratic"``, ``"joint-limit"`` or a :class:`Cost`.
+        cost: A name of :data:`powercube_snac.costs.COSTS` (built for the robot's own
+            limits) or a :class:`Cost` (e.g. ``paper_setup().cost(robot, "joint-limit")``
+            for the paper's theta_4 bound).
         cube: Box ``(lower, upper)`` [m] of the critic's zones, targets and
             starts, checked to be in reach
-            (:func:`powercube_snac.workspace.check_box`). ``None``: the
-            paper's cube for the PowerCube, else a box sampled inside the
-            arm's workspace (:func:`powercube_snac.workspace.workspace_box`).
+            (:func:`powercube_snac.robots.check_box`). ``None``: a box
+            sampled inside the arm's workspace
+            (:func:`powercube_snac.robots.workspace_box`); the paper's cube
+            is ``powercube_snac.experiments.paper_setup().box``.
         targets: Random targets to train on (the paper: 500 000).
         seed: Seed; the same seed gives the same weights, bit for bit.
         grid: Gaussian centres per axis.
@@ -389,10 +220,10 @@ def train(
     config.check()
     if int(grid) != grid or grid < 2:
         raise InvalidInputError(f"grid must be an integer >= 2, got {grid}")
-    the_cost = make_cost(robot, cost, K)
+    the_cost = make_cost(robot, cost, **({} if K is None else {"feedback_gain": K}))
     if the_cost.nq != robot.nq:
         raise InvalidInputError(f"the cost is for {the_cost.nq} joints, {robot.name} has {robot.nq}")
-    q_lo, q_hi = cost_bounds(robot, the_cost)
+    q_lo, q_hi = the_cost.joint_bounds(robot)
     lower, upper = _training_box(robot, cube, seed, q_lo, q_hi)
     started = time.perf_counter()
     rng = np.random.default_rng(config.seed)
@@ -428,19 +259,13 @@ def train(
 def _training_box(
     robot: Robot, cube: tuple[object, object] | None, seed: int, q_lower: np.ndarray, q_upper: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The box of the critic: ``cube`` (checked to be in reach), the paper's, or a sampled one."""
-    from ..robots.workspace import check_box, workspace_box
-
-    if cube is not None:
-        lower, upper = as_box(*cube, name="training cube")
-        # Fail in a second rather than after millions of rejected start draws.
-        check_box(robot, lower, upper, seed=seed, joint_lower=q_lower, joint_upper=q_upper)
-        return lower, upper
-    from ..robots.powercube import is_powercube
-
-    if is_powercube(robot):
-        return paper.CUBE_LOWER.copy(), paper.CUBE_UPPER.copy()
-    return workspace_box(robot, seed=seed)
+    """The box of the critic: ``cube`` (checked to be in reach), else one sampled in the workspace."""
+    if cube is None:
+        return workspace_box(robot, seed=seed)
+    lower, upper = as_box(*cube, name="training cube")
+    # Fail in a second rather than after millions of rejected start draws.
+    check_box(robot, lower, upper, seed=seed, joint_lower=q_lower, joint_upper=q_upper)
+    return lower, upper
 
 
 def _ball_targets(

@@ -1,0 +1,78 @@
+"""Where a robot's experiments take place: the task box, the fixed target, the ellipse, the costs.
+
+The paper's PowerCube setup (its cube, the fixed target (0.4, 0.1, 0.2) m, the
+ellipse of eq. 18 with its documented start, and theta_4 in (-1.25, 1.25) for
+the joint-limit cost, eq. 20) is one value of :class:`Setup`,
+:func:`paper_setup`; any other arm gets the same experiments placed at the
+same relative positions in its own box (:meth:`Setup.fitted`). Generic code
+takes a setup; it never asks which robot it runs.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from functools import lru_cache
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from .. import paper
+from ..costs import Cost, make_cost
+from ..robots.powercube import joint_limit_bounds, powercube
+from ..robots.robot import Robot
+from ..validation import as_box
+from .ellipse import EllipsePath
+
+
+@dataclass(frozen=True)
+class Setup:
+    """The task geometry of one robot's experiments, and its costs' parameters.
+
+    Attributes:
+        box: Box of starts, targets and critic zones [m], ``(lower, upper)``.
+        fixed_target: Target of the fixed-target experiment [m].
+        ellipse: The ellipse (with the IK seed of its start, if it has one).
+        cost_params: Per cost name, the parameters that differ from the defaults
+            of :func:`powercube_snac.costs.make_cost` (e.g. the joint-limit bounds).
+    """
+
+    box: tuple[np.ndarray, np.ndarray]
+    fixed_target: np.ndarray
+    ellipse: EllipsePath
+    cost_params: Mapping[str, Mapping[str, Any]] = field(default_factory=lambda: MappingProxyType({}))
+
+    @classmethod
+    def fitted(cls, lower: object, upper: object) -> Setup:
+        """The paper's experiments at the same places relative to another box.
+
+        The fixed target keeps its relative position in the cube, the ellipse
+        its centre and proportions (:meth:`EllipsePath.fitted`); costs keep the
+        robot's own joint limits.
+        """
+        lo, hi = as_box(lower, upper)
+        relative = (paper.FIXED_TARGET - paper.CUBE_LOWER) / (paper.CUBE_UPPER - paper.CUBE_LOWER)
+        return cls(box=(lo, hi), fixed_target=lo + relative * (hi - lo), ellipse=EllipsePath.fitted(lo, hi))
+
+    def cost(self, robot: Robot, name: str | Cost) -> Cost:
+        """The cost ``name`` for ``robot`` with this setup's parameters (a cost is returned as is)."""
+        if isinstance(name, Cost):
+            return name
+        return make_cost(robot, name, **dict(self.cost_params.get(name, {})))
+
+
+@lru_cache(maxsize=1)
+def _paper_setup() -> Setup:
+    lower, upper = joint_limit_bounds(powercube())
+    return Setup(
+        box=(paper.CUBE_LOWER.copy(), paper.CUBE_UPPER.copy()),
+        fixed_target=paper.FIXED_TARGET.copy(),
+        ellipse=EllipsePath(),
+        cost_params=MappingProxyType({"joint-limit": MappingProxyType({"lower": lower, "upper": upper})}),
+    )
+
+
+def paper_setup() -> Setup:
+    """The paper's PowerCube experiments (Section VI): cube, fixed target, ellipse, theta_4 bound."""
+    return _paper_setup()

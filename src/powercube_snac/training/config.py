@@ -1,0 +1,109 @@
+"""What a training run is given and what it reports (Section V-C)."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .. import paper
+from ..exceptions import InvalidInputError
+
+#: Learning rate of the effective gain K W; the step on W is this / K^2.
+GAIN_LEARNING_RATE = 0.2
+
+
+@dataclass(frozen=True)
+class TrainingConfig:
+    """Every setting of a training run (saved with the critic).
+
+    Attributes:
+        targets: Total random targets (the paper: 500 000).
+        seed: Seed of every random draw.
+        learning_rate: Gradient step on W; ``None`` (default) takes
+            ``GAIN_LEARNING_RATE / K^2``, so the effective costate gain K W learns
+            at the same rate whatever K (0.8 for the quadratic cost, 20 for the
+            joint-limit cost). The paper's 0.01 moves the weights little in
+            metres (see the README).
+        normalized: Divide each sample's step by ||d lambda_hat / d W||^2
+            (normalised LMS), which makes the step independent of the error's
+            size in metres. ``False`` is the plain gradient of the paper.
+        epsilon_e: Episode accuracy [m].
+        n_max: Step cap of an episode.
+        zones: Number of target balls S_i (the last covers the whole box).
+        targets_per_pass: N_D, targets per pass over a ball.
+        epsilon_lambda: Relative residual below which training moves to the next ball.
+        batch: Episodes advanced in lock step.
+        pool: Random start configurations drawn once (starts are picked from them).
+        held_out: Size of the fixed held-out set the report measures.
+    """
+
+    targets: int = paper.TRAINING_TARGETS
+    seed: int = 0
+    learning_rate: float | None = None
+    normalized: bool = False
+    epsilon_e: float = paper.EPSILON_E
+    n_max: int = paper.N_MAX
+    zones: int = 5
+    targets_per_pass: int = 2000
+    epsilon_lambda: float = 0.3
+    batch: int = 256
+    pool: int = 50_000
+    held_out: int = 2000
+
+    def check(self) -> None:
+        """Raise :class:`InvalidInputError` for unusable settings."""
+        for name in ("targets", "n_max", "zones", "targets_per_pass", "batch", "pool", "held_out"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, np.integer)) or value < 1:
+                raise InvalidInputError(f"{name} must be a positive integer, got {value!r}")
+        if self.learning_rate is not None and not self.learning_rate > 0.0:
+            raise InvalidInputError(f"learning_rate must be positive, got {self.learning_rate}")
+        if not self.epsilon_e > 0.0 or not self.epsilon_lambda > 0.0:
+            raise InvalidInputError("epsilon_e and epsilon_lambda must be positive")
+
+    def step_size(self, feedback_gain: float) -> float:
+        """The learning rate on W for a critic with gain K (see ``learning_rate``)."""
+        if self.learning_rate is not None:
+            return self.learning_rate
+        return GAIN_LEARNING_RATE / feedback_gain**2
+
+
+@dataclass(frozen=True)
+class TrainingReport:
+    """What a training run did and how well.
+
+    Attributes:
+        config: The settings.
+        residual_before: Relative costate residual of the Riccati-initialised
+            critic on the held-out set.
+        residual_after: The same for the trained critic.
+        episodes: Targets trained on.
+        steps: Closed-loop steps (weight updates) taken.
+        reached: Share of episodes that reached epsilon_e.
+        seconds: Wall time [s].
+        learning_rate: The step on W actually used.
+        passes: Per pass: ball radius [m], targets, residual, reached share.
+    """
+
+    config: TrainingConfig
+    residual_before: float
+    residual_after: float
+    episodes: int
+    steps: int
+    reached: float
+    seconds: float
+    learning_rate: float
+    passes: list[dict[str, float]] = field(default_factory=list)
+
+    def to_json(self) -> dict[str, Any]:
+        """The report as plain JSON types."""
+        out = asdict(self)
+        out["config"] = asdict(self.config)
+        return out
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> TrainingReport:
+        """Rebuild a report saved with :meth:`to_json`."""
+        return cls(**{**data, "config": TrainingConfig(**data["config"])})

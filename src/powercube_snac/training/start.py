@@ -1,0 +1,61 @@
+"""The critic before training: every zone at the Riccati optimum of the centre zone, eq. (10)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..costs import Cost
+from ..critic import FuzzyCritic, riccati_weights
+from ..exceptions import WorkspaceError
+from ..robots.robot import Robot
+
+
+def initial_critic(
+    robot: Robot,
+    cost: Cost,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    *,
+    grid: int,
+    starts: np.ndarray,
+    centre: np.ndarray | None = None,
+) -> FuzzyCritic:
+    """The critic with every zone at the Riccati optimum of the centre zone, eq. (10).
+
+    The linearisation point theta_f0 puts the tip at ``centre`` (the box centre
+    by default): the pool start nearest to it, moved onto it by Newton steps.
+    """
+    x_f0 = (lower + upper) / 2.0 if centre is None else np.asarray(centre, dtype=float)
+    theta_f0 = _place_tip(robot, x_f0, starts[:512])
+    _, J = robot.kinematics(theta_f0)
+    R, _ = cost.input_weights(theta_f0, cost.initial_state())
+    W = riccati_weights(J, np.asarray(R))
+    return FuzzyCritic.uniform(
+        W,
+        grid=grid,
+        lower=lower,
+        upper=upper,
+        feedback_gain=cost.feedback_gain,
+        cost={"name": cost.name, "params": cost.params()},
+        robot_identity=robot.identity,
+        robot_name=robot.name,
+        info={"theta_f0": theta_f0.tolist(), "x_f0": x_f0.tolist()},
+    )
+
+
+def _place_tip(robot: Robot, x: np.ndarray, seeds: np.ndarray, attempts: int = 16) -> np.ndarray:
+    """Newton steps from the seed whose tip is nearest ``x``, else from the next nearest.
+
+    One seed can stall at a joint limit short of ``x``; the next one rarely does.
+    """
+    order = np.argsort(np.linalg.norm(robot.positions(seeds) - x, axis=1), kind="stable")
+    for index in order[:attempts]:
+        try:
+            return robot.solve_position(x, seeds[index])
+        except WorkspaceError:
+            continue
+    raise WorkspaceError(
+        f"could not place the tip of {robot.name} at the box centre {np.round(x, 4).tolist()} [m] from "
+        f"the {min(attempts, len(seeds))} nearest random starts; move the box (or its centre) "
+        "further inside the reachable workspace"
+    )
