@@ -1,7 +1,8 @@
 """Classic redundancy-resolution baselines, shipped as ``powercube_snac.baselines``.
 
-Each is a :class:`powercube_snac.controller.Controller`: robot first, then
-keyword parameters, and ``step(q, x_d) -> dtheta``.
+Each is a :class:`powercube_snac.Controller`: robot first, then keyword
+parameters, and ``step(q, x_d) -> dtheta``. The comparison builds them by
+name from the one controller registry, :mod:`powercube_snac.comparison.controllers`.
 """
 
 from __future__ import annotations
@@ -12,9 +13,4 @@ from .nullspace_gradient import NullspaceGradient
 from .qp import QP
 from .weighted_least_norm import WeightedLeastNorm
 
-#: Baseline classes by report name.
-BASELINES = {
-    cls.name: cls for cls in (MinimumNorm, DampedLeastSquares, NullspaceGradient, WeightedLeastNorm, QP)
-}
-
-__all__ = ["BASELINES", "QP", "DampedLeastSquares", "MinimumNorm", "NullspaceGradient", "WeightedLeastNorm"]
+__all__ = ["QP", "DampedLeastSquares", "MinimumNorm", "NullspaceGradient", "WeightedLeastNorm"]

@@ -17,10 +17,9 @@ from pathlib import Path
 import numpy as np
 
 import powercube_snac as ps
+from powercube_snac.comparison import Settings, run_comparison
 from powercube_snac.comparison.report import render
-from powercube_snac.comparison.run import Settings, run_comparison
-from powercube_snac.costs import make_cost
-from powercube_snac.experiments import EllipsePath
+from powercube_snac.experiments import Setup
 
 
 def main(targets: int = 80_000, runs: int = 20, out: Path = Path(".")) -> None:
@@ -47,15 +46,11 @@ def main(targets: int = 80_000, runs: int = 20, out: Path = Path(".")) -> None:
         q = np.clip(q + snac.step(q, x_d), robot.lower, robot.upper)
     print(f"error after 30 steps: {1e3 * np.linalg.norm(x_d - robot.position(q)):.4f} mm")
 
-    # Every controller, both costs, in the critics' box (joint-limit cost: the URDF limits).
-    settings = Settings(
-        runs=runs,
-        steps=60,
-        box=(lower, upper),
-        fixed_target=lower + np.array([0.4, 0.7, 2.0 / 3.0]) * (upper - lower),  # as the paper's in its cube
-        ellipse=EllipsePath.fitted(lower, upper),
-    )
-    costs = [make_cost(robot, name) for name in paths]
+    # Every controller, both costs, the paper's experiments fitted to the critics' box
+    # (fixed target and ellipse at the paper's relative places; joint-limit cost: the URDF limits).
+    setup = Setup.fitted(lower, upper)
+    settings = Settings.of(setup, runs=runs, steps=60)
+    costs = [setup.cost(robot, name) for name in paths]
     comparison = run_comparison(
         robot,
         costs,

@@ -7,11 +7,11 @@
 
 from __future__ import annotations
 
-from . import baselines, controllers, paper
+from . import baselines, comparison, controllers, costs, experiments, optimal, paper, training
 from . import robots as robots  # ps.robots: explicit re-export
 from .controllers.controller import Controller, LimitSafeguard
 from .controllers.snac import SNAC, pretrained
-from .costs import Cost, JointLimitCost, QuadraticCost
+from .costs import COSTS, Cost, JointLimitCost, QuadraticCost, make_cost
 from .critic import FuzzyCritic, riccati_weights
 from .exceptions import (
     BenchmarkFileError,
@@ -34,6 +34,7 @@ from .exceptions import (
     VisionError,
     WorkspaceError,
 )
+from .experiments import Setup, paper_setup
 from .robots.powercube import joint_limit_bounds, powercube, powercube_urdf
 from .robots.robot import Robot
 from .training.loop import train
@@ -41,6 +42,7 @@ from .training.loop import train
 __version__ = "0.1.0"
 
 __all__ = [
+    "COSTS",
     "SNAC",
     "BenchmarkFileError",
     "Controller",
@@ -59,6 +61,7 @@ __all__ = [
     "QuadraticCost",
     "Robot",
     "RobotMismatchError",
+    "Setup",
     "SolverError",
     "SolverNotFound",
     "StepFailure",
@@ -69,13 +72,20 @@ __all__ = [
     "VisionError",
     "WorkspaceError",
     "baselines",
+    "comparison",
     "controllers",
+    "costs",
+    "experiments",
     "joint_limit_bounds",
+    "make_cost",
+    "optimal",
     "paper",
+    "paper_setup",
     "powercube",
     "powercube_urdf",
     "pretrained",
     "riccati_weights",
     "robots",
     "train",
+    "training",
 ]

@@ -83,15 +83,7 @@ def build_parser() -> argparse.ArgumentParser:
 def _settings(args: argparse.Namespace, setup: Setup) -> Settings:
     runs = args.runs if args.runs is not None else (5 if args.quick else 50)
     steps = args.steps if args.steps is not None else (60 if args.quick else 150)
-    return Settings(
-        seed=args.seed,
-        runs=runs,
-        steps=steps,
-        box=setup.box,
-        fixed_target=setup.fixed_target,
-        ellipse=setup.ellipse,
-        optimal=not args.no_optimal,
-    )
+    return Settings.of(setup, seed=args.seed, runs=runs, steps=steps, optimal=not args.no_optimal)
 
 
 def _snac_factory(robot: Robot, args: argparse.Namespace) -> tuple[SnacFactory, Setup]:

@@ -6,25 +6,23 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from matplotlib.figure import Figure
 
+from ..experiments.records import ExperimentResult
 from ..files import write_atomically
 from ..optimal import NAME
 from ..optimal import cost_ratios as ratios_of
 from .run import Comparison
 
 
-def _pyplot() -> Any:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+def _subplots(*grid: int, figsize: tuple[float, float], **kwargs: Any) -> tuple[Figure, Any]:
+    """A figure and its axes, without pyplot: no global backend or figure registry is touched."""
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(*grid, **kwargs)
 
 
 def _save(fig: Any, path: Path) -> Path:
     write_atomically(path, lambda stream: fig.savefig(stream, format="png", dpi=120, bbox_inches="tight"))
-    _pyplot().close(fig)
     return path
 
 
@@ -33,8 +31,7 @@ def positioning_errors(comparison: Comparison, experiment: str, cost: str, path:
     results = [r for r in comparison.results if (r.experiment, r.cost) == (experiment, cost)]
     if not results:
         return None
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig, ax = _subplots(figsize=(7, 4.5))
     for result in results:
         length = min(len(t.error_norm) for t in result.trajectories)
         errors = np.array([t.error_norm[:length] for t in result.trajectories]) * 1e3
@@ -59,8 +56,7 @@ def ellipse_tracking(
     results = [r for r in comparison.results if (r.experiment, r.cost) == (experiment, cost)]
     if not results:
         return None
-    plt = _pyplot()
-    fig = plt.figure(figsize=(12, 4.8))
+    fig = Figure(figsize=(12, 4.8))
     ax3 = fig.add_subplot(1, 2, 1, projection="3d")
     ax = fig.add_subplot(1, 2, 2)
     desired = results[0].trajectories[0].x_d
@@ -84,8 +80,7 @@ def theta4(
     results = [r for r in comparison.results if r.experiment == experiment]
     if not results:
         return None
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig, ax = _subplots(figsize=(7, 4.5))
     for result in results:
         style = "-" if result.controller == "snac" else ":"
         ax.plot(result.trajectories[0].q[:, 3], style, lw=1.2, label=f"{result.controller} ({result.cost})")
@@ -103,13 +98,12 @@ def step_times(comparison: Comparison, path: Path) -> Path | None:
     """Median time per controller step, per cost (all experiments pooled)."""
     if not comparison.results:
         return None
-    plt = _pyplot()
     costs = list(dict.fromkeys(r.cost for r in comparison.results))
     # Rows without step times (the optimal reference is not a controller) have no bar.
     controllers = list(
         dict.fromkeys(r.controller for r in comparison.results if any(t.step_us.size for t in r.trajectories))
     )
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    fig, ax = _subplots(figsize=(8, 4.5))
     width = 0.8 / len(costs)
     for i, cost in enumerate(costs):
         medians = []
@@ -129,19 +123,23 @@ def step_times(comparison: Comparison, path: Path) -> Path | None:
     return _save(fig, path)
 
 
+def _stereo_results(comparison: Comparison, experiment: str, cost: str, field: str) -> list[ExperimentResult]:
+    """The results of ``experiment`` x ``cost`` whose trajectories carry ``field`` (stereo records)."""
+    return [
+        r
+        for r in comparison.results
+        if (r.experiment, r.cost) == (experiment, cost) and hasattr(r.trajectories[0], field)
+    ]
+
+
 def vision_space(
     comparison: Comparison, cost: str, path: Path, experiment: str = "stereo-ellipse"
 ) -> Path | None:
     """The tip's measured centroids in both images, desired path dashed (paper Figs. 24, 29)."""
-    results = [
-        r
-        for r in comparison.results
-        if (r.experiment, r.cost) == (experiment, cost) and hasattr(r.trajectories[0], "pixels")
-    ]
+    results = _stereo_results(comparison, experiment, cost, "pixels")
     if not results:
         return None
-    plt = _pyplot()
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
+    fig, axes = _subplots(1, 2, figsize=(12, 4.8))
     desired = results[0].trajectories[0].desired_pixels  # type: ignore[attr-defined]
     for camera, ax in enumerate(axes):
         ax.plot(desired[:, camera, 0], desired[:, camera, 1], "k--", lw=1, label="desired")
@@ -163,15 +161,10 @@ def stereo_errors(
     comparison: Comparison, cost: str, path: Path, experiment: str = "stereo-ellipse"
 ) -> Path | None:
     """Tracking error over time against the true tip and as the cameras see it (paper Figs. 21, 25)."""
-    results = [
-        r
-        for r in comparison.results
-        if (r.experiment, r.cost) == (experiment, cost) and hasattr(r.trajectories[0], "measured")
-    ]
+    results = _stereo_results(comparison, experiment, cost, "measured")
     if not results:
         return None
-    plt = _pyplot()
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5), sharey=True)
+    fig, axes = _subplots(1, 2, figsize=(12, 4.5), sharey=True)
     for result in results:
         t = result.trajectories[0]
         k = np.arange(1, len(t.error_norm))
@@ -190,8 +183,7 @@ def cost_ratios(comparison: Comparison, path: Path) -> Path | None:
     pairs = [(r.experiment, r.cost) for r in comparison.results if r.controller == NAME]
     if not pairs:
         return None
-    plt = _pyplot()
-    fig, axes = plt.subplots(1, len(pairs), figsize=(4.2 * len(pairs), 4.5), squeeze=False)
+    fig, axes = _subplots(1, len(pairs), figsize=(4.2 * len(pairs), 4.5), squeeze=False)
     for ax, (experiment, cost) in zip(axes[0], pairs):
         ratios = ratios_of(comparison, experiment, cost)
         names = list(ratios)

@@ -14,6 +14,7 @@ from ..costs import Cost
 from ..environment import describe_environment
 from ..exceptions import ExperimentNotApplicable, UnknownNameError
 from ..experiments import EllipsePath, ExperimentResult, ellipse, fixed_target, random_targets
+from ..experiments.setup import Setup
 from ..experiments.stereo import StereoSetup, stereo_ellipse
 from ..optimal import add_optimal_reference
 from ..robots.robot import Robot
@@ -49,6 +50,11 @@ class Settings:
     ellipse_start: np.ndarray | None = None
     stereo: StereoSetup = field(default_factory=StereoSetup)
     optimal: bool = True
+
+    @classmethod
+    def of(cls, setup: Setup, **run: Any) -> Settings:
+        """Settings placing the experiments by ``setup`` (box, fixed target, ellipse); ``run``: the rest."""
+        return cls(box=setup.box, fixed_target=setup.fixed_target, ellipse=setup.ellipse, **run)
 
 
 #: An experiment: (controller, cost, settings) -> result.

@@ -44,6 +44,7 @@ class JointLimitCost(Cost):
     name = "joint-limit"
     bounded = True
     switching = True
+    kernel_table: np.ndarray
 
     def __init__(
         self,

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from tqdm import tqdm
 
 from .. import paper
 from ..controllers.snac import SNAC
@@ -295,8 +296,6 @@ def _run(
     callback: Callable[[int, int], None] | None,
 ) -> dict[str, Any]:
     """The training loop; returns the counters of :class:`TrainingReport`."""
-    from tqdm import tqdm
-
     centre = np.asarray(critic.info["x_f0"])
     corners = np.array(
         [[lo if bit == 0 else hi for bit, lo, hi in zip(b, lower, upper)] for b in np.ndindex(2, 2, 2)]
