@@ -17,10 +17,9 @@ import pytest
 import powercube_snac as ps
 from powercube_snac import view
 from powercube_snac.comparison import build_controller
-from powercube_snac.exceptions import UnknownNameError, URDFError, ViewerLibraryMissing
+from powercube_snac.exceptions import UnknownNameError, URDFError, ViewerDependencyError
 from powercube_snac.experiments import fixed_target
 from powercube_snac.robots.examples import example_robot_data_path
-from powercube_snac.training.loop import make_cost
 from powercube_snac.viewer import arm_geometry, page, serve
 from powercube_snac.viewer.browser import chromium_path, open_page
 
@@ -70,7 +69,7 @@ def test_an_unknown_geometry_kind_is_refused(robot: ps.Robot) -> None:
 
 def test_missing_meshcat_says_how_to_install_it(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(page.importlib.util, "find_spec", lambda name: None)
-    with pytest.raises(ViewerLibraryMissing, match=r'pip install "powercube-snac\[view\]"') as info:
+    with pytest.raises(ViewerDependencyError, match=r'pip install "powercube-snac\[view\]"') as info:
         page.library_script()
     assert isinstance(info.value, ImportError) and info.value.name == "meshcat"
 
@@ -147,7 +146,7 @@ def test_the_scene_holds_each_controllers_run(robot: ps.Robot, tmp_path: Path) -
     assert scene["arms"][0]["q"][0] == scene["arms"][1]["q"][0]
     np.testing.assert_allclose(scene["target"], [ps.paper.FIXED_TARGET] * 21)
     # Run 1 is compare's run 1 (whatever --runs): the seeded starts do not depend on their count.
-    cost = make_cost(robot, "joint-limit")
+    cost = ps.paper_setup().cost(robot, "joint-limit")
     compare_run = fixed_target(build_controller("qp", robot, cost), cost, starts=5, steps=1).trajectories[1]
     np.testing.assert_allclose(scene["arms"][1]["q"][0], compare_run.q[0], atol=1e-5)
     assert "http://" not in text.replace("http://www.w3.org/", "") and "https://" not in text

@@ -177,6 +177,10 @@ class VisionError(PowercubeSnacError, ValueError):
     """A camera cannot see a point (behind it or outside its image), or views cannot be triangulated."""
 
 
+class StepFailure(PowercubeSnacError, RuntimeError):
+    """A controller could not produce a usable step: the run stops and its record says why."""
+
+
 class ExperimentNotApplicable(PowercubeSnacError, ValueError):
     """An experiment cannot run with this robot or controller (the comparison skips it and says why)."""
 
@@ -208,7 +212,7 @@ class BenchmarkFileError(_FileError):
     kind = "benchmark file"
 
 
-class ViewerLibraryMissing(PowercubeSnacError, ImportError):
+class ViewerDependencyError(PowercubeSnacError, ImportError):
     """Something the 3-D viewer or its browser check needs is not installed."""
 
     def __init__(self, package: str, needed_for: str, install: str) -> None:

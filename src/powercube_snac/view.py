@@ -16,14 +16,17 @@ import threading
 from collections.abc import Sequence
 from pathlib import Path
 
-from .compare import COST_NAMES, _settings, _snac_factory, add_robot_options
+from .cli import add_robot_options, load_robot
+from .compare import _settings, _snac_factory
 from .comparison.controllers import CONTROLLER_NAMES
 from .comparison.run import EXPERIMENTS, check_names, run_comparison
+from .costs import COSTS
 from .exceptions import InvalidInputError, PowercubeSnacError
-from .experiments.common import experiment_bounds
 from .files import write_text_atomically
-from .training.loop import make_cost
-from .viewer.geometry import GEOMETRY_KINDS
+from .robots.powercube import powercube_urdf
+from .viewer.geometry import GEOMETRY_KINDS, arm_geometry
+from .viewer.page import render_page, serve
+from .viewer.scene import build_scene
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -33,7 +36,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Replay an experiment's runs in 3-D in the browser, one arm per controller.",
     )
     parser.add_argument("--experiment", default="ellipse", choices=list(EXPERIMENTS), help="[ellipse]")
-    parser.add_argument("--cost", default="quadratic", choices=COST_NAMES, help="[quadratic]")
+    parser.add_argument("--cost", default="quadratic", choices=list(COSTS), help="[quadratic]")
     parser.add_argument(
         "--controllers",
         default="snac,weighted-least-norm",
@@ -63,12 +66,6 @@ def page_for(args: argparse.Namespace) -> str:
     Raises:
         PowercubeSnacError: Bad options, a robot or critic that cannot be loaded, no run to show.
     """
-    from .robots.powercube import powercube_urdf
-    from .training.command import load_robot
-    from .viewer.geometry import arm_geometry
-    from .viewer.page import render_page
-    from .viewer.scene import build_scene
-
     args.controllers = check_names(
         "controller", [c.strip() for c in args.controllers.split(",")], CONTROLLER_NAMES
     )
@@ -78,15 +75,15 @@ def page_for(args: argparse.Namespace) -> str:
     args.quick, args.no_optimal = False, True
     robot = load_robot(args.urdf, args.tip)
     geometry = arm_geometry(robot, powercube_urdf() if args.urdf is None else args.urdf, args.geometry)
-    factory, box = _snac_factory(robot, args)
-    cost = make_cost(robot, args.cost)
+    factory, setup = _snac_factory(robot, args)
+    cost = setup.cost(robot, args.cost)
     comparison = run_comparison(
         robot,
         [cost],
         snac=factory,
         experiments=[args.experiment],
         controllers=args.controllers,
-        settings=_settings(args, box),
+        settings=_settings(args, setup),
     )
     for note in comparison.skipped:
         print(f"skipped {note}", file=sys.stderr)
@@ -95,15 +92,13 @@ def page_for(args: argparse.Namespace) -> str:
     run = min(args.run, len(comparison.results[0].trajectories) - 1)
     label = f", run {run}" if len(comparison.results[0].trajectories) > 1 else ""
     title = f"{robot.name}: {args.experiment}{label}, {cost.name} cost"
-    band = experiment_bounds(robot, make_cost(robot, "joint-limit"))
+    band = setup.cost(robot, "joint-limit").joint_bounds(robot)
     return render_page(build_scene(robot, geometry, comparison.results, run=run, band=band, title=title))
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command; returns the exit status."""
     args = build_parser().parse_args(argv)
-    from .viewer.page import serve
-
     try:
         page = page_for(args)
         if args.html is not None:

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..exceptions import ViewerLibraryMissing
+from ..exceptions import ViewerDependencyError
 
 #: Chromium switches: headless as root, software WebGL, nothing fetched in the background.
 CHROMIUM_ARGS = (
@@ -73,17 +73,17 @@ def open_page(
     """Open ``html`` in headless Chromium and wait until its scene is drawn.
 
     Raises:
-        ViewerLibraryMissing: Playwright or Chromium is not installed.
+        ViewerDependencyError: Playwright or Chromium is not installed.
     """
     try:
         from playwright.sync_api import sync_playwright
     except ImportError as exc:
-        raise ViewerLibraryMissing(
+        raise ViewerDependencyError(
             "playwright", "driving Chromium", "pip install playwright  # no `playwright install`"
         ) from exc
     executable = chromium_path()
     if executable is None:
-        raise ViewerLibraryMissing("chromium", "opening the page", "apt-get install chromium")
+        raise ViewerDependencyError("chromium", "opening the page", "apt-get install chromium")
     with tempfile.TemporaryDirectory(prefix="powercube-view-") as profile, sync_playwright() as playwright:
         context = playwright.chromium.launch_persistent_context(
             profile,
@@ -119,7 +119,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         with open_page(args.html) as opened:
             opened.show_step(args.step)
             opened.page.screenshot(path=str(args.png))
-    except ViewerLibraryMissing as exc:
+    except ViewerDependencyError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     print(f"wrote {args.png}")

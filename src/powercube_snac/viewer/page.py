@@ -16,7 +16,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from ..exceptions import ViewerLibraryMissing
+from ..exceptions import ViewerDependencyError
 
 #: The viewer script inside the meshcat package.
 LIBRARY_PATH = ("viewer", "dist", "main.min.js")
@@ -28,7 +28,7 @@ def library_script() -> str:
     The package is located, not imported (importing it pulls in ZeroMQ and Tornado).
 
     Raises:
-        ViewerLibraryMissing: meshcat is not installed.
+        ViewerDependencyError: meshcat is not installed.
     """
     spec = importlib.util.find_spec("meshcat")
     locations = [] if spec is None else list(spec.submodule_search_locations or [])
@@ -36,7 +36,7 @@ def library_script() -> str:
         path = Path(location).joinpath(*LIBRARY_PATH)
         if path.is_file():
             return path.read_text(encoding="utf-8")
-    raise ViewerLibraryMissing(
+    raise ViewerDependencyError(
         "meshcat", "the 3-D viewer (it embeds meshcat's viewer script)", 'pip install "powercube-snac[view]"'
     )
 
