@@ -105,6 +105,16 @@ def test_the_command_serves_the_page_and_prints_its_url() -> None:
         process.wait(timeout=30)
 
 
+def test_a_port_in_use_exits_2_and_says_what_to_do(capsys) -> None:
+    server = serve("taken", port=0)
+    try:
+        argv = ["--experiment", "fixed-target", "--controllers", "minimum-norm", "--steps", "2"]
+        assert view.main([*argv, "--port", str(server.server_address[1])]) == 2
+    finally:
+        server.shutdown()
+    assert "--port (0: any free port)" in capsys.readouterr().err
+
+
 def test_another_arm_brings_its_meshes(tmp_path: Path) -> None:
     out = tmp_path / "panda.html"
     urdf = str(example_robot_data_path("panda_description/urdf/panda.urdf"))

@@ -106,8 +106,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"wrote {args.html} ({len(page) / 1e6:.1f} MB); open it in a browser, no server needed")
             return 0
         server = serve(page, args.host, args.port)
-    except (PowercubeSnacError, OSError) as exc:
+    except PowercubeSnacError as exc:
         print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # a file that cannot be written, an address in use
+        print(f"error: {exc}; pick another --html path, or --port (0: any free port)", file=sys.stderr)
         return 2
     port = server.server_address[1]
     print(f"serving the viewer on http://{args.host}:{port}/ (Ctrl-C to stop)", flush=True)
