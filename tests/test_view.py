@@ -133,6 +133,7 @@ def test_another_arm_brings_its_meshes(tmp_path: Path) -> None:
         (["--experiment", "fixed-target", "--run", "3", "--runs", "2"], "--run must be in"),
         (["--experiment", "ellipse", "--controllers", "snac-online"], "none of the controllers"),
         (["--tip", "tip"], "--tip needs --urdf"),
+        (["--experiment", "ellipse", "--controllers", "minimum-norm", "--run", "1"], "pass --run below 1"),
     ],
 )
 def test_bad_options_exit_2_with_the_reason(argv: list[str], message: str, capsys, tmp_path: Path) -> None:

@@ -89,8 +89,11 @@ def page_for(args: argparse.Namespace) -> str:
         print(f"skipped {note}", file=sys.stderr)
     if not comparison.results:
         raise InvalidInputError(f"none of the controllers {args.controllers} runs in {args.experiment}")
-    run = min(args.run, len(comparison.results[0].trajectories) - 1)
-    label = f", run {run}" if len(comparison.results[0].trajectories) > 1 else ""
+    runs = len(comparison.results[0].trajectories)
+    if args.run >= runs:
+        raise InvalidInputError(f"{args.experiment} makes {runs} run(s); pass --run below {runs}")
+    run = args.run
+    label = f", run {run}" if runs > 1 else ""
     title = f"{robot.name}: {args.experiment}{label}, {cost.name} cost"
     band = setup.cost(robot, "joint-limit").joint_bounds(robot)
     return render_page(build_scene(robot, geometry, comparison.results, run=run, band=band, title=title))
