@@ -20,9 +20,9 @@ import pytest
 
 import powercube_snac as ps
 from powercube_snac.comparison.labels import reached
-from powercube_snac.experiments import ExperimentResult, ellipse, fixed_target, random_targets
+from powercube_snac.experiments import ExperimentResult, ellipse, fixed_target, paper_setup, random_targets
 from powercube_snac.experiments.ellipse_starts import ellipse_from_starts
-from powercube_snac.training.loop import initial_critic, make_cost
+from powercube_snac.training.start import initial_critic
 
 pytestmark = pytest.mark.slow
 
@@ -39,7 +39,7 @@ OPTIMUM_IS_SLOWER = (
 
 def _run(kind: str, cost_name: str) -> ExperimentResult:
     robot = ps.powercube()
-    cost = make_cost(robot, cost_name)
+    cost = paper_setup().cost(robot, cost_name)
     snac = ps.pretrained(cost_name, robot)
     if kind == "fixed-target":
         return fixed_target(snac, cost, starts=RUNS)
@@ -48,6 +48,11 @@ def _run(kind: str, cost_name: str) -> ExperimentResult:
     if kind == "ellipse-starts":
         return ellipse_from_starts(snac, cost, starts=STARTS)
     return ellipse(snac, cost)
+
+
+def _reaches(results: dict, row: tuple[str, str], metric: str, figure: str) -> bool:
+    """Whether our ``metric`` of ``row`` reaches the paper's ``figure`` under the 10 % rule."""
+    return reached(getattr(results[row].metrics, metric), FIGURES[row][figure])
 
 
 @pytest.fixture(scope="module")
@@ -70,7 +75,7 @@ def test_shipped_critics_were_trained_for_real() -> None:
 
 def test_untrained_critic_misses_what_the_trained_one_reaches(results: dict) -> None:
     robot = ps.powercube()
-    cost = make_cost(robot, "quadratic")
+    cost = paper_setup().cost(robot, "quadratic")
     starts = robot.sample_configurations(64, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER, seed=0)
     untrained = ps.SNAC(
         robot, initial_critic(robot, cost, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER, grid=5, starts=starts)
@@ -104,6 +109,17 @@ def test_random_targets_reach_0_1_mm_by_about_20_steps(results: dict) -> None:
     assert reached(m.steps_to_accuracy_median, figure)
 
 
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured 96 steps (median of 50 runs; 35 of 50 reach 0.1 mm within 150 steps; > 55): the "
+    "K = 0.1 critic's slow step, twice the fixed target's 49",
+)
+def test_random_targets_joint_limit_within_50_steps(results: dict) -> None:
+    assert _reaches(
+        results, ("random-targets", "joint-limit"), "steps_to_accuracy_median", "steps_to_0.1mm_median"
+    )
+
+
 @pytest.mark.xfail(strict=True, reason=f"measured ~5 mm median after 10 steps; {OPTIMUM_IS_SLOWER}")
 def test_random_targets_below_1_mm_after_10_steps(results: dict) -> None:
     m = results["random-targets", "quadratic"].metrics
@@ -131,8 +147,7 @@ def test_paper_like_start_leaves_theta4_bound_by_construction(results: dict) -> 
     "up to epsilon_max = 1 cm, and the critic's step is the optimum's, not more aggressive",
 )
 def test_ellipse_quadratic_within_7_mm(results: dict) -> None:
-    m = results["ellipse", "quadratic"].metrics
-    assert reached(m.tracking_error_mm_max, FIGURES["ellipse", "quadratic"]["tracking_error_mm_max"])
+    assert _reaches(results, ("ellipse", "quadratic"), "tracking_error_mm_max", "tracking_error_mm_max")
 
 
 def test_ellipse_joint_limit_keeps_theta4_inside(results: dict) -> None:

@@ -181,10 +181,9 @@ def reading(points: Sequence[FrontPoint]) -> list[str]:
 
 def plot(points: Sequence[FrontPoint], path: Path) -> Path:
     """The fronts (left) and the SNAC's steps to 0.1 mm against R_gain (right), as a PNG."""
-    from .plots import _pyplot, _save
+    from .plots import _save, _subplots
 
-    plt = _pyplot()
-    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(12, 4.8))
+    fig, (ax, ax2) = _subplots(1, 2, figsize=(12, 4.8))
     for name in dict.fromkeys(p.controller for p in points):
         mine = sorted((p for p in points if p.controller == name), key=lambda p: p.motion_integral)
         if name == "snac":  # the shipped critic: one point

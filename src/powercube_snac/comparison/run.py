@@ -16,7 +16,9 @@ from ..exceptions import ExperimentNotApplicable, UnknownNameError
 from ..experiments import EllipsePath, ExperimentResult, ellipse, fixed_target, random_targets
 from ..experiments.ellipse_starts import STARTS as ELLIPSE_STARTS
 from ..experiments.ellipse_starts import ellipse_from_starts
+from ..experiments.setup import Setup
 from ..experiments.stereo import StereoSetup, stereo_ellipse
+from ..optimal import add_optimal_reference
 from ..robots.robot import Robot
 from .controllers import CONTROLLER_NAMES, SnacFactory, build_controller, controller_params
 
@@ -55,6 +57,11 @@ class Settings:
     optimal: bool = True
     ellipse_starts: int = ELLIPSE_STARTS
     tuned: Mapping[tuple[str, str, str], Mapping[str, float]] | None = None
+
+    @classmethod
+    def of(cls, setup: Setup, **run: Any) -> Settings:
+        """Settings placing the experiments by ``setup`` (box, fixed target, ellipse); ``run``: the rest."""
+        return cls(box=setup.box, fixed_target=setup.fixed_target, ellipse=setup.ellipse, **run)
 
 
 #: An experiment: (controller, cost, settings) -> result.
@@ -220,7 +227,5 @@ def run_comparison(
                 if progress is not None:
                     progress(label)
     if settings.optimal:
-        from ..optimal import add_optimal_reference
-
         add_optimal_reference(comparison, robot, costs, progress=progress)
     return comparison

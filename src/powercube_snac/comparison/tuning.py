@@ -42,6 +42,7 @@ import numpy as np
 from ..costs import Cost
 from ..exceptions import InvalidInputError, UnknownNameError
 from ..experiments.records import ExperimentResult
+from ..experiments.setup import Setup, paper_setup
 from ..files import write_text_atomically
 from ..robots.robot import Robot
 from .controllers import PAPER_PARAMS, build_controller
@@ -159,9 +160,10 @@ def grid(controller: str) -> list[dict[str, float]]:
     return [dict(zip(names, values)) for values in itertools.product(*GRIDS[controller].values())]
 
 
-def tuning_settings() -> Settings:
-    """The experiments' settings on the tuning set."""
-    return Settings(
+def tuning_settings(setup: Setup | None = None) -> Settings:
+    """The experiments' settings on the tuning set, placed by ``setup`` (the paper's by default)."""
+    return Settings.of(
+        setup or paper_setup(),
         seed=TUNING_SEED,
         runs=TUNING_RUNS,
         steps=TUNING_STEPS,
@@ -180,7 +182,7 @@ def tune(
         cost: The cost (scored, and its bounds for the limit-aware baselines).
         controller: A name in :data:`GRIDS`.
         experiment: A name in :data:`EXPERIMENTS`.
-        settings: The tuning set (:func:`tuning_settings` by default).
+        settings: The tuning set (:func:`tuning_settings` of the paper's setup by default).
     """
     if experiment not in EXPERIMENTS:
         raise UnknownNameError("experiment", experiment, tuple(EXPERIMENTS))
@@ -210,13 +212,15 @@ def tune_all(
     controllers: Sequence[str] = tuple(GRIDS),
     experiments: Sequence[str] = ("fixed-target", "random-targets", "ellipse-starts"),
     progress: Callable[[str], None] | None = None,
+    setup: Setup | None = None,
 ) -> list[Choice]:
-    """:func:`tune` for every experiment x cost x baseline."""
+    """:func:`tune` for every experiment x cost x baseline, placed by ``setup``."""
+    settings = tuning_settings(setup)
     choices = []
     for experiment in experiments:
         for cost in costs:
             for name in controllers:
-                choices.append(tune(robot, cost, name, experiment))
+                choices.append(tune(robot, cost, name, experiment, settings=settings))
                 if progress is not None:
                     progress(f"{experiment} / {cost.name} / {name}: {choices[-1].params}")
     return choices
@@ -292,13 +296,17 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the search; returns the exit status."""
-    from ..training.command import load_robot
-    from ..training.loop import make_cost
+    from ..cli import load_robot
+    from ..robots.workspace import workspace_box
 
     args = build_parser().parse_args(argv)
     robot = load_robot(args.urdf, args.tip)
-    costs = [make_cost(robot, name) for name in args.costs]
-    choices = tune_all(robot, costs, args.controllers, progress=lambda line: print(line, flush=True))
+    # As compare places the experiments: the paper's setup, or one fitted to another arm's box.
+    setup = paper_setup() if args.urdf is None else Setup.fitted(*workspace_box(robot, seed=0))
+    costs = [setup.cost(robot, name) for name in args.costs]
+    choices = tune_all(
+        robot, costs, args.controllers, progress=lambda line: print(line, flush=True), setup=setup
+    )
     text = json.dumps(document(robot, choices), indent=1) + "\n"
     target = args.out if args.out is not None else (packaged_file() if args.write else None)
     if target is not None:

@@ -19,7 +19,7 @@ from ..controllers.controller import Controller
 from ..costs import Cost
 from ..exceptions import InvalidInputError, WorkspaceError
 from ..robots.robot import Robot
-from .common import common_metrics, experiment_bounds, make_metrics
+from .common import common_metrics, make_metrics
 from .ellipse import EllipsePath, max_or_none, rms_or_none, run_ellipse
 from .records import ExperimentResult, Trajectory
 
@@ -145,7 +145,7 @@ def ellipse_from_starts(
     """
     robot = controller.robot
     path = path or EllipsePath()
-    lower, upper = experiment_bounds(robot, cost)
+    lower, upper = cost.joint_bounds(robot)
     q0s = ellipse_starts(robot, lower, upper, path, count=starts, seed=seed)
     tracking = {"path": path, "cycles": cycles, "epsilon_max": epsilon_max, "max_iterations": max_iterations}
     runs = [run_ellipse(controller, cost, q0, **tracking) for q0 in q0s]  # type: ignore[arg-type]
