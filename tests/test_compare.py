@@ -237,3 +237,8 @@ def test_critics_of_different_boxes_are_refused(
     argv = [*urdf("panda"), "--critic", str(panda_critics["quadratic"]), "--critic", str(path), *SHORT]
     assert main(argv) == 2
     assert "cover different boxes" in capsys.readouterr().err
+
+
+def test_ellipse_starts_must_be_positive(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["--ellipse-starts", "0", "--no-progress"]) == 2
+    assert "--ellipse-starts must be a positive integer, got 0" in capsys.readouterr().err

@@ -81,7 +81,9 @@ def build_parser() -> argparse.ArgumentParser:
 def _settings(args: argparse.Namespace, setup: Setup) -> Settings:
     runs = args.runs if args.runs is not None else (5 if args.quick else 50)
     steps = args.steps if args.steps is not None else (60 if args.quick else 150)
-    starts = args.ellipse_starts if args.ellipse_starts is not None else (3 if args.quick else 20)
+    # Commands that share these settings (the viewer) may not offer --ellipse-starts.
+    starts = getattr(args, "ellipse_starts", None)
+    starts = starts if starts is not None else (3 if args.quick else 20)
     if starts < 1:
         raise InvalidInputError(f"--ellipse-starts must be a positive integer, got {starts}")
     return Settings.of(
