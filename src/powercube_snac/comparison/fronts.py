@@ -35,9 +35,12 @@ from ..costs import QuadraticCost
 from ..experiments import random_targets
 from ..experiments.records import ExperimentResult
 from ..files import write_text_atomically
+from ..robots.powercube import powercube
 from ..robots.robot import Robot
+from ..training.loop import train
 from .controllers import PAPER_PARAMS, build_controller
 from .labels import reached
+from .plots import _save, _subplots
 
 #: Targets each retrained SNAC critic gets (the shipped ones: 500 000).
 TRAIN_TARGETS = 20_000
@@ -121,8 +124,6 @@ def sweep(
     progress: Callable[[str], None] | None = None,
 ) -> list[FrontPoint]:
     """Every controller's sweep on the quadratic random-target runs (the PowerCube's critics)."""
-    from ..training.loop import train
-
     points = []
     for name in controllers:
         if name == "snac":
@@ -181,8 +182,6 @@ def reading(points: Sequence[FrontPoint]) -> list[str]:
 
 def plot(points: Sequence[FrontPoint], path: Path) -> Path:
     """The fronts (left) and the SNAC's steps to 0.1 mm against R_gain (right), as a PNG."""
-    from .plots import _save, _subplots
-
     fig, (ax, ax2) = _subplots(1, 2, figsize=(12, 4.8))
     for name in dict.fromkeys(p.controller for p in points):
         mine = sorted((p for p in points if p.controller == name), key=lambda p: p.motion_integral)
@@ -245,8 +244,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the sweeps; returns the exit status."""
-    from ..robots.powercube import powercube
-
     args = build_parser().parse_args(argv)
     points = sweep(
         powercube(),

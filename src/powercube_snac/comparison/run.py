@@ -220,7 +220,8 @@ def run_comparison(
                         try:
                             result = EXPERIMENTS[experiment](controller, cost, settings)
                         except ExperimentNotApplicable as exc:
-                            comparison.skipped.append(f"{label} ({kind}): {exc}")
+                            where = label if kind == "paper" else f"{label} [tuned]"
+                            comparison.skipped.append(f"{where}: {exc}")
                             continue
                         used = controller_params(name, cost, params)
                         comparison.results.append(replace(result, settings=kind, params=used))

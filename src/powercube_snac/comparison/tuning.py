@@ -39,12 +39,14 @@ from typing import Any
 
 import numpy as np
 
+from ..cli import load_robot
 from ..costs import Cost
 from ..exceptions import InvalidInputError, UnknownNameError
 from ..experiments.records import ExperimentResult
 from ..experiments.setup import Setup, paper_setup
 from ..files import write_text_atomically
 from ..robots.robot import Robot
+from ..robots.workspace import workspace_box
 from .controllers import PAPER_PARAMS, build_controller
 from .run import EXPERIMENTS, Settings
 
@@ -296,9 +298,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the search; returns the exit status."""
-    from ..cli import load_robot
-    from ..robots.workspace import workspace_box
-
     args = build_parser().parse_args(argv)
     robot = load_robot(args.urdf, args.tip)
     # As compare places the experiments: the paper's setup, or one fitted to another arm's box.

@@ -15,6 +15,8 @@ import sys
 from collections.abc import Mapping, Sequence
 from typing import Any, NamedTuple
 
+from ..controllers.snac import pretrained
+
 
 class Ball(NamedTuple):
     """One ball of the curriculum.
@@ -73,8 +75,6 @@ def describe(name: str, report: Mapping[str, Any]) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Print the shipped critics' curricula."""
-    from ..controllers.snac import pretrained
-
     for name in ("quadratic", "joint-limit"):
         print(describe(name, pretrained(name).critic.info["training"]))
     return 0
