@@ -10,8 +10,11 @@ from powercube_snac.robots.robot import Robot
 
 
 def limit_cost_and_safeguard(
-    robot: Robot, lower: np.ndarray | None, upper: np.ndarray | None
+    robot: Robot, lower: np.ndarray | None, upper: np.ndarray | None, kernel: str = "auto"
 ) -> tuple[JointLimitCost, LimitSafeguard]:
-    """Zghal's cost on the given bounds (the robot's by default) and a safeguard on the same bounds."""
+    """Zghal's cost on the given bounds (the robot's by default) and a safeguard on the same bounds.
+
+    The safeguard clips through the backend ``kernel``, the controller's own.
+    """
     cost = JointLimitCost(robot.lower if lower is None else lower, robot.upper if upper is None else upper)
-    return cost, LimitSafeguard(cost.lower, cost.upper)
+    return cost, LimitSafeguard(cost.lower, cost.upper, kernel=kernel)

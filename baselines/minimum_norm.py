@@ -6,10 +6,11 @@ import numpy as np
 
 from powercube_snac import paper
 from powercube_snac.controllers.controller import Controller
-from powercube_snac.exceptions import InvalidInputError
+from powercube_snac.exceptions import InvalidInputError, UnknownNameError
 from powercube_snac.robots.robot import Robot
 
-from ._linear_algebra import pinv_solve
+#: How the pseudoinverse is applied: the SVD (the paper's) or the normal equations.
+METHODS: tuple[str, ...] = ("svd", "cholesky")
 
 
 def check_gain(gain: float) -> float:
@@ -19,28 +20,64 @@ def check_gain(gain: float) -> float:
     return float(gain)
 
 
+def check_method(method: str) -> bool:
+    """Whether ``method`` (one of :data:`METHODS`) solves the normal equations by Cholesky.
+
+    Raises:
+        UnknownNameError: ``method`` is neither ``"svd"`` nor ``"cholesky"``.
+    """
+    if method not in METHODS:
+        raise UnknownNameError("method", method, METHODS)
+    return method == "cholesky"
+
+
 class MinimumNorm(Controller):
-    """The smallest joint step that moves the tip by K e (SVD pseudoinverse).
+    """The smallest joint step that moves the tip by K e.
+
+    ``method="svd"`` applies the SVD pseudoinverse (singular values below
+    ``rcond * sigma_max`` dropped); ``"cholesky"`` solves the 3 x 3 normal
+    equations ``J J^T y = K e`` and takes ``J^T y`` (the same step where J has
+    full rank; where ``J J^T`` is not numerically positive definite the SVD
+    answers). The numpy kernel calls LAPACK (``dgesdd``, ``dposv``), the
+    compiled one its own 3 x 3 solves (``powercube_snac.kernels``).
 
     Attributes:
         gain: K, the share of the error corrected per step.
         rcond: Relative cutoff of small singular values.
+        method: ``"svd"`` or ``"cholesky"``.
     """
 
     name = "minimum-norm"
 
-    def __init__(self, robot: Robot, *, gain: float = paper.K_QUADRATIC, rcond: float = 1e-10) -> None:
+    def __init__(
+        self,
+        robot: Robot,
+        *,
+        gain: float = paper.K_QUADRATIC,
+        rcond: float = 1e-10,
+        method: str = "svd",
+        kernel: str = "auto",
+    ) -> None:
         """Create the controller.
 
         Args:
             robot: Robot model.
             gain: K in (0, 1]; 0.5 like the quadratic SNAC.
             rcond: Singular values below ``rcond * sigma_max`` are ignored.
+            method: ``"svd"`` (default) or ``"cholesky"``.
+            kernel: Backend: ``"auto"`` (compiled if built), ``"numpy"`` or ``"compiled"``.
+
+        Raises:
+            UnknownNameError: Unknown ``method`` or ``kernel``.
+            KernelNotBuiltError: ``kernel="compiled"`` but the extension was not built.
         """
-        super().__init__(robot)
+        super().__init__(robot, kernel=kernel)
         self.gain = check_gain(gain)
         self.rcond = float(rcond)
+        self.method = method
+        self._cholesky = check_method(method)
+        self._task = self.kernel.task_step
 
     def control_law(self, q: np.ndarray, x: np.ndarray, J: np.ndarray, x_d: np.ndarray) -> np.ndarray:
         """Dtheta = J^+ K e."""
-        return pinv_solve(J, self.gain * (x_d - x), self.rcond)
+        return self._task(x, x_d, self.gain, J, None, 0.0, self.rcond, self._cholesky)

@@ -10,8 +10,7 @@ from powercube_snac.exceptions import InvalidInputError
 from powercube_snac.robots.robot import Robot
 
 from ._limits import limit_cost_and_safeguard
-from ._linear_algebra import pinv_solve
-from .minimum_norm import check_gain
+from .minimum_norm import check_gain, check_method
 
 
 class NullspaceGradient(Controller):
@@ -20,7 +19,8 @@ class NullspaceGradient(Controller):
     The self-motion ``z = -k0 grad H`` (saturated at ``max_self_motion`` per
     joint, since grad H grows without bound at a limit) is projected onto the
     null space of J without forming the n x n projector:
-    ``J^+ K e + z - J^+ J z = z + J^+ (K e - J z)``, one SVD per step. A
+    ``J^+ K e + z - J^+ J z = z + J^+ (K e - J z)``, one solve per step (SVD,
+    or Cholesky of the normal equations: ``method``). A
     :class:`LimitSafeguard` shortens a step that would cover more than half the
     way to a bound.
 
@@ -28,6 +28,7 @@ class NullspaceGradient(Controller):
         gain: K.
         k0: Step size of the self-motion [rad^2].
         max_self_motion: Largest self-motion of one joint per step [rad].
+        method: ``"svd"`` or ``"cholesky"`` (see :class:`MinimumNorm`).
         cost: The joint-limit cost supplying grad H and the bounds.
         safeguard: The step limiter; ``safeguard.activations`` counts its use.
     """
@@ -44,6 +45,8 @@ class NullspaceGradient(Controller):
         lower: np.ndarray | None = None,
         upper: np.ndarray | None = None,
         rcond: float = 1e-10,
+        method: str = "svd",
+        kernel: str = "auto",
     ) -> None:
         """Create the controller.
 
@@ -55,15 +58,21 @@ class NullspaceGradient(Controller):
             lower: Lower joint bounds [rad], the robot's by default.
             upper: Upper joint bounds [rad].
             rcond: Singular-value cutoff of the pseudoinverse.
+            method: ``"svd"`` (default) or ``"cholesky"``.
+            kernel: Backend: ``"auto"`` (compiled if built), ``"numpy"`` or ``"compiled"``.
         """
-        super().__init__(robot)
+        super().__init__(robot, kernel=kernel)
         self.gain = check_gain(gain)
         if not k0 > 0.0 or not max_self_motion > 0.0:
             raise InvalidInputError(f"k0 and max_self_motion must be positive, got {k0}, {max_self_motion}")
         self.k0 = float(k0)
         self.max_self_motion = float(max_self_motion)
         self.rcond = float(rcond)
-        self.cost, self.safeguard = limit_cost_and_safeguard(robot, lower, upper)
+        self.method = method
+        self._cholesky = check_method(method)
+        self.cost, self.safeguard = limit_cost_and_safeguard(robot, lower, upper, self.kernel.name)
+        self._table = self.cost.kernel_table
+        self._nullspace = self.kernel.nullspace_step
 
     def self_motion(self, q: np.ndarray) -> np.ndarray:
         """The unprojected self-motion z = -k0 grad H(q) [rad], saturated per joint."""
@@ -72,7 +81,8 @@ class NullspaceGradient(Controller):
         return z if largest <= self.max_self_motion else z * (self.max_self_motion / largest)
 
     def control_law(self, q: np.ndarray, x: np.ndarray, J: np.ndarray, x_d: np.ndarray) -> np.ndarray:
-        """Dtheta = z + J^+ (K e - J z), then the safeguard."""
-        z = self.self_motion(q)
-        dq = z + pinv_solve(J, self.gain * (x_d - x) - J @ z, self.rcond)
+        """Dtheta = z + J^+ (K e - J z) with z = :meth:`self_motion`, then the safeguard."""
+        dq = self._nullspace(
+            x, x_d, self.gain, J, self._table, q, self.k0, self.max_self_motion, self.rcond, self._cholesky
+        )
         return self.safeguard(q, dq)

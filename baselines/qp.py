@@ -56,6 +56,7 @@ class QP(Controller):
         margin: float = 1e-3,
         solver: str = "osqp",
         solver_options: dict[str, Any] | None = None,
+        kernel: str = "auto",
     ) -> None:
         """Create the controller.
 
@@ -69,11 +70,12 @@ class QP(Controller):
             margin: Clearance from the joint bounds [rad], non-negative.
             solver: Any name in ``qpsolvers.available_solvers``.
             solver_options: Backend options; tight tolerances for OSQP by default.
+            kernel: Backend of the input checks of ``step`` (the QP itself is qpsolvers').
 
         Raises:
             SolverNotFound: ``solver`` is not installed.
         """
-        super().__init__(robot)
+        super().__init__(robot, kernel=kernel)
         self.gain = check_gain(gain)
         if solver not in qpsolvers.available_solvers:
             raise SolverNotFound(solver, qpsolvers.available_solvers)

@@ -11,20 +11,21 @@ from powercube_snac.controllers.controller import Controller
 from powercube_snac.robots.robot import Robot
 
 from ._limits import limit_cost_and_safeguard
-from ._linear_algebra import pinv_solve
-from .minimum_norm import check_gain
+from .minimum_norm import check_gain, check_method
 
 
 class WeightedLeastNorm(Controller):
     """The classic joint-limit method, with W = R(theta) of eq. (16) (same H as SNAC).
 
     w_i = 1 + |dH/dtheta_i| while |dH/dtheta_i| grows, else 1; the weighted
-    minimum-norm step is ``W^-1/2 (J W^-1/2)^+ K e`` (SVD). A
+    minimum-norm step is ``W^-1/2 (J W^-1/2)^+ K e`` (SVD), or
+    ``W^-1 J^T (J W^-1 J^T)^-1 K e`` by Cholesky (``method="cholesky"``). A
     :class:`LimitSafeguard` covers the one unweighted step after a joint turns
     back toward a limit.
 
     Attributes:
         gain: K.
+        method: ``"svd"`` or ``"cholesky"`` (see :class:`MinimumNorm`).
         cost: The joint-limit cost giving W and the bounds.
         safeguard: The step limiter.
     """
@@ -39,6 +40,8 @@ class WeightedLeastNorm(Controller):
         lower: np.ndarray | None = None,
         upper: np.ndarray | None = None,
         rcond: float = 1e-10,
+        method: str = "svd",
+        kernel: str = "auto",
     ) -> None:
         """Create the controller.
 
@@ -48,11 +51,18 @@ class WeightedLeastNorm(Controller):
             lower: Lower joint bounds [rad], the robot's by default.
             upper: Upper joint bounds [rad].
             rcond: Singular-value cutoff of the pseudoinverse.
+            method: ``"svd"`` (default) or ``"cholesky"``.
+            kernel: Backend: ``"auto"`` (compiled if built), ``"numpy"`` or ``"compiled"``.
         """
-        super().__init__(robot)
+        super().__init__(robot, kernel=kernel)
         self.gain = check_gain(gain)
         self.rcond = float(rcond)
-        self.cost, self.safeguard = limit_cost_and_safeguard(robot, lower, upper)
+        self.method = method
+        self._cholesky = check_method(method)
+        self.cost, self.safeguard = limit_cost_and_safeguard(robot, lower, upper, self.kernel.name)
+        self._table = self.cost.kernel_table
+        self._weights = self.kernel.joint_limit_weights
+        self._task = self.kernel.task_step
         self._state: Any = None
         self.reset()
 
@@ -62,7 +72,6 @@ class WeightedLeastNorm(Controller):
 
     def control_law(self, q: np.ndarray, x: np.ndarray, J: np.ndarray, x_d: np.ndarray) -> np.ndarray:
         """Dtheta = W^-1/2 (J W^-1/2)^+ K e, then the safeguard."""
-        W, self._state = self.cost.input_weights(q, self._state)
-        scale = 1.0 / np.sqrt(W)
-        dq = scale * pinv_solve(J * scale, self.gain * (x_d - x), self.rcond)
+        W, self._state = self._weights(self._table, q, self._state)
+        dq = self._task(x, x_d, self.gain, J, W, 0.0, self.rcond, self._cholesky)
         return self.safeguard(q, dq)

@@ -19,20 +19,38 @@ class Controller(abc.ABC):
     Subclasses implement :meth:`control_law`, the law given the kinematics;
     :meth:`step` validates the input, asks the robot for ``(x, J)`` in one
     Pinocchio pass and applies the law. Experiments only ever call
-    :meth:`reset` and :meth:`step`.
+    :meth:`reset` and :meth:`step`. Every controller takes the same
+    :meth:`step` path: one kernel call checks each input (a float64 vector of
+    the right length with finite entries passes as is; anything else goes to
+    the validators, which convert it or say what is wrong).
 
     Attributes:
         robot: The robot model the controller plans on.
+        kernel: The hot-path backend (``powercube_snac.kernels``) of the input
+            checks and, for the controllers that use it, of the law.
     """
 
     #: Name of the controller in reports ("snac", "minimum-norm", ...).
     name: ClassVar[str]
 
-    def __init__(self, robot: Robot) -> None:
-        """Attach the controller to a robot model."""
+    def __init__(self, robot: Robot, *, kernel: str = "auto") -> None:
+        """Attach the controller to a robot model.
+
+        Args:
+            robot: Robot model.
+            kernel: Backend name: ``"auto"`` (the compiled one if built),
+                ``"numpy"`` or ``"compiled"``.
+
+        Raises:
+            UnknownNameError: ``kernel`` is not a backend name.
+            KernelNotBuiltError: ``kernel="compiled"`` but the extension was not built.
+        """
         if not isinstance(robot, Robot):
             raise InvalidInputError(f"robot must be a powercube_snac.Robot, got {type(robot).__name__}")
         self.robot = robot
+        self.kernel = get_kernel(kernel)
+        self._check = self.kernel.check_vector
+        self._nq = robot.nq
 
     def reset(self) -> None:  # noqa: B027 - a hook: stateless controllers keep nothing
         """Forget what previous steps left behind (call before each new run)."""
@@ -53,10 +71,15 @@ class Controller(abc.ABC):
 
     def step(self, q: object, x_d: object) -> np.ndarray:
         """dtheta(k) at configuration ``q`` [rad] toward the tip target ``x_d`` [m]."""
-        q = self.robot.check_configuration(q)
-        target = as_vector(x_d, 3, "target x_d")
-        x, J = self.robot.kinematics(q, check=False)
-        return self.control_law(q, x, J, target)
+        check = self._check
+        configuration = check(q, self._nq)
+        if configuration is None:
+            configuration = self.robot.check_configuration(q)
+        target = check(x_d, 3)
+        if target is None:
+            target = as_vector(x_d, 3, "target x_d")
+        x, J = self.robot.kinematics(configuration, check=False)
+        return self.control_law(configuration, x, J, target)
 
     def __repr__(self) -> str:
         """Show the controller and its robot."""

@@ -14,7 +14,6 @@ import numpy as np
 from ..costs import Cost, JointLimitCost, cost_from_params
 from ..critic import FuzzyCritic
 from ..exceptions import RobotMismatchError, UnknownNameError
-from ..kernels import get_kernel
 from ..robots.robot import Robot
 from .controller import Controller, LimitSafeguard
 
@@ -61,7 +60,7 @@ class SNAC(Controller):
             UnknownNameError: ``kernel`` is not a backend name.
             KernelNotBuiltError: ``kernel="compiled"`` but the extension was not built.
         """
-        super().__init__(robot)
+        super().__init__(robot, kernel=kernel)
         if critic.robot_identity and critic.robot_identity != robot.identity:
             raise RobotMismatchError(
                 f"critic was trained for robot {critic.robot_name!r} (chain {critic.robot_identity}), "
@@ -85,7 +84,6 @@ class SNAC(Controller):
             )
         self.critic = critic
         self.cost = cost
-        self.kernel = get_kernel(kernel)
         self.safeguard = (
             LimitSafeguard(cost.lower, cost.upper, kernel=self.kernel.name)
             if safeguard and isinstance(cost, JointLimitCost)

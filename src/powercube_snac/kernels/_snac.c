@@ -11,6 +11,7 @@
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <math.h>
+#include <string.h>
 
 #define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
 #include <numpy/arrayobject.h>
@@ -160,12 +161,23 @@ snac_law(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
             i = cells_j - 1;
         }
         double u = t - (double)i;
+        /*
+         * One exp per axis (derived at normalised_pair in kernels/numpy_.py):
+         * with s = a (1 - 2u), far / near = exp(-s), so the normalised pair is
+         * (1, exp(-s)) / (1 + exp(-s)); for s < 0 it is written with exp(s) <= 1.
+         */
         double a = p[P_EXPONENT + j];
-        double near = exp(-a * u * u);
-        double far = exp(-a * (1.0 - u) * (1.0 - u));
-        double total = near + far;
-        pair[j][0] = near / total;
-        pair[j][1] = far / total;
+        double s = a * (1.0 - 2.0 * u);
+        if (s >= 0.0) {
+            double g = exp(-s);
+            pair[j][0] = 1.0 / (1.0 + g);
+            pair[j][1] = g * pair[j][0];
+        }
+        else {
+            double g = exp(s);
+            pair[j][1] = 1.0 / (1.0 + g);
+            pair[j][0] = g * pair[j][1];
+        }
         cell = cell * cells_j + i;
         cell_count *= cells_j;
     }
@@ -438,6 +450,401 @@ done:
     return result;
 }
 
+/* ---------------------------------------------------------------------------
+ * The baselines' laws (twins of kernels/numpy_pinv.py), for a 3 x N task
+ * Jacobian J and joint weights w (D = diag(1 / w); identity without them):
+ *   - the SVD route: a one-sided (Hestenes) Jacobi SVD of B = (J D^1/2)^T,
+ *     N x 3: rotations of pairs of its columns until they are orthogonal,
+ *     B V = [b_0 b_1 b_2] with sigma_i = |b_i|; then
+ *     (J D^1/2)^+ v = sum_i b_i (V_i . v) / sigma_i^2, singular values
+ *     sigma_i <= rcond * sigma_max dropped as the numpy tier's SVD (LAPACK's
+ *     dgesdd) drops them, or sigma_i / (sigma_i^2 + d^2) when damped. Work:
+ *     a few sweeps of 3 column pairs, O(N) each; no squared condition number;
+ *   - the Cholesky route: the normal equations (J D J^T + d^2 I) y = v by a
+ *     3 x 3 Cholesky factorisation, dtheta = D J^T y; where the matrix is not
+ *     numerically positive definite (a pivot <= 0) the SVD route answers.
+ */
+
+/* Stack room for the SVD route's N x 3 work array up to this many joints; heap beyond. */
+#define SMALL_NQ 64
+
+/*
+ * out[k] = base[k] + sqrt(D_k) sum_i c_i b_ik (base NULL: 0), from the
+ * one-sided Jacobi SVD of B = (J D^1/2)^T held column-major in b (3 columns of nq).
+ */
+static void
+svd_solve(PyArrayObject *J, PyArrayObject *weights, double damping_sq, double rcond, const double v[3],
+          double *b, const double *base, double *out)
+{
+    npy_intp nq = PyArray_DIM(J, 1);
+    for (npy_intp k = 0; k < nq; ++k) {
+        double scale = weights == NULL ? 1.0 : 1.0 / sqrt(AT1(weights, k));
+        for (int i = 0; i < 3; ++i) {
+            b[i * nq + k] = AT2(J, i, k) * scale;
+        }
+    }
+    double V[3][3] = {{1.0, 0.0, 0.0}, {0.0, 1.0, 0.0}, {0.0, 0.0, 1.0}};
+    static const int P[3] = {0, 0, 1}, Q[3] = {1, 2, 2};
+    const double tolerance = (double)nq * 2.220446049250313e-16;
+    for (int sweep = 0; sweep < 64; ++sweep) {
+        int rotated = 0;
+        for (int n = 0; n < 3; ++n) {
+            double *bp = b + P[n] * nq, *bq = b + Q[n] * nq;
+            double alpha = 0.0, beta = 0.0, gamma = 0.0;
+            for (npy_intp k = 0; k < nq; ++k) {
+                alpha += bp[k] * bp[k];
+                beta += bq[k] * bq[k];
+                gamma += bp[k] * bq[k];
+            }
+            if (!(fabs(gamma) > tolerance * sqrt(alpha * beta))) {
+                continue; /* orthogonal to working precision (or a zero column) */
+            }
+            rotated = 1;
+            /* The rotation that makes the pair orthogonal, t = tan of its angle (the smaller root). */
+            double zeta = (beta - alpha) / (2.0 * gamma);
+            double t = fabs(zeta) > 1e150 ? 0.5 / zeta
+                                          : (zeta >= 0.0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));
+            double c = 1.0 / sqrt(1.0 + t * t), s = c * t;
+            for (npy_intp k = 0; k < nq; ++k) {
+                double x = bp[k], y = bq[k];
+                bp[k] = c * x - s * y;
+                bq[k] = s * x + c * y;
+            }
+            for (int k = 0; k < 3; ++k) {
+                double x = V[k][P[n]], y = V[k][Q[n]];
+                V[k][P[n]] = c * x - s * y;
+                V[k][Q[n]] = s * x + c * y;
+            }
+        }
+        if (!rotated) {
+            break;
+        }
+    }
+    double sigma_sq[3], top = 0.0, coefficient[3];
+    for (int i = 0; i < 3; ++i) {
+        double sum = 0.0;
+        for (npy_intp k = 0; k < nq; ++k) {
+            sum += b[i * nq + k] * b[i * nq + k];
+        }
+        sigma_sq[i] = sum;
+        top = sum > top ? sum : top;
+    }
+    double cutoff = rcond * sqrt(top);
+    for (int i = 0; i < 3; ++i) {
+        double projection = V[0][i] * v[0] + V[1][i] * v[1] + V[2][i] * v[2];
+        if (damping_sq != 0.0) {
+            coefficient[i] = projection / (sigma_sq[i] + damping_sq);
+        }
+        else {
+            coefficient[i] = sqrt(sigma_sq[i]) > cutoff ? projection / sigma_sq[i] : 0.0;
+        }
+    }
+    for (npy_intp k = 0; k < nq; ++k) {
+        double value = coefficient[0] * b[k] + coefficient[1] * b[nq + k] + coefficient[2] * b[2 * nq + k];
+        if (weights != NULL) {
+            value = value / sqrt(AT1(weights, k));
+        }
+        out[k] = base == NULL ? value : base[k] + value;
+    }
+}
+
+/* A = J D J^T + damping_sq I; D from `weights` (NULL: identity). */
+static void
+normal_matrix(PyArrayObject *J, PyArrayObject *weights, double damping_sq, double A[3][3])
+{
+    npy_intp nq = PyArray_DIM(J, 1);
+    for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < 3; ++j) {
+            A[i][j] = 0.0;
+        }
+    }
+    for (npy_intp k = 0; k < nq; ++k) {
+        double d = weights == NULL ? 1.0 : 1.0 / AT1(weights, k);
+        double c0 = AT2(J, 0, k), c1 = AT2(J, 1, k), c2 = AT2(J, 2, k);
+        double s0 = c0 * d, s1 = c1 * d, s2 = c2 * d;
+        A[0][0] += s0 * c0;
+        A[0][1] += s0 * c1;
+        A[0][2] += s0 * c2;
+        A[1][1] += s1 * c1;
+        A[1][2] += s1 * c2;
+        A[2][2] += s2 * c2;
+    }
+    A[1][0] = A[0][1];
+    A[2][0] = A[0][2];
+    A[2][1] = A[1][2];
+    for (int i = 0; i < 3; ++i) {
+        A[i][i] += damping_sq;
+    }
+}
+
+/* y = A^-1 v by Cholesky; 0, or -1 when a pivot is not positive. */
+static int
+cholesky_solve(double A[3][3], const double v[3], double y[3])
+{
+    double l00, l10, l20, l11, l21, l22, pivot;
+    if (!(A[0][0] > 0.0)) {
+        return -1;
+    }
+    l00 = sqrt(A[0][0]);
+    l10 = A[1][0] / l00;
+    l20 = A[2][0] / l00;
+    pivot = A[1][1] - l10 * l10;
+    if (!(pivot > 0.0)) {
+        return -1;
+    }
+    l11 = sqrt(pivot);
+    l21 = (A[2][1] - l20 * l10) / l11;
+    pivot = A[2][2] - l20 * l20 - l21 * l21;
+    if (!(pivot > 0.0)) {
+        return -1;
+    }
+    l22 = sqrt(pivot);
+    double z0 = v[0] / l00;
+    double z1 = (v[1] - l10 * z0) / l11;
+    double z2 = (v[2] - l20 * z0 - l21 * z1) / l22;
+    y[2] = z2 / l22;
+    y[1] = (z1 - l21 * y[2]) / l11;
+    y[0] = (z0 - l10 * y[1] - l20 * y[2]) / l00;
+    return 0;
+}
+
+/*
+ * out = base + D J^T (J D J^T + damping_sq I)^+ v (base NULL: 0): by Cholesky if
+ * asked or damped, else (or where Cholesky fails) by the SVD route. 0, or -1
+ * with MemoryError set.
+ */
+static int
+task_solve(PyArrayObject *J, PyArrayObject *weights, double damping_sq, double rcond, int cholesky,
+           const double v[3], const double *base, double *out)
+{
+    npy_intp nq = PyArray_DIM(J, 1);
+    if (cholesky || damping_sq != 0.0) {
+        double A[3][3], y[3];
+        normal_matrix(J, weights, damping_sq, A);
+        if (cholesky_solve(A, v, y) == 0) {
+            for (npy_intp k = 0; k < nq; ++k) {
+                double value = y[0] * AT2(J, 0, k) + y[1] * AT2(J, 1, k) + y[2] * AT2(J, 2, k);
+                if (weights != NULL) {
+                    value = value / AT1(weights, k);
+                }
+                out[k] = base == NULL ? value : base[k] + value;
+            }
+            return 0;
+        }
+    }
+    double small[3 * SMALL_NQ];
+    double *b = nq <= SMALL_NQ ? small : (double *)PyMem_Malloc(3 * (size_t)nq * sizeof(double));
+    if (b == NULL) {
+        PyErr_NoMemory();
+        return -1;
+    }
+    svd_solve(J, weights, damping_sq, rcond, v, b, base, out);
+    if (b != small) {
+        PyMem_Free(b);
+    }
+    return 0;
+}
+
+/* A Python number as a double; -1 with an exception set on failure. */
+static int
+as_double(PyObject *obj, double *out)
+{
+    *out = PyFloat_AsDouble(obj);
+    return *out == -1.0 && PyErr_Occurred() ? -1 : 0;
+}
+
+/*
+ * The task step v = gain * (x_d - x) from args[0..2] (x, x_d, gain) and J
+ * (3 x nq, float64) from args[3]; nq in *nq. -1 with an exception set on
+ * failure; *J is a new reference (or NULL).
+ */
+static int
+task_and_jacobian(PyObject *const *args, double v[3], PyArrayObject **J, npy_intp *nq)
+{
+    double gain;
+    *J = NULL;
+    if (as_double(args[2], &gain) < 0) {
+        return -1;
+    }
+    PyArrayObject *x = as_doubles(args[0], 1, "x");
+    if (x == NULL || check_length(x, 3, "x") < 0) {
+        Py_XDECREF(x);
+        return -1;
+    }
+    PyArrayObject *x_d = as_doubles(args[1], 1, "x_d");
+    if (x_d == NULL || check_length(x_d, 3, "x_d") < 0) {
+        Py_DECREF(x);
+        Py_XDECREF(x_d);
+        return -1;
+    }
+    for (int i = 0; i < 3; ++i) {
+        v[i] = gain * (AT1(x_d, i) - AT1(x, i));
+    }
+    Py_DECREF(x);
+    Py_DECREF(x_d);
+    *J = as_doubles(args[3], 2, "J");
+    if (*J == NULL) {
+        return -1;
+    }
+    if (PyArray_DIM(*J, 0) != 3 || PyArray_DIM(*J, 1) < 1) {
+        PyErr_Format(PyExc_ValueError, "J must have 3 rows and at least 1 column, got shape (%zd, %zd)",
+                     (Py_ssize_t)PyArray_DIM(*J, 0), (Py_ssize_t)PyArray_DIM(*J, 1));
+        return -1;
+    }
+    *nq = PyArray_DIM(*J, 1);
+    return 0;
+}
+
+/* Optional weights (None or a positive vector of length nq): new reference or NULL in *w. */
+static int
+as_weights(PyObject *obj, npy_intp nq, PyArrayObject **w)
+{
+    *w = NULL;
+    if (obj == Py_None) {
+        return 0;
+    }
+    *w = as_doubles(obj, 1, "weights");
+    return *w == NULL || check_length(*w, nq, "weights") < 0 ? -1 : 0;
+}
+
+/*
+ * task_step(x, x_d, gain, J, weights, damping_sq, rcond, cholesky) -> dtheta
+ *
+ * dtheta = D J^T (J D J^T + damping_sq I)^+ v for v = gain (x_d - x),
+ * D = diag(1 / weights) (None: identity): the minimum-norm (damping_sq = 0),
+ * damped least-squares and weighted least-norm laws.
+ */
+static PyObject *
+task_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (check_nargs("task_step", nargs, 8) < 0) {
+        return NULL;
+    }
+    PyObject *result = NULL;
+    PyArrayObject *J = NULL, *weights = NULL;
+    npy_intp nq;
+    double damping_sq, rcond, v[3];
+    int cholesky;
+    if (as_double(args[5], &damping_sq) < 0 || as_double(args[6], &rcond) < 0 ||
+        (cholesky = PyObject_IsTrue(args[7])) < 0) {
+        return NULL;
+    }
+    if (task_and_jacobian(args, v, &J, &nq) < 0 || as_weights(args[4], nq, &weights) < 0) {
+        goto done;
+    }
+    result = PyArray_SimpleNew(1, &nq, NPY_DOUBLE);
+    if (result != NULL &&
+        task_solve(J, weights, damping_sq, rcond, cholesky, v, NULL, (double *)PyArray_DATA((PyArrayObject *)result)) < 0) {
+        Py_CLEAR(result);
+    }
+done:
+    Py_XDECREF(J);
+    Py_XDECREF(weights);
+    return result;
+}
+
+/*
+ * nullspace_step(x, x_d, gain, J, table, q, k0, max_self_motion, rcond, cholesky) -> dtheta
+ *
+ * Liegeois' gradient projection: z = -k0 dH/dtheta (scaled down so that no
+ * joint moves more than max_self_motion), dtheta = z + J^+ (v - J z) for
+ * v = gain (x_d - x).
+ */
+static PyObject *
+nullspace_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (check_nargs("nullspace_step", nargs, 10) < 0) {
+        return NULL;
+    }
+    PyObject *result = NULL;
+    PyArrayObject *table = NULL, *q = NULL, *J = NULL;
+    npy_intp nq, nj;
+    double k0, limit, rcond, v[3];
+    int cholesky;
+    if (as_double(args[6], &k0) < 0 || as_double(args[7], &limit) < 0 || as_double(args[8], &rcond) < 0 ||
+        (cholesky = PyObject_IsTrue(args[9])) < 0) {
+        return NULL;
+    }
+    if (task_and_jacobian(args, v, &J, &nj) < 0 || as_table_and_q(args + 4, &table, &q, &nq) < 0) {
+        goto done;
+    }
+    if (nj != nq) {
+        PyErr_Format(PyExc_ValueError, "J has %zd columns, the table %zd joints", (Py_ssize_t)nj, (Py_ssize_t)nq);
+        goto done;
+    }
+    result = PyArray_SimpleNew(1, &nq, NPY_DOUBLE);
+    if (result == NULL) {
+        goto done;
+    }
+    double *z = (double *)PyArray_DATA((PyArrayObject *)result); /* z first, dtheta in place */
+    double largest = 0.0;
+    for (npy_intp k = 0; k < nq; ++k) {
+        z[k] = -k0 * gradient_at(table, AT1(q, k), k);
+        largest = fabs(z[k]) > largest ? fabs(z[k]) : largest;
+    }
+    if (!(largest <= limit)) {
+        double scale = limit / largest;
+        for (npy_intp k = 0; k < nq; ++k) {
+            z[k] = z[k] * scale;
+        }
+    }
+    double r[3];
+    for (int i = 0; i < 3; ++i) {
+        double Jz = 0.0;
+        for (npy_intp k = 0; k < nq; ++k) {
+            Jz += AT2(J, i, k) * z[k];
+        }
+        r[i] = v[i] - Jz;
+    }
+    if (task_solve(J, NULL, 0.0, rcond, cholesky, r, z, z) < 0) {
+        Py_CLEAR(result);
+    }
+done:
+    Py_XDECREF(table);
+    Py_XDECREF(q);
+    Py_XDECREF(J);
+    return result;
+}
+
+/*
+ * check_vector(value, size) -> value, or None
+ *
+ * value itself when it is a float64 ndarray of shape (size,) whose entries
+ * are finite (by the test validation.as_vector uses: a finite dot product);
+ * None otherwise, and the caller's validator converts it or says what is wrong.
+ */
+static PyObject *
+check_vector(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (check_nargs("check_vector", nargs, 2) < 0) {
+        return NULL;
+    }
+    Py_ssize_t size = PyLong_AsSsize_t(args[1]);
+    if (size == -1 && PyErr_Occurred()) {
+        return NULL;
+    }
+    PyObject *obj = args[0];
+    if (PyArray_CheckExact(obj)) {
+        PyArrayObject *a = (PyArrayObject *)obj;
+        if (PyArray_TYPE(a) == NPY_DOUBLE && PyArray_NDIM(a) == 1 && PyArray_DIM(a, 0) == size &&
+            PyArray_ISALIGNED(a) && !PyArray_ISBYTESWAPPED(a)) {
+            double s = 0.0;
+            for (Py_ssize_t k = 0; k < size; ++k) {
+                double x = AT1(a, k);
+                s += x * x;
+            }
+            if (isfinite(s)) {
+                Py_INCREF(obj);
+                return obj;
+            }
+        }
+    }
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"snac_law", (PyCFunction)(void (*)(void))snac_law, METH_FASTCALL,
      "snac_law(params, cells, x, x_d, J, R, inverse) -> (dtheta, clamped): eq. (13), critic of eq. (12)."},
@@ -447,6 +854,12 @@ static PyMethodDef methods[] = {
      "joint_limit_weights(table, q, previous) -> (R, |dH/dtheta|), eq. (16)."},
     {"clip_step", (PyCFunction)(void (*)(void))clip_step, METH_FASTCALL,
      "clip_step(bounds, fraction, q, dq) -> dq or its clipped copy (LimitSafeguard)."},
+    {"task_step", (PyCFunction)(void (*)(void))task_step, METH_FASTCALL,
+     "task_step(x, x_d, gain, J, weights, damping_sq, rcond, cholesky) -> D J^T (J D J^T + d^2 I)^+ v."},
+    {"nullspace_step", (PyCFunction)(void (*)(void))nullspace_step, METH_FASTCALL,
+     "nullspace_step(x, x_d, gain, J, table, q, k0, max_self_motion, rcond, cholesky) -> z + J^+ (v - J z)."},
+    {"check_vector", (PyCFunction)(void (*)(void))check_vector, METH_FASTCALL,
+     "check_vector(value, size) -> value if a finite float64 vector of that length, else None."},
     {NULL, NULL, 0, NULL},
 };
 

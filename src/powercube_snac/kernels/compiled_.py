@@ -9,5 +9,12 @@ from . import _snac  # type: ignore[attr-defined]
 from .kernel import Kernel
 
 KERNEL: Kernel = Kernel(
-    "compiled", _snac.snac_law, _snac.joint_limit_gradient, _snac.joint_limit_weights, _snac.clip_step
+    "compiled",
+    _snac.snac_law,
+    _snac.joint_limit_gradient,
+    _snac.joint_limit_weights,
+    _snac.clip_step,
+    _snac.task_step,
+    _snac.nullspace_step,
+    _snac.check_vector,
 )

@@ -1,4 +1,4 @@
-"""The interface of a hot-path backend: four functions of plain arrays."""
+"""The interface of a hot-path backend: functions of plain arrays."""
 
 from __future__ import annotations
 
@@ -37,6 +37,21 @@ class Kernel:
             growth rule of eq. (16); ``previous`` is ``None`` or NaN at the first step.
         clip_step: ``(bounds, fraction, q, dq) -> dq`` or a clipped copy
             (the :class:`powercube_snac.controller.LimitSafeguard`).
+        task_step: ``(x, x_d, gain, J, weights, damping_sq, rcond, cholesky)
+            -> dtheta``, ``D J^T (J D J^T + damping_sq I)^+ v`` for
+            ``v = gain (x_d - x)`` and ``D = diag(1 / weights)`` (``None``:
+            identity): the minimum-norm, damped least-squares and weighted
+            least-norm laws. ``cholesky`` (always when
+            damped) solves the normal equations by Cholesky, else the SVD rule
+            (singular values ``<= rcond * sigma_max`` dropped) applies; a
+            failed Cholesky falls back to it.
+        nullspace_step: ``(x, x_d, gain, J, table, q, k0, max_self_motion,
+            rcond, cholesky) -> dtheta``, Liegeois' ``z + J^+ (v - J z)`` for
+            ``v = gain (x_d - x)``, with the self-motion
+            ``z = -k0 dH/dtheta`` scaled to at most ``max_self_motion`` per joint.
+        check_vector: ``(value, size) -> value`` if it is a float64 vector of
+            that length with finite entries, else ``None`` (the fast path of
+            ``Controller.step``'s input checks).
     """
 
     name: str
@@ -44,3 +59,11 @@ class Kernel:
     joint_limit_gradient: Callable[[np.ndarray, np.ndarray], np.ndarray]
     joint_limit_weights: Callable[[np.ndarray, np.ndarray, np.ndarray | None], tuple[np.ndarray, np.ndarray]]
     clip_step: Callable[[np.ndarray, float, np.ndarray, np.ndarray], np.ndarray]
+    task_step: Callable[
+        [np.ndarray, np.ndarray, float, np.ndarray, np.ndarray | None, float, float, bool], np.ndarray
+    ]
+    nullspace_step: Callable[
+        [np.ndarray, np.ndarray, float, np.ndarray, np.ndarray, np.ndarray, float, float, float, bool],
+        np.ndarray,
+    ]
+    check_vector: Callable[[object, int], np.ndarray | None]

@@ -12,6 +12,30 @@ import math
 import numpy as np
 
 from .kernel import Kernel
+from .numpy_pinv import check_vector, task_solve, task_step
+
+
+def normalised_pair(a: float, u: float) -> tuple[float, float]:
+    """The normalised memberships of the two firing centres of one axis, with one ``exp``.
+
+    The centres at 0 and 1 (in units of the spacing) give
+    ``near = exp(-a u^2)`` and ``far = exp(-a (1 - u)^2)`` at the position ``u``
+    in [0, 1]. Their ratio is ``far / near = exp(-a ((1 - u)^2 - u^2)) = exp(-s)``
+    with ``s = a (1 - 2u)``, so ``near / (near + far) = 1 / (1 + exp(-s))`` and
+    ``far / (near + far) = exp(-s) / (1 + exp(-s))``. For ``s < 0`` the same is
+    written with ``exp(s)``, so the exponential never exceeds 1 (no overflow,
+    and the smaller membership keeps its relative accuracy). The 8 rule
+    weights ``w = x_i * y_j * z_k`` are normalised because the sum over the 8
+    rules factors per axis: ``sum w = (x0 + x1)(y0 + y1)(z0 + z1) = 1``.
+    """
+    s = a * (1.0 - 2.0 * u)
+    if s >= 0.0:
+        g = math.exp(-s)
+        near = 1.0 / (1.0 + g)
+        return near, g * near
+    g = math.exp(s)
+    far = 1.0 / (1.0 + g)
+    return g * far, far
 
 
 def costate(params: np.ndarray, cells: np.ndarray, x: np.ndarray, e: np.ndarray) -> tuple[np.ndarray, bool]:
@@ -41,11 +65,7 @@ def costate(params: np.ndarray, cells: np.ndarray, x: np.ndarray, e: np.ndarray)
         i = int(t)
         if i > count - 1:
             i = count - 1
-        u = t - i
-        a = p[9 + j]
-        near, far = math.exp(-a * u * u), math.exp(-a * (1.0 - u) * (1.0 - u))
-        total = near + far
-        pairs.append((near / total, far / total))
+        pairs.append(normalised_pair(p[9 + j], t - i))
         cell = cell * count + i
     (x0, x1), (y0, y1), (z0, z1) = pairs
     w = np.array(
@@ -111,4 +131,37 @@ def clip_step(bounds: np.ndarray, fraction: float, q: np.ndarray, dq: np.ndarray
     return np.clip(dq, low, high)
 
 
-KERNEL = Kernel("numpy", snac_law, joint_limit_gradient, joint_limit_weights, clip_step)
+def nullspace_step(
+    x: np.ndarray,
+    x_d: np.ndarray,
+    gain: float,
+    J: np.ndarray,
+    table: np.ndarray,
+    q: np.ndarray,
+    k0: float,
+    max_self_motion: float,
+    rcond: float,
+    cholesky: bool,
+) -> np.ndarray:
+    """Liegeois' projection: z = -k0 dH/dtheta (saturated), dtheta = z + J^+ (v - J z), v = gain (x_d - x).
+
+    The self-motion is scaled down as a whole so that no joint moves more
+    than ``max_self_motion``; ``table`` is ``JointLimitCost.kernel_table``.
+    """
+    z = -k0 * joint_limit_gradient(table, q)
+    largest = float(np.max(np.abs(z)))
+    if not largest <= max_self_motion:
+        z = z * (max_self_motion / largest)
+    return z + task_solve(J, gain * (x_d - x) - J @ z, None, 0.0, rcond, cholesky)
+
+
+KERNEL = Kernel(
+    "numpy",
+    snac_law,
+    joint_limit_gradient,
+    joint_limit_weights,
+    clip_step,
+    task_step,
+    nullspace_step,
+    check_vector,
+)
