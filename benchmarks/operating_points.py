@@ -64,7 +64,7 @@ def record_points(robot: ps.Robot, quadratic: ps.Cost) -> OperatingPoints:
     trajectory, _ = run_ellipse(controller, quadratic, ellipse_start(robot, path), path=path, cycles=CYCLES)
     q, x_d = trajectory.q[:-1], trajectory.x_d[1:]
     assert len(q) == CYCLES * path.instants_per_cycle
-    kinematics = [robot.kinematics(np.ascontiguousarray(qk, check=False)) for qk in q]
+    kinematics = [robot.kinematics(np.ascontiguousarray(qk), check=False) for qk in q]
     return OperatingPoints(
         q=q, x_d=x_d, x=np.array([x for x, _ in kinematics]), J=[J.copy() for _, J in kinematics]
     )
@@ -87,27 +87,58 @@ def describe(benchmark: object, method: str, way: str, points: OperatingPoints, 
     benchmark.extra_info.update({"method": method, "way": way, "points": len(points), **extra})  # type: ignore[attr-defined]
 
 
+#: Tiers of Tables III and IV: each law in the numpy kernel, in the compiled one, and the QP on its own.
+TIERS: tuple[str, ...] = ("numpy", "compiled")
+
+
+@dataclass(frozen=True)
+class Method:
+    """One row of Table III/IV: a method in one tier.
+
+    Attributes:
+        method: Report name (``snac``, ``minimum-norm-svd``, ...).
+        tier: ``numpy``, ``compiled`` or ``qp``.
+        controller: Controller name (``build_controller``), or ``snac``.
+        options: Keyword arguments of the baseline beyond ``kernel`` (``method=...``).
+    """
+
+    method: str
+    tier: str
+    controller: str
+    options: tuple[tuple[str, str], ...] = ()
+
+    @property
+    def id(self) -> str:
+        return self.method if self.tier == "qp" else f"{self.method}-{self.tier}"
+
+    def build(self, robot: ps.Robot, cost: ps.Cost) -> Controller:
+        """The controller, on the kernel of its tier; the QP as the comparison builds it."""
+        if self.controller == "snac":
+            return ps.pretrained(cost.name, robot, kernel=self.tier)
+        if self.tier == "qp":
+            return build_controller(self.controller, robot, cost)
+        cls = ps.baselines.BASELINES[self.controller]
+        kwargs: dict[str, Any] = {"gain": ps.paper.K_QUADRATIC, "kernel": self.tier, **dict(self.options)}
+        if self.controller in ("nullspace-gradient", "weighted-least-norm"):
+            kwargs.update(lower=cost.lower, upper=cost.upper)  # type: ignore[attr-defined]
+        return cls(robot, **kwargs)
+
+
+def tiered(*rows: tuple[str, str, tuple[tuple[str, str], ...]]) -> list[Method]:
+    """Every ``(method, controller, options)`` in every tier, then the QP in its own."""
+    methods = [Method(m, tier, c, o) for m, c, o in rows for tier in TIERS]
+    return [*methods, Method("qp", "qp", "qp")]
+
+
 def time_method(
-    benchmark: Any,
-    method: str,
-    controller_name: str,
-    way: str,
-    robot: ps.Robot,
-    cost: ps.Cost,
-    points: OperatingPoints,
+    benchmark: Any, method: Method, way: str, robot: ps.Robot, cost: ps.Cost, points: OperatingPoints
 ) -> None:
     """Time one method of Table III/IV at the operating points, labelled for the report.
 
-    ``snac`` is the shipped critic of ``cost`` on the fastest built kernel,
-    ``snac_numpy`` the same on the pure-numpy kernel (a build without a
-    compiler); any other method is ``build_controller(controller_name, ...)``.
+    The labels: ``method``, ``tier`` and the kernel the controller uses.
     """
-    if method.startswith("snac"):
-        controller = ps.pretrained(cost.name, robot, kernel="numpy" if method == "snac_numpy" else "auto")
-    else:
-        controller = build_controller(controller_name, robot, cost)
-    describe(
-        benchmark, method, way, points, kernel=getattr(getattr(controller, "kernel", None), "name", None)
-    )
+    controller = method.build(robot, cost)
+    assert method.tier == "qp" or controller.kernel.name == method.tier
+    describe(benchmark, method.method, way, points, tier=method.tier, kernel=controller.kernel.name)
     dq = benchmark(per_point(controller, points, way))
     assert dq.shape == (robot.nq,)

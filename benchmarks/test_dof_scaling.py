@@ -1,4 +1,6 @@
-"""DOF scaling: the SNAC law against the pseudoinverse law on synthetic chains of N revolute joints.
+"""DOF scaling: the SNAC law against the SVD pseudoinverse law on synthetic chains of N revolute joints.
+
+Both laws in both tiers (numpy kernel with LAPACK, compiled kernel).
 
 The paper's flop counts (SPEC section 6): the critic costs N_r (n^2 + n) + N (n + 1),
 linear in N; the pseudoinverse 3 N n^2 + n^3 + 3/2 N^2 n - N n / 2, quadratic
@@ -57,14 +59,17 @@ def setting(request: pytest.FixtureRequest) -> tuple[ps.Robot, list[tuple[np.nda
     return robot, arguments, critic
 
 
+@pytest.mark.parametrize("tier", ["numpy", "compiled"])
 @pytest.mark.parametrize("method", ["snac", "pinv"])
-def test_dof_scaling(benchmark, method, setting) -> None:
+def test_dof_scaling(benchmark, method, tier, setting) -> None:
     robot, arguments, critic = setting
     if method == "snac":
-        controller: ps.Controller = ps.SNAC(robot, critic, ps.QuadraticCost(robot.nq))
+        controller: ps.Controller = ps.SNAC(robot, critic, ps.QuadraticCost(robot.nq), kernel=tier)
     else:
-        controller = ps.baselines.MinimumNorm(robot)
-    benchmark.extra_info.update({"method": method, "way": "law", "dof": robot.nq, "points": len(arguments)})
+        controller = ps.baselines.MinimumNorm(robot, kernel=tier)
+    benchmark.extra_info.update(
+        {"method": f"{method}-{tier}", "tier": tier, "way": "law", "dof": robot.nq, "points": len(arguments)}
+    )
     law, cycle = controller.control_law, itertools.cycle(arguments)
     dq = benchmark(lambda: law(*next(cycle)))
     assert dq.shape == (robot.nq,)

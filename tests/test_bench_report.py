@@ -52,7 +52,7 @@ def run_file(tmp_path: Path) -> Path:
     return path
 
 
-def test_tables_ratios_and_growth(run_file: Path) -> None:
+def test_untiered_files_keep_the_old_tables(run_file: Path) -> None:
     rows, meta = bench_report.load(run_file)
     text = bench_report.render(rows, meta)
     assert text.startswith(
@@ -67,6 +67,59 @@ def test_tables_ratios_and_growth(run_file: Path) -> None:
     assert "| growth 7 -> 100 | x1.250 | x2.000 |" in text
     assert "| ns per extra joint | 1.1 | 75.3 |" in text
     assert "| quadratic | 2000 | 2.00 | 1000 | 12600 |" in text
+
+
+@pytest.fixture()
+def tiered_file(tmp_path: Path) -> Path:
+    t3, t4 = "table3-minimum-norm", "table4-joint-limit"
+    benchmarks = [entry("kinematics", "pinocchio-fk-jacobian", "kinematics", 1.0, tier="pinocchio")]
+    for tier, scale in (("numpy", 10.0), ("compiled", 1.0)):
+        for method, law, step in (
+            ("snac", 0.4, 2.0),
+            ("minimum-norm-svd", 0.8, 2.5),
+            ("minimum-norm-cholesky", 0.2, 4.0),
+        ):
+            benchmarks += [
+                entry(t3, method, "law", scale * law, tier=tier),
+                entry(t3, method, "step", scale * step, tier=tier),
+            ]
+        benchmarks += [
+            entry(t4, "snac", "step", scale * 3.0, tier=tier),
+            entry(t4, "nullspace-gradient-svd", "step", scale * 2.0, tier=tier),
+        ]
+    benchmarks.append(entry(t3, "qp", "step", 600.0, tier="qp"))
+    path = tmp_path / "tiered.json"
+    path.write_text(json.dumps({"benchmarks": benchmarks}))
+    return path
+
+
+def test_tier_tables_within_and_cross_tier_ratios(tiered_file: Path) -> None:
+    rows, meta = bench_report.load(tiered_file)
+    assert {r.tier for r in rows} == {"pinocchio", "numpy", "compiled", "qp"}
+    text = bench_report.render(rows, meta)
+    table3 = text.split("### table3-minimum-norm")[1].split("### table4")[0]
+    assert table3.index("numpy tier:") < table3.index("compiled tier:") < table3.index("qp tier:")
+    # Per tier: law and step medians and means, and the step over the bare kinematics (1 us).
+    assert "| snac | 4.00 | 20.00 | 4.40 | 22.00 | 20.00 |" in table3
+    assert "| snac | 0.40 | 2.00 | 0.44 | 2.20 | 2.00 |" in table3
+    assert "| qp |  | 600 |  | 660 | 600.00 |" in table3
+    paper3 = ps.paper.TABLE_III_US["snac"] / ps.paper.TABLE_III_US["pinv"]
+    # Within a tier, against both pseudoinverse variants; equal in both tiers by construction here.
+    for tier in ("numpy", "compiled"):
+        assert f"| {tier} | snac / minimum-norm-svd | law | 0.500 | 0.500 | {paper3:.3f} |" in table3
+        assert f"| {tier} | snac / minimum-norm-svd | step | 0.800 | 0.800 | {paper3:.3f} |" in table3
+        assert f"| {tier} | snac / minimum-norm-cholesky | law | 2.000 | 2.000 | {paper3:.3f} |" in table3
+        assert f"| {tier} | snac / minimum-norm-cholesky | step | 0.500 | 0.500 | {paper3:.3f} |" in table3
+    # Cross-tier ratios only under their own label.
+    assert "Cross-tier ratios (different implementation tiers):" in table3
+    assert "| cross-tier: snac (compiled) / minimum-norm-svd (numpy) | step | 0.080 | 0.080 |" in table3
+    assert "| cross-tier: snac (numpy) / minimum-norm-cholesky (compiled) | step | 5.000 | 5.000 |" in table3
+    assert "| compiled | snac / nullspace-gradient-svd | step | 1.500 | 1.500 | 0.751 |" in text
+    goal = text.split("### full step against the bare kinematics")[1]
+    assert "Bare Pinocchio FK + Jacobian (`robot.kinematics(q, check=False)`): 1.00 us median." in goal
+    assert "| table3-minimum-norm | snac | 2.00 | 2.00 | yes |" in goal
+    assert "| table3-minimum-norm | minimum-norm-cholesky | 4.00 | 4.00 | no |" in goal
+    assert "numpy" not in goal  # the goal is the compiled tier's
 
 
 def test_main_prints_the_report(run_file: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -1,10 +1,13 @@
 """Tables of a benchmark run: ``python -m powercube_snac.bench_report FILE``.
 
 ``FILE`` is what ``pytest benchmarks --benchmark-only --benchmark-json FILE``
-wrote. The output (Markdown) has, per group, the time per operating point of
-every method and way (median, mean and standard deviation [us]); the SNAC's
-ratio to the pseudoinverse method of Tables III and IV next to the paper's; the
-DOF-scaling growth factors; and the training throughput.
+wrote. The output (Markdown) has, for Tables III and IV, one table per tier
+(``numpy``, ``compiled``, ``qp``: the benchmarks' ``extra_info["tier"]``) with
+the time per operating point of every method, law and full step, and the full
+step over the bare Pinocchio FK + Jacobian call timed in the same run; then
+the SNAC's ratios to both pseudoinverse variants *within* each tier next to
+the paper's ratio, and the cross-tier ratios, labelled as such. Then the other
+groups' times, the DOF-scaling growth factors and the training throughput.
 """
 
 from __future__ import annotations
@@ -20,7 +23,28 @@ from typing import Any
 from . import paper
 from .exceptions import BenchmarkFileError
 
-#: Per group: the pseudoinverse method the SNAC is compared with, and the paper's ratio.
+#: Tiers in report order; a tier ratio is only taken between two methods of one tier.
+TIERS: tuple[str, ...] = ("numpy", "compiled", "qp")
+
+#: Per tiered group: the pseudoinverse variants the SNAC is compared with, and the paper's ratio.
+TIER_REFERENCES: dict[str, tuple[tuple[str, ...], float]] = {
+    "table3-minimum-norm": (
+        ("minimum-norm-svd", "minimum-norm-cholesky"),
+        paper.TABLE_III_US["snac"] / paper.TABLE_III_US["pinv"],
+    ),
+    "table4-joint-limit": (
+        ("nullspace-gradient-svd", "nullspace-gradient-cholesky"),
+        paper.TABLE_IV_US["snac"] / paper.TABLE_IV_US["pinv"],
+    ),
+}
+
+#: The group and method of the bare Pinocchio FK + Jacobian reference.
+KINEMATICS = ("kinematics", "pinocchio-fk-jacobian")
+
+#: The goal for every full step in the compiled tier: within this factor of the bare kinematics.
+STEP_GOAL = 3.0
+
+#: Per untiered group (older files, ``external``): the reference method and the paper's ratio.
 REFERENCES: dict[str, tuple[str, float]] = {
     "table3-minimum-norm": ("minimum_norm", paper.TABLE_III_US["snac"] / paper.TABLE_III_US["pinv"]),
     "table4-joint-limit": ("nullspace_gradient", paper.TABLE_IV_US["snac"] / paper.TABLE_IV_US["pinv"]),
@@ -35,7 +59,7 @@ class Row:
     Attributes:
         group: pytest-benchmark group.
         method: Method name (``snac``, ``minimum_norm``, ...).
-        way: ``law`` (given x and J), ``step`` (full step) or ``training``.
+        way: ``law`` (given x and J), ``step`` (full step), ``kinematics`` or ``training``.
         median_us: Median time per call [us].
         mean_us: Mean [us].
         std_us: Standard deviation [us].
@@ -51,6 +75,11 @@ class Row:
     std_us: float
     rounds: int
     extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def tier(self) -> str:
+        """``extra_info["tier"]``, or ``""`` for an untiered benchmark."""
+        return str(self.extra.get("tier") or "")
 
 
 def load(path: str | Path) -> tuple[list[Row], dict[str, Any]]:
@@ -129,6 +158,106 @@ def ratios(rows: list[Row], group: str) -> list[str]:
     return _table(("ratio", "way", "of medians", "of means", "paper (means)"), lines) if lines else []
 
 
+def _tiers(rows: list[Row], group: str) -> list[str]:
+    present = {r.tier for r in rows if r.group == group}
+    return [t for t in TIERS if t in present] + sorted(present - set(TIERS))
+
+
+def kinematics_median(rows: list[Row]) -> float | None:
+    """Median of the bare FK + Jacobian call [us], if it was timed."""
+    chosen = [r for r in rows if (r.group, r.method) == KINEMATICS]
+    return chosen[0].median_us if chosen else None
+
+
+def tier_tables(rows: list[Row], group: str) -> list[str]:
+    """One table per tier: law and full-step medians and means, and the step over the bare kinematics."""
+    kinematics = kinematics_median(rows)
+    out: list[str] = []
+    for tier in _tiers(rows, group):
+        by_key = {(r.method, r.way): r for r in rows if r.group == group and r.tier == tier}
+        methods = sorted(
+            {m for m, _ in by_key},
+            key=lambda m: (m != "snac", by_key[(m, "step")].median_us if (m, "step") in by_key else 0.0),
+        )
+        lines = []
+        for m in methods:
+            law, step = by_key.get((m, "law")), by_key.get((m, "step"))
+            lines.append(
+                (
+                    m,
+                    _us(law.median_us) if law else "",
+                    _us(step.median_us) if step else "",
+                    _us(law.mean_us) if law else "",
+                    _us(step.mean_us) if step else "",
+                    f"{step.median_us / kinematics:.2f}" if step and kinematics else "",
+                )
+            )
+        header = ("method", "law median [us]", "step median [us]", "law mean [us]", "step mean [us]")
+        out += [f"{tier} tier:", "", *_table((*header, "step / FK+J"), lines), ""]
+    return out
+
+
+def _ratio_line(label: str, way: str, a: Row, b: Row, *extra: str) -> tuple[str, ...]:
+    return (label, way, f"{a.median_us / b.median_us:.3f}", f"{a.mean_us / b.mean_us:.3f}", *extra)
+
+
+def tier_ratios(rows: list[Row], group: str) -> list[str]:
+    """SNAC / each pseudoinverse variant within each tier, then the cross-tier ratios, labelled."""
+    references, paper_ratio = TIER_REFERENCES[group]
+    at = {(r.tier, r.method, r.way): r for r in rows if r.group == group}
+    within: list[Sequence[object]] = []
+    across: list[Sequence[object]] = []
+    tiers = [t for t in _tiers(rows, group) if t != "qp"]
+    for tier in tiers:
+        for reference in references:
+            for way in ("law", "step"):
+                snac, ref = at.get((tier, "snac", way)), at.get((tier, reference, way))
+                if snac and ref:
+                    line = _ratio_line(f"snac / {reference}", way, snac, ref, f"{paper_ratio:.3f}")
+                    within.append((tier, *line))
+    for snac_tier in tiers:
+        for ref_tier in tiers:
+            if snac_tier == ref_tier:
+                continue
+            for reference in references:
+                snac, ref = at.get((snac_tier, "snac", "step")), at.get((ref_tier, reference, "step"))
+                if snac and ref:
+                    label = f"cross-tier: snac ({snac_tier}) / {reference} ({ref_tier})"
+                    across.append(_ratio_line(label, "step", snac, ref))
+    out = []
+    if within:
+        within_header = ("tier", "ratio", "way", "of medians", "of means", "paper (means)")
+        out += ["Within-tier ratios:", "", *_table(within_header, within), ""]
+    if across:
+        across_header = ("ratio (not like for like)", "way", "of medians", "of means")
+        out += ["Cross-tier ratios (different implementation tiers):", "", *_table(across_header, across), ""]
+    return out
+
+
+def step_goal(rows: list[Row]) -> list[str]:
+    """Every compiled-tier full step over the bare FK + Jacobian call, against the 3x goal."""
+    kinematics = kinematics_median(rows)
+    if kinematics is None:
+        return []
+    chosen = sorted(
+        (r for r in rows if r.tier == "compiled" and r.way == "step" and r.group in TIER_REFERENCES),
+        key=lambda r: (r.group, r.median_us),
+    )
+    lines = [
+        (
+            r.group,
+            r.method,
+            _us(r.median_us),
+            f"{r.median_us / kinematics:.2f}",
+            "yes" if r.median_us <= STEP_GOAL * kinematics else "no",
+        )
+        for r in chosen
+    ]
+    header = ("group", "method", "step median [us]", "/ FK+J", f"within {STEP_GOAL:g}x")
+    head = f"Bare Pinocchio FK + Jacobian (`robot.kinematics(q, check=False)`): {_us(kinematics)} us median."
+    return [head, "", *_table(header, lines)] if lines else [head]
+
+
 def dof_growth(rows: list[Row]) -> list[str]:
     """Median per DOF and method, and the growth from the fewest to the most joints."""
     chosen = [r for r in rows if r.group == "dof-scaling" and "dof" in r.extra]
@@ -188,18 +317,25 @@ def render(rows: list[Row], meta: dict[str, Any]) -> str:
     """The Markdown report."""
     out = [machine_line(meta), ""]
     for group in ("table3-minimum-norm", "table4-joint-limit", "external"):
-        if any(r.group == group for r in rows):
-            out += [f"### {group}", "", *point_table(rows, group), ""]
-            table = ratios(rows, group)
-            if table:
-                out += [*table, ""]
+        if not any(r.group == group for r in rows):
+            continue
+        if group in TIER_REFERENCES and all(r.tier for r in rows if r.group == group):
+            out += [f"### {group}", "", *tier_tables(rows, group), *tier_ratios(rows, group)]
+            continue
+        out += [f"### {group}", "", *point_table(rows, group), ""]
+        table = ratios(rows, group)
+        if table:
+            out += [*table, ""]
+    goal = step_goal(rows)
+    if goal:
+        out += ["### full step against the bare kinematics", "", *goal, ""]
     growth = dof_growth(rows)
     if growth:
         out += ["### dof-scaling (control law given x and J)", "", *growth, ""]
     training = training_table(rows)
     if training:
         out += ["### training", "", *training, ""]
-    others = sorted({r.group for r in rows} - {*REFERENCES, "dof-scaling", "training"})
+    others = sorted({r.group for r in rows} - {*REFERENCES, "dof-scaling", "training", KINEMATICS[0]})
     for group in others:
         out += [f"### {group}", "", *point_table(rows, group), ""]
     return "\n".join(out).rstrip() + "\n"
