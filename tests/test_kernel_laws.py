@@ -231,6 +231,31 @@ def test_baselines_give_the_textbook_step(
         assert relative_error(dq, textbook(cls.name, J, v, W, z)) <= 1e3 * tolerance(J, squared)
 
 
+@compiled_only
+@pytest.mark.parametrize("name", ["quadratic", "joint-limit"])
+def test_baselines_track_the_ellipse_alike_on_both_kernels(name: str, robot: ps.Robot) -> None:
+    """The defaults moved to the compiled kernel: along closed loops it must give the numpy tier's run."""
+    from powercube_snac.experiments.ellipse import ellipse_start, run_ellipse
+    from powercube_snac.training.loop import make_cost
+
+    cost = make_cost(robot, name)
+    bounds = {"lower": cost.lower, "upper": cost.upper} if name == "joint-limit" else {}
+    builders = {
+        "minimum-norm": lambda k: MinimumNorm(robot, kernel=k),
+        "minimum-norm-cholesky": lambda k: MinimumNorm(robot, method="cholesky", kernel=k),
+        "damped-least-squares": lambda k: DampedLeastSquares(robot, kernel=k),
+        "nullspace-gradient": lambda k: NullspaceGradient(robot, kernel=k, **bounds),
+        "weighted-least-norm": lambda k: WeightedLeastNorm(robot, kernel=k, **bounds),
+    }
+    q0 = ellipse_start(robot)
+    for build in builders.values():
+        (numpy_run, numpy_iterations), (compiled_run, compiled_iterations) = (
+            run_ellipse(build(k), cost, q0) for k in ("numpy", "compiled")
+        )
+        assert float(np.max(np.abs(compiled_run.q - numpy_run.q))) <= 1e-12
+        np.testing.assert_array_equal(compiled_iterations, numpy_iterations)
+
+
 def test_methods_and_kernels_are_checked(robot: ps.Robot) -> None:
     with pytest.raises(ps.UnknownNameError, match="unknown method 'qr'; valid methods: cholesky, svd"):
         MinimumNorm(robot, method="qr")

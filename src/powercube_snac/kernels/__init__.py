@@ -2,7 +2,11 @@
 
 ``"numpy"`` is always there; ``"compiled"`` (a small C extension) when the
 package was built with a C compiler. ``"auto"`` picks the compiled one if it
-is built. Both give the same numbers to rounding (tests/test_kernels.py).
+is built. Both give the same numbers to rounding (tests/test_kernels.py,
+tests/test_kernel_laws.py). Each kernel is one implementation tier of every
+law: the SNAC's, and the baselines' pseudoinverse, damped and weighted solves
+(``task_step``, ``nullspace_step``), which the numpy kernel hands to LAPACK
+and the compiled one solves itself, 3 x 3 at a time.
 
 >>> from powercube_snac.kernels import available_kernels, get_kernel
 >>> "numpy" in available_kernels
