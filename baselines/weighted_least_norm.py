@@ -60,8 +60,7 @@ class WeightedLeastNorm(Controller):
         self.method = method
         self._cholesky = check_method(method)
         self.cost, self.safeguard = limit_cost_and_safeguard(robot, lower, upper, self.kernel.name)
-        self._table = self.cost.kernel_table
-        self._weights = self.kernel.joint_limit_weights
+        self._weights = self.cost.weights_function(self.kernel)
         self._task = self.kernel.task_step
         self._state: Any = None
         self.reset()
@@ -72,6 +71,6 @@ class WeightedLeastNorm(Controller):
 
     def control_law(self, q: np.ndarray, x: np.ndarray, J: np.ndarray, x_d: np.ndarray) -> np.ndarray:
         """Dtheta = W^-1/2 (J W^-1/2)^+ K e, then the safeguard."""
-        W, self._state = self._weights(self._table, q, self._state)
+        W, self._state = self._weights(q, self._state)
         dq = self._task(x, x_d, self.gain, J, W, 0.0, self.rcond, self._cholesky)
         return self.safeguard(q, dq)

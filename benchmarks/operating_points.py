@@ -87,6 +87,14 @@ def describe(benchmark: object, method: str, way: str, points: OperatingPoints, 
     benchmark.extra_info.update({"method": method, "way": way, "points": len(points), **extra})  # type: ignore[attr-defined]
 
 
+#: The baselines timed in the numpy and the compiled tier (the QP is its own tier).
+TIERED_BASELINES: tuple[type[Controller], ...] = (
+    ps.baselines.MinimumNorm,
+    ps.baselines.DampedLeastSquares,
+    ps.baselines.NullspaceGradient,
+    ps.baselines.WeightedLeastNorm,
+)
+
 #: Tiers of Tables III and IV: each law in the numpy kernel, in the compiled one, and the QP on its own.
 TIERS: tuple[str, ...] = ("numpy", "compiled")
 
@@ -117,10 +125,11 @@ class Method:
             return ps.pretrained(cost.name, robot, kernel=self.tier)
         if self.tier == "qp":
             return build_controller(self.controller, robot, cost)
-        cls = ps.baselines.BASELINES[self.controller]
+        cls = {c.name: c for c in TIERED_BASELINES}[self.controller]
         kwargs: dict[str, Any] = {"gain": ps.paper.K_QUADRATIC, "kernel": self.tier, **dict(self.options)}
         if self.controller in ("nullspace-gradient", "weighted-least-norm"):
-            kwargs.update(lower=cost.lower, upper=cost.upper)  # type: ignore[attr-defined]
+            lower, upper = cost.joint_bounds(robot)
+            kwargs.update(lower=lower, upper=upper)
         return cls(robot, **kwargs)
 
 

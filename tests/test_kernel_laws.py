@@ -20,6 +20,8 @@ import powercube_snac as ps
 from powercube_snac import kernels
 from powercube_snac.baselines import DampedLeastSquares, MinimumNorm, NullspaceGradient, WeightedLeastNorm
 from powercube_snac.baselines._linear_algebra import pinv_solve
+from powercube_snac.experiments import paper_setup
+from powercube_snac.experiments.ellipse import ellipse_start, run_ellipse
 from powercube_snac.kernels import numpy_
 
 compiled_only = pytest.mark.skipif(
@@ -235,10 +237,7 @@ def test_baselines_give_the_textbook_step(
 @pytest.mark.parametrize("name", ["quadratic", "joint-limit"])
 def test_baselines_track_the_ellipse_alike_on_both_kernels(name: str, robot: ps.Robot) -> None:
     """The defaults moved to the compiled kernel: along closed loops it must give the numpy tier's run."""
-    from powercube_snac.experiments.ellipse import ellipse_start, run_ellipse
-    from powercube_snac.training.loop import make_cost
-
-    cost = make_cost(robot, name)
+    cost = paper_setup().cost(robot, name)
     bounds = {"lower": cost.lower, "upper": cost.upper} if name == "joint-limit" else {}
     builders = {
         "minimum-norm": lambda k: MinimumNorm(robot, kernel=k),
