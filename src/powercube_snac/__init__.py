@@ -31,6 +31,7 @@ from .exceptions import (
     TrainingDivergedError,
     UnknownNameError,
     URDFError,
+    ViewerDependencyError,
     VisionError,
     WorkspaceError,
 )
@@ -69,6 +70,7 @@ __all__ = [
     "TrainingDivergedError",
     "URDFError",
     "UnknownNameError",
+    "ViewerDependencyError",
     "VisionError",
     "WorkspaceError",
     "baselines",

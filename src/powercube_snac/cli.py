@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 from .exceptions import InvalidInputError
@@ -22,3 +23,26 @@ def load_robot(urdf: Path | None, tip: str | None) -> Robot:
     if tip is None:
         raise InvalidInputError("--urdf needs --tip FRAME (the frame whose origin is the tool tip)")
     return Robot.from_urdf(urdf, tip=tip)
+
+
+def add_robot_options(parser: argparse.ArgumentParser) -> None:
+    """Add the options choosing the robot and its critics (``--urdf``, ``--tip``, ``--critic``, ...).
+
+    ``compare``'s ``_snac_factory`` reads them; ``view`` takes the same ones.
+    """
+    parser.add_argument("--urdf", type=Path, help="another robot: its URDF (default: the PowerCube)")
+    parser.add_argument("--tip", help="tip frame of the --urdf robot")
+    parser.add_argument(
+        "--critic",
+        type=Path,
+        action="append",
+        default=[],
+        metavar="FILE",
+        help="trained critic (repeat for both costs); its box becomes the experiments' box",
+    )
+    parser.add_argument(
+        "--train-targets",
+        type=int,
+        default=50_000,
+        help="budget of the critic trained on the fly for a --urdf robot without --critic [50000]",
+    )
