@@ -13,6 +13,10 @@ first look at the measured agreement, which stays at least 10 times inside it.
 
 from __future__ import annotations
 
+import importlib
+import sys
+import types
+
 import numpy as np
 import pytest
 
@@ -293,3 +297,15 @@ def test_step_checks_input_on_every_kernel(kernel: str, robot: ps.Robot) -> None
         controller.step(q, np.array([np.nan, 0.0, 0.0]))
     with pytest.raises(ps.InvalidInputError, match="configuration q must be finite"):
         controller.step(np.full(robot.nq, np.inf), x_d)
+
+
+def test_a_stale_build_is_refused_not_half_used(monkeypatch: pytest.MonkeyPatch) -> None:
+    stale = types.ModuleType("powercube_snac.kernels._snac")
+    stale.snac_law = lambda *args: None  # an extension built before the baselines' laws existed
+    monkeypatch.setitem(sys.modules, "powercube_snac.kernels._snac", stale)
+    monkeypatch.setattr(kernels, "_snac", stale, raising=False)
+    monkeypatch.delitem(sys.modules, "powercube_snac.kernels.compiled_", raising=False)
+    with pytest.raises(
+        ImportError, match=r"older than its source \(it lacks joint_limit_gradient.*pip install -e"
+    ):
+        importlib.import_module("powercube_snac.kernels.compiled_")

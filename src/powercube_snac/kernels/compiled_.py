@@ -1,6 +1,8 @@
 """The compiled backend: ``_snac.c``, built by ``pip install`` when a C compiler is present.
 
-Importing this module raises ``ImportError`` when the extension was not built.
+Importing this module raises ``ImportError`` when the extension was not built,
+or was built from an older ``_snac.c`` that lacks one of the kernel's functions
+(rebuild it with ``pip install -e .``); the numpy kernel then serves.
 """
 
 from __future__ import annotations
@@ -8,13 +10,21 @@ from __future__ import annotations
 from . import _snac  # type: ignore[attr-defined]
 from .kernel import Kernel
 
-KERNEL: Kernel = Kernel(
-    "compiled",
-    _snac.snac_law,
-    _snac.joint_limit_gradient,
-    _snac.joint_limit_weights,
-    _snac.clip_step,
-    _snac.task_step,
-    _snac.nullspace_step,
-    _snac.check_vector,
+_FUNCTIONS = (
+    "snac_law",
+    "joint_limit_gradient",
+    "joint_limit_weights",
+    "clip_step",
+    "task_step",
+    "nullspace_step",
+    "check_vector",
 )
+
+_missing = [name for name in _FUNCTIONS if not hasattr(_snac, name)]
+if _missing:
+    raise ImportError(
+        f"the built extension {_snac.__name__} is older than its source (it lacks {', '.join(_missing)}); "
+        "rebuild it with `pip install -e .`"
+    )
+
+KERNEL: Kernel = Kernel("compiled", *(getattr(_snac, name) for name in _FUNCTIONS))
