@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import pytest
 
 import powercube_snac as ps
+from powercube_snac.comparison.controllers import CONTROLLER_NAMES, SnacFactory, build_controller
 from powercube_snac.robots.examples import example_robot
+from powercube_snac.training.loop import make_cost
 
 
 @pytest.fixture(scope="session")
@@ -53,3 +57,15 @@ def spec_metrics() -> frozenset[str]:
             "step_us_median",
         }
     )
+
+
+def every_controller(robot: ps.Robot, snac: SnacFactory) -> list[ps.Controller]:
+    """One fresh controller of every kind (CONTROLLER_NAMES) under each cost, for ``robot``."""
+    costs = [make_cost(robot, name) for name in ("quadratic", "joint-limit")]
+    return [build_controller(name, robot, cost, snac) for cost in costs for name in CONTROLLER_NAMES]
+
+
+@pytest.fixture(scope="session")
+def powercube_controllers(robot: ps.Robot) -> Callable[[], list[ps.Controller]]:
+    """Builds :func:`every_controller` for the PowerCube, the SNACs from the shipped critics."""
+    return lambda: every_controller(robot, lambda cost: ps.pretrained(cost.name, robot))

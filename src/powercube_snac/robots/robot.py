@@ -3,12 +3,17 @@
 Kinematics come from Pinocchio. The model is reduced to the joints that move
 the tip frame (gripper fingers, other branches are locked), so ``nq`` counts
 only the chain's joints.
+
+A robot is safe to share between threads: Pinocchio's workspace (``pin.Data``)
+is kept per thread, made on a thread's first call, so interleaved calls never
+mix configurations.
 """
 
 from __future__ import annotations
 
 import hashlib
 import math
+import threading
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -33,6 +38,8 @@ class Robot:
     """Tip-position kinematics of a serial chain, computed by Pinocchio.
 
     Build it with :meth:`from_urdf` (or :func:`powercube_snac.powercube`).
+    Every method may be called from several threads at once: each thread
+    computes in its own Pinocchio ``Data`` (see :attr:`data`).
 
     Attributes:
         name: Robot name.
@@ -67,7 +74,7 @@ class Robot:
                 "Load the robot with Robot.from_urdf, which locks them, or pick a tip they move."
             )
         self.model = model
-        self.data = model.createData()
+        self._local = threading.local()
         self.tip = tip
         self.name = name or model.name
         self.nq = model.nq
@@ -77,6 +84,28 @@ class Robot:
         self.velocity_limit = _read_only(model.velocityLimit)
         self._check_joints()
         self.identity = self._identity()
+
+    @property
+    def data(self) -> pin.Data:
+        """The calling thread's Pinocchio workspace (made on the thread's first use)."""
+        try:
+            return self._local.data
+        except AttributeError:
+            return self._new_data()
+
+    def _new_data(self) -> pin.Data:
+        data = self._local.data = self.model.createData()
+        return data
+
+    def __getstate__(self) -> dict[str, object]:
+        """Pickle and deepcopy without the per-thread workspaces (they are remade on use)."""
+        state = self.__dict__.copy()
+        del state["_local"]
+        return state
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        self.__dict__.update(state)
+        self._local = threading.local()
 
     # -- construction ---------------------------------------------------------------
     @classmethod
@@ -211,7 +240,11 @@ class Robot:
         """
         if check:
             q = self.check_configuration(q)
-        model, data, frame_id = self.model, self.data, self._frame_id
+        try:  # the property, inlined: this is the hot path
+            data = self._local.data
+        except AttributeError:
+            data = self._new_data()
+        model, frame_id = self.model, self._frame_id
         pin.computeJointJacobians(model, data, q)
         x = pin.updateFramePlacement(model, data, frame_id).translation.copy()
         J = pin.getFrameJacobian(model, data, frame_id, pin.LOCAL_WORLD_ALIGNED)[:3]
@@ -222,8 +255,9 @@ class Robot:
         return self._position(self.check_configuration(q))
 
     def _position(self, q: np.ndarray) -> np.ndarray:
-        pin.forwardKinematics(self.model, self.data, q)
-        return pin.updateFramePlacement(self.model, self.data, self._frame_id).translation.copy()
+        data = self.data
+        pin.forwardKinematics(self.model, data, q)
+        return pin.updateFramePlacement(self.model, data, self._frame_id).translation.copy()
 
     def positions(self, configurations: np.ndarray) -> np.ndarray:
         """Tip positions [m], shape ``(n, 3)``, of configurations of shape ``(n, nq)``."""
