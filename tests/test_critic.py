@@ -169,6 +169,65 @@ def test_load_refuses_bad_files(tmp_path: Path) -> None:
     assert zipfile.is_zipfile(good)
 
 
+def _rewrite(path: Path, out: Path, **changes: object) -> Path:
+    """``path``'s fields with ``changes`` (``None`` drops a field), saved as ``out``; checksum kept as is."""
+    with np.load(path) as npz:
+        fields = dict(npz)
+    fields.update(changes)  # type: ignore[arg-type]
+    np.savez(out, **{k: v for k, v in fields.items() if v is not None})
+    return out
+
+
+def test_checksum_refuses_an_edited_weight(tmp_path: Path) -> None:
+    good = random_critic().save(tmp_path / "good.npz")
+    weights = FuzzyCritic.load(good).weights.copy()
+    weights[2, 2, 2, 0, 0] = np.nextafter(weights[2, 2, 2, 0, 0], np.inf)  # one bit
+    edited = _rewrite(good, tmp_path / "edited.npz", weights=weights)
+    with pytest.raises(ps.CriticFileError, match="checksum mismatch"):
+        FuzzyCritic.load(edited)
+    renamed = _rewrite(good, tmp_path / "renamed.npz", robot_name=np.array("another arm"))
+    with pytest.raises(ps.CriticFileError, match="checksum mismatch"):
+        FuzzyCritic.load(renamed)
+
+
+def test_a_file_without_checksum_loads_only_when_asked(tmp_path: Path) -> None:
+    good = random_critic().save(tmp_path / "good.npz")
+    legacy = _rewrite(good, tmp_path / "legacy.npz", checksum=None)
+    with pytest.raises(ps.CriticFileError, match=r"no checksum.*require_checksum=False"):
+        FuzzyCritic.load(legacy)
+    resaved = FuzzyCritic.load(legacy, require_checksum=False).save(tmp_path / "resaved.npz")
+    assert FuzzyCritic.load(resaved).weights.tobytes() == FuzzyCritic.load(good).weights.tobytes()
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"weights": np.zeros((5, 5, 5, 3, 3), dtype=np.int64)}, "dtype int64, expected float64"),
+        ({"weights": np.zeros((5, 5, 5, 3, 3), dtype=np.float32)}, "dtype float32"),
+        ({"lower": np.zeros(4)}, "shape"),
+        ({"feedback_gain": np.array([0.5, 0.5])}, "shape"),
+        ({"cost": np.array(["quadratic"])}, "expected one string"),
+        ({"cost": np.array("[1, 2]")}, "JSON objects"),
+        ({"cost": np.array('{"name": 3}')}, "cost must be"),
+        ({"info": np.array("not json")}, "invalid contents"),
+        ({"format": np.array("powercube-snac-critic/0")}, "format"),
+    ],
+)
+def test_load_validates_every_field(tmp_path: Path, changes: dict[str, object], message: str) -> None:
+    good = random_critic().save(tmp_path / "good.npz")
+    with pytest.raises(ps.CriticFileError, match=message):
+        FuzzyCritic.load(_rewrite(good, tmp_path / "bad.npz", **changes))
+
+
+def test_the_shipped_critics_carry_a_valid_checksum() -> None:
+    from powercube_snac.controllers.snac import pretrained_path
+
+    for name in ("quadratic", "joint-limit"):
+        with np.load(pretrained_path(name)) as npz:
+            assert "checksum" in npz.files
+        FuzzyCritic.load(pretrained_path(name))  # require_checksum=True
+
+
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [

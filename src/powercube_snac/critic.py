@@ -4,13 +4,18 @@ The fuzzifier input is the tip position x_c, the critic input is K e. Zones are
 Gaussians centred on a regular grid over a box; only the two nearest centres
 per axis fire (8 rules in 3-D), found by arithmetic, so an evaluation costs the
 same whatever the grid size. Positions outside the box are clamped to it.
+
+Saved critics carry a SHA-256 checksum of every field (:func:`file_checksum`),
+verified on load together with shapes, dtypes, finiteness and identity.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import zipfile
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -29,6 +34,12 @@ FORMAT = "powercube-snac-critic/1"
 WIDTH_DIVISOR = 2.45
 #: Corner offsets of the 8 firing rules, in the order weights are laid out.
 CORNERS = np.array([[a, b, c] for a in (0, 1) for b in (0, 1) for c in (0, 1)])
+#: Fields every critic file holds, besides the optional ``robot_name`` and ``info``.
+REQUIRED_FIELDS = frozenset(
+    {"format", "weights", "lower", "upper", "width", "feedback_gain", "cost", "robot_identity"}
+)
+_FLOAT_FIELDS = ("weights", "lower", "upper", "width", "feedback_gain")
+_TEXT_FIELDS = ("format", "cost", "robot_identity", "robot_name", "info")
 
 
 @dataclass(frozen=True)
@@ -270,18 +281,29 @@ class FuzzyCritic:
             "robot_name": np.array(self.robot_name),
             "info": np.array(json.dumps(self.info, sort_keys=True)),
         }
+        payload["checksum"] = np.array(file_checksum(payload))
         return write_atomically(path, lambda stream: np.savez(stream, **payload))
 
     @classmethod
-    def load(cls, path: str | Path, *, robot_identity: str | None = None) -> FuzzyCritic:
+    def load(
+        cls, path: str | Path, *, robot_identity: str | None = None, require_checksum: bool = True
+    ) -> FuzzyCritic:
         """Read a critic written by :meth:`save`, validating every field.
+
+        Checks, in order: a readable ``.npz``, the fields and the format, each
+        field's dtype and shape, the contents (finite weights, a box, K in
+        (0, 1], cost and info as JSON objects), the SHA-256 checksum, and the
+        robot identity.
 
         Args:
             path: The ``.npz`` file.
             robot_identity: If given, the ``Robot.identity`` the critic must belong to.
+            require_checksum: Refuse a file without a checksum (written before
+                checksums were added). Pass ``False`` once for such a file you
+                trust, and :meth:`save` it again.
 
         Raises:
-            CriticFileError: Missing, corrupt or foreign file.
+            CriticFileError: Missing, corrupt (checksum mismatch) or foreign file.
             RobotMismatchError: Trained for another kinematic chain.
         """
         path = Path(path)
@@ -292,38 +314,18 @@ class FuzzyCritic:
         try:
             with np.load(path, allow_pickle=False) as npz:
                 fields = {key: npz[key] for key in npz.files}
-        except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
+        except (OSError, ValueError, zipfile.BadZipFile, EOFError, KeyError) as exc:
             raise CriticFileError(
                 str(path), f"not a readable .npz file ({exc}); retrain or re-download it"
             ) from exc
-        missing = {
-            "format",
-            "weights",
-            "lower",
-            "upper",
-            "width",
-            "feedback_gain",
-            "cost",
-            "robot_identity",
-        } - set(fields)
+        missing = REQUIRED_FIELDS - set(fields)
         if missing:
             raise CriticFileError(str(path), f"missing fields {sorted(missing)}; not a powercube-snac critic")
+        _check_field_types(path, fields)
         if str(fields["format"]) != FORMAT:
             raise CriticFileError(str(path), f"format {str(fields['format'])!r}, expected {FORMAT!r}")
-        try:
-            critic = cls(
-                fields["weights"],
-                fields["lower"],
-                fields["upper"],
-                width=fields["width"],
-                feedback_gain=float(fields["feedback_gain"]),
-                cost=json.loads(str(fields["cost"])),
-                robot_identity=str(fields["robot_identity"]),
-                robot_name=str(fields.get("robot_name", "")),
-                info=json.loads(str(fields.get("info", "{}"))),
-            )
-        except (InvalidInputError, ValueError, TypeError) as exc:
-            raise CriticFileError(str(path), f"invalid contents ({exc}); retrain it") from exc
+        critic = _critic_from_fields(cls, path, fields)
+        _check_checksum(path, fields, require_checksum)
         if robot_identity is not None and critic.robot_identity != robot_identity:
             raise RobotMismatchError(
                 f"critic {path} was trained for robot {critic.robot_name!r} (chain {critic.robot_identity}), "
@@ -331,6 +333,71 @@ class FuzzyCritic:
                 "powercube_snac.train or `python -m powercube_snac.training --urdf ...`"
             )
         return critic
+
+
+def file_checksum(fields: Mapping[str, np.ndarray]) -> str:
+    """SHA-256 (hex) over every field of a critic file but ``checksum``: name, dtype, shape, bytes."""
+    digest = hashlib.sha256()
+    for key in sorted(set(fields) - {"checksum"}):
+        array = np.ascontiguousarray(fields[key])
+        digest.update(f"{key}|{array.dtype.str}|{array.shape}|".encode())
+        digest.update(array.tobytes())
+    return digest.hexdigest()
+
+
+def _check_field_types(path: Path, fields: Mapping[str, np.ndarray]) -> None:
+    """Every known field has the dtype kind and rank :meth:`FuzzyCritic.save` writes."""
+    for key in _FLOAT_FIELDS:
+        if fields[key].dtype != np.float64:
+            raise CriticFileError(str(path), f"field {key!r} has dtype {fields[key].dtype}, expected float64")
+    for key in (*_TEXT_FIELDS, "checksum"):
+        if key in fields and (fields[key].dtype.kind != "U" or fields[key].shape != ()):
+            raise CriticFileError(
+                str(path),
+                f"field {key!r} is {fields[key].dtype} of shape {fields[key].shape}, expected one string",
+            )
+    shapes = {"lower": (3,), "upper": (3,), "width": (3,), "feedback_gain": ()}
+    for key, shape in shapes.items():
+        if fields[key].shape != shape:
+            raise CriticFileError(str(path), f"field {key!r} has shape {fields[key].shape}, expected {shape}")
+
+
+def _critic_from_fields(cls: type[FuzzyCritic], path: Path, fields: Mapping[str, np.ndarray]) -> FuzzyCritic:
+    try:
+        cost = json.loads(str(fields["cost"]))
+        info = json.loads(str(fields.get("info", "{}")))
+        if not isinstance(cost, dict) or not isinstance(info, dict):
+            raise ValueError("cost and info must be JSON objects")
+        if cost and not (isinstance(cost.get("name"), str) and isinstance(cost.get("params"), dict)):
+            raise ValueError('cost must be {"name": str, "params": {...}}')
+        return cls(
+            fields["weights"],
+            fields["lower"],
+            fields["upper"],
+            width=fields["width"],
+            feedback_gain=float(fields["feedback_gain"]),
+            cost=cost,
+            robot_identity=str(fields["robot_identity"]),
+            robot_name=str(fields.get("robot_name", "")),
+            info=info,
+        )
+    except (InvalidInputError, ValueError, TypeError) as exc:
+        raise CriticFileError(str(path), f"invalid contents ({exc}); retrain it") from exc
+
+
+def _check_checksum(path: Path, fields: Mapping[str, np.ndarray], required: bool) -> None:
+    if "checksum" not in fields:
+        if required:
+            raise CriticFileError(
+                str(path),
+                "has no checksum (written before checksums were added); if you trust it, load it once "
+                "with FuzzyCritic.load(path, require_checksum=False) and save it again",
+            )
+        return
+    if str(fields["checksum"]) != file_checksum(fields):
+        raise CriticFileError(
+            str(path), "checksum mismatch: the file is corrupt or was edited; retrain or re-download it"
+        )
 
 
 def riccati_weights(J: np.ndarray, R: np.ndarray, Q: np.ndarray | None = None) -> np.ndarray:
