@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import json
+import os
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+import fuzzing
 import powercube_snac as ps
 from powercube_snac.comparison.controllers import CONTROLLER_NAMES, SnacFactory, build_controller
 from powercube_snac.robots.examples import example_robot
@@ -69,3 +73,10 @@ def every_controller(robot: ps.Robot, snac: SnacFactory) -> list[ps.Controller]:
 def powercube_controllers(robot: ps.Robot) -> Callable[[], list[ps.Controller]]:
     """Builds :func:`every_controller` for the PowerCube, the SNACs from the shipped critics."""
     return lambda: every_controller(robot, lambda cost: ps.pretrained(cost.name, robot))
+
+
+def pytest_sessionfinish(session: pytest.Session) -> None:
+    """With ``PCSNAC_FUZZ_REPORT=FILE``, write the inputs each entry point was fuzzed with."""
+    path = os.environ.get("PCSNAC_FUZZ_REPORT")
+    if path and fuzzing.TRIED:
+        Path(path).write_text(json.dumps(dict(sorted(fuzzing.TRIED.items())), indent=1) + "\n")

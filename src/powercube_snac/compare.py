@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from . import paper
+from .cli import CommandParser, non_negative_int, output_directory, output_file, positive_int, report_error
 from .comparison.controllers import CONTROLLER_NAMES, SnacFactory
 from .comparison.run import EXPERIMENTS, Comparison, Settings, run_comparison
 from .controllers.snac import SNAC, pretrained
@@ -35,7 +36,7 @@ COST_NAMES = ("quadratic", "joint-limit")
 
 def build_parser() -> argparse.ArgumentParser:
     """The command-line interface."""
-    parser = argparse.ArgumentParser(
+    parser = CommandParser(
         prog="python -m powercube_snac.compare",
         description="SNAC against Moore-Penrose, damped least squares, nullspace gradient, "
         "weighted least norm and QP: accuracy, integral cost, joint limits, speed.",
@@ -43,14 +44,16 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--experiments", nargs="+", default=list(EXPERIMENTS), choices=list(EXPERIMENTS))
     parser.add_argument("--costs", nargs="+", default=list(COST_NAMES), choices=COST_NAMES)
     parser.add_argument("--controllers", nargs="+", default=list(CONTROLLER_NAMES), choices=CONTROLLER_NAMES)
-    parser.add_argument("--seed", type=int, default=0, help="seed of starts and targets [0]")
-    parser.add_argument("--runs", type=int, help="runs per positioning experiment [50; 5 with --quick]")
-    parser.add_argument("--steps", type=int, help="steps per positioning run [150; 60 with --quick]")
+    parser.add_argument("--seed", type=non_negative_int, default=0, help="seed of starts and targets [0]")
+    parser.add_argument(
+        "--runs", type=positive_int, help="runs per positioning experiment [50; 5 with --quick]"
+    )
+    parser.add_argument("--steps", type=positive_int, help="steps per positioning run [150; 60 with --quick]")
     parser.add_argument("--quick", action="store_true", help="a fast smoke run")
     parser.add_argument(
-        "--json", type=Path, metavar="FILE", help="write the results as JSON (SPEC section 8)"
+        "--json", type=output_file, metavar="FILE", help="write the results as JSON (SPEC section 8)"
     )
-    parser.add_argument("--plots", type=Path, metavar="DIR", help="write PNG figures into DIR")
+    parser.add_argument("--plots", type=output_directory, metavar="DIR", help="write PNG figures into DIR")
     parser.add_argument("--urdf", type=Path, help="another robot: its URDF (default: the PowerCube)")
     parser.add_argument("--tip", help="tip frame of the --urdf robot")
     parser.add_argument(
@@ -196,8 +199,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
         bar.close()
     except PowercubeSnacError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        return report_error(exc)
     print(render(comparison))
     if args.json is not None:
         write_text_atomically(args.json, json.dumps(comparison.to_json(), indent=1) + "\n")

@@ -8,6 +8,8 @@ import numpy as np
 
 from .exceptions import InvalidInputError
 
+_FLOAT64 = np.dtype(np.float64)
+
 
 def as_vector(value: object, size: int, name: str) -> np.ndarray:
     """Return ``value`` as a finite float vector of length ``size``.
@@ -15,16 +17,38 @@ def as_vector(value: object, size: int, name: str) -> np.ndarray:
     Raises:
         InvalidInputError: Wrong shape, or a NaN or infinite entry.
     """
-    try:
-        vector = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"{name} must be a vector of {size} numbers") from exc
+    if type(value) is np.ndarray and value.dtype is _FLOAT64:  # the hot path: nothing to convert
+        vector = value
+    else:
+        try:
+            complex_input = np.iscomplexobj(value)  # type: ignore[arg-type]
+            if not complex_input:  # a cast to float would drop the imaginary parts
+                vector = np.asarray(value, dtype=float)
+        except (TypeError, ValueError, OverflowError) as exc:
+            raise InvalidInputError(f"{name} must be a vector of {size} numbers") from exc
+        if complex_input:
+            raise InvalidInputError(f"{name} must be real, got complex numbers")
     if vector.shape != (size,):
         raise InvalidInputError(f"{name} must have shape ({size},), got {vector.shape}")
-    # One dot product is the cheapest finiteness check of a short vector.
-    if not math.isfinite(float(vector @ vector)):
+    # One dot product is the cheapest finiteness check of a short vector; it also
+    # overflows (with a RuntimeWarning) for entries beyond ~1e154, which the exact
+    # check then lets through.
+    if not math.isfinite(float(vector @ vector)) and not np.isfinite(vector).all():
         raise InvalidInputError(f"{name} must be finite, got {vector.tolist()}")
     return vector
+
+
+def as_seed(seed: object, name: str = "seed") -> int | np.random.Generator:
+    """Return ``seed`` if numpy can seed a generator with it: an integer >= 0, or a Generator.
+
+    Raises:
+        InvalidInputError: Anything else (negative, fractional, not a number).
+    """
+    if isinstance(seed, np.random.Generator):
+        return seed
+    if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) and seed >= 0:
+        return int(seed)
+    raise InvalidInputError(f"{name} must be an integer >= 0 (or a numpy Generator), got {seed!r}")
 
 
 def as_box(lower: object, upper: object, name: str = "box") -> tuple[np.ndarray, np.ndarray]:

@@ -28,7 +28,8 @@ from ..exceptions import (
     URDFError,
     WorkspaceError,
 )
-from ..validation import as_box, as_vector
+from ..validation import as_box, as_seed, as_vector
+from .urdf_tree import check_joint_tree
 
 _ONE_DOF_JOINTS = ("JointModelR", "JointModelP")  # revolute / prismatic, any axis
 _LIMIT_MAGNITUDE = 1e3  # a URDF "limit" beyond this is a placeholder for "none"
@@ -139,6 +140,11 @@ class Robot:
         if not path.is_file():
             raise URDFError(str(path), "no such file; check the path")
         try:
+            xml = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise URDFError(str(path), f"cannot read it as UTF-8 text ({exc})") from exc
+        check_joint_tree(xml, str(path))
+        try:
             model = pin.buildModelFromUrdf(str(path))
         except Exception as exc:  # Pinocchio raises bare RuntimeError/ValueError
             raise URDFError(str(path), f"Pinocchio could not parse it ({exc}); fix the XML") from exc
@@ -154,6 +160,7 @@ class Robot:
         locked: Mapping[str, float] | None = None,
     ) -> Robot:
         """Like :meth:`from_urdf`, from the URDF text itself."""
+        check_joint_tree(xml, "<string>")
         try:
             model = pin.buildModelFromXML(xml)
         except Exception as exc:
@@ -365,6 +372,7 @@ class Robot:
         lo, hi = as_box(box_lower, box_upper)
         q_lo = self.lower if joint_lower is None else as_vector(joint_lower, self.nq, "joint_lower")
         q_hi = self.upper if joint_upper is None else as_vector(joint_upper, self.nq, "joint_upper")
+        seed = as_seed(seed)
         rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         budget = max_draws if max_draws is not None else 20000 * n + 10**6
         accepted: list[np.ndarray] = []

@@ -11,11 +11,18 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from collections.abc import Sequence
 from pathlib import Path
 
 from .. import paper
+from ..cli import (
+    CommandParser,
+    finite_float,
+    non_negative_int,
+    output_file,
+    positive_float,
+    report_error,
+)
 from ..exceptions import PowercubeSnacError
 from ..robots.robot import Robot
 from .loop import TrainingConfig, train
@@ -25,21 +32,21 @@ _DEFAULTS = TrainingConfig()
 
 def build_parser() -> argparse.ArgumentParser:
     """The command-line interface."""
-    parser = argparse.ArgumentParser(
+    parser = CommandParser(
         prog="python -m powercube_snac.training", description="Train a SNAC critic (paper Section V-C)."
     )
     parser.add_argument("--urdf", type=Path, help="URDF of the robot (default: the PowerCube)")
     parser.add_argument("--tip", help="tip frame of the URDF robot")
     parser.add_argument("--cost", default="quadratic", choices=("quadratic", "joint-limit"))
     parser.add_argument("--targets", type=int, default=paper.TRAINING_TARGETS, help="random targets [500000]")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=non_negative_int, default=0)
     parser.add_argument("--grid", type=int, default=paper.GRID, help="Gaussian centres per axis [5]")
     parser.add_argument(
-        "--K", type=float, default=None, help="feedback gain (0.5 quadratic, 0.1 joint-limit)"
+        "--K", type=positive_float, default=None, help="feedback gain (0.5 quadratic, 0.1 joint-limit)"
     )
     parser.add_argument(
         "--learning-rate",
-        type=float,
+        type=positive_float,
         default=None,
         help="step on W [0.2 / K^2: 0.8 quadratic, 20 joint-limit]",
     )
@@ -47,13 +54,13 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--batch", type=int, default=_DEFAULTS.batch, help="episodes in lock step")
     parser.add_argument(
         "--cube",
-        type=float,
+        type=finite_float,
         nargs=6,
         metavar=("XMIN", "YMIN", "ZMIN", "XMAX", "YMAX", "ZMAX"),
         help="box of the critic [m] (default: the paper's cube, or one sampled in the arm's workspace)",
     )
-    parser.add_argument("--out", type=Path, help="write the critic here (.npz)")
-    parser.add_argument("--report", type=Path, help="write the training report here (.json)")
+    parser.add_argument("--out", type=output_file, help="write the critic here (.npz)")
+    parser.add_argument("--report", type=output_file, help="write the training report here (.json)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser
 
@@ -99,8 +106,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
             write_text_atomically(args.report, json.dumps(report, indent=2) + "\n")
     except PowercubeSnacError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        return report_error(exc)
     print(
         f"{robot.name} {args.cost}: {report['episodes']} targets, {report['steps']} steps in "
         f"{report['seconds']:.1f} s ({report['episodes'] / report['seconds']:.0f} targets/s); "

@@ -92,9 +92,15 @@ class TrainingConfig:
             value = getattr(self, name)
             if not isinstance(value, (int, np.integer)) or value < 1:
                 raise InvalidInputError(f"{name} must be a positive integer, got {value!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
+            raise InvalidInputError(f"seed must be an integer >= 0, got {self.seed!r}")
+        if self.learning_rate is not None and not _is_real(self.learning_rate):
+            raise InvalidInputError(f"learning_rate must be a number, got {self.learning_rate!r}")
         if self.learning_rate is not None and not self.learning_rate > 0.0:
             raise InvalidInputError(f"learning_rate must be positive, got {self.learning_rate}")
-        if not self.epsilon_e > 0.0 or not self.epsilon_lambda > 0.0:
+        if not (_is_real(self.epsilon_e) and _is_real(self.epsilon_lambda)) or not (
+            self.epsilon_e > 0.0 and self.epsilon_lambda > 0.0
+        ):
             raise InvalidInputError("epsilon_e and epsilon_lambda must be positive")
 
     def step_size(self, feedback_gain: float) -> float:
@@ -385,10 +391,16 @@ def train(
     """
     if robot.nq < 4:
         raise NotRedundantError(robot.nq)
-    config = TrainingConfig(targets=targets, seed=seed, **settings)
+    try:
+        config = TrainingConfig(targets=targets, seed=seed, **settings)
+    except TypeError as exc:  # an unknown keyword
+        valid = sorted(set(TrainingConfig.__dataclass_fields__) - {"targets", "seed"})
+        raise InvalidInputError(f"{exc}; the settings train() takes are {valid}") from exc
     config.check()
-    if int(grid) != grid or grid < 2:
-        raise InvalidInputError(f"grid must be an integer >= 2, got {grid}")
+    if isinstance(grid, bool) or not isinstance(grid, (int, np.integer)) or grid < 2:
+        raise InvalidInputError(f"grid must be an integer >= 2, got {grid!r}")
+    if K is not None and not (_is_real(K) and 0.0 < K <= 1.0):
+        raise InvalidInputError(f"feedback gain K must be a number in (0, 1], got {K!r}")
     the_cost = make_cost(robot, cost, K)
     if the_cost.nq != robot.nq:
         raise InvalidInputError(f"the cost is for {the_cost.nq} joints, {robot.name} has {robot.nq}")
@@ -423,6 +435,11 @@ def train(
     critic.info["box"] = {"lower": lower.tolist(), "upper": upper.tolist()}
     critic.info["environment"] = describe_environment()
     return SNAC(robot, critic, the_cost)
+
+
+def _is_real(value: object) -> bool:
+    """A real number (not a bool, a string or an array)."""
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
 
 
 def _training_box(

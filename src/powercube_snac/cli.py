@@ -1,0 +1,91 @@
+"""What the package's commands share: a parser whose errors are one line, and checked number types.
+
+argparse prints the usage and the error over two lines; a command here prints
+``error: ... (see ... --help)`` on one line of stderr and exits with status 2, as
+it does for the package's own errors, so a script can tell a bad call from a
+failed run by the status and show the line as it is.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+from typing import NoReturn
+
+#: Exit status of a command called with bad arguments (argparse's, kept for every bad input).
+USAGE_ERROR = 2
+
+
+class CommandParser(argparse.ArgumentParser):
+    """An :class:`argparse.ArgumentParser` that reports a bad argument in one line."""
+
+    def error(self, message: str) -> NoReturn:
+        """Print ``error: message (see prog --help)`` on one line of stderr and exit with status 2."""
+        line = " ".join(message.split())
+        self.exit(USAGE_ERROR, f"error: {line} (see {self.prog} --help)\n")
+
+
+def report_error(exc: BaseException) -> int:
+    """Print a package error as one line on stderr; return the exit status of a bad call."""
+    print("error: " + " ".join(str(exc).split()), file=sys.stderr)
+    return USAGE_ERROR
+
+
+def positive_int(text: str) -> int:
+    """An integer >= 1 (argparse ``type``)."""
+    value = _integer(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}")
+    return value
+
+
+def non_negative_int(text: str) -> int:
+    """An integer >= 0 (argparse ``type``: seeds)."""
+    value = _integer(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}")
+    return value
+
+
+def finite_float(text: str) -> float:
+    """A finite number (argparse ``type``)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
+    return value
+
+
+def positive_float(text: str) -> float:
+    """A finite number > 0 (argparse ``type``)."""
+    value = finite_float(text)
+    if not value > 0.0:
+        raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}")
+    return value
+
+
+def output_file(text: str) -> Path:
+    """A path a file can be written to: not an existing directory (argparse ``type``)."""
+    path = Path(text)
+    if text == "" or path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text!r} is a directory, not a file to write")
+    return path
+
+
+def output_directory(text: str) -> Path:
+    """A directory to write into: not an existing file (argparse ``type``)."""
+    path = Path(text)
+    if text == "" or (path.exists() and not path.is_dir()):
+        raise argparse.ArgumentTypeError(f"{text!r} exists and is not a directory")
+    return path
+
+
+def _integer(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
