@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 import powercube_snac as ps
 from fuzzing import anything_like_a_vector, as_finite_vector, call, fuzz
 from powercube_snac.comparison.controllers import CONTROLLER_NAMES
+from powercube_snac.controllers.controller import TARGET_LIMIT
 
 LABELS = [f"{name}/{cost}" for cost in ("quadratic", "joint-limit") for name in CONTROLLER_NAMES]
 NQ = 7
@@ -27,7 +28,7 @@ def controllers(powercube_controllers: Callable[[], list[ps.Controller]]) -> dic
     return dict(zip(LABELS, powercube_controllers(), strict=True))
 
 
-@fuzz(300)
+@fuzz(1500)
 @given(q=anything_like_a_vector(NQ), check=st.booleans())
 def test_kinematics(robot: ps.Robot, q: object, check: bool) -> None:
     valid = as_finite_vector(q, NQ)
@@ -57,18 +58,19 @@ def _configurations() -> st.SearchStrategy[object]:
 def _targets() -> st.SearchStrategy[object]:
     """Targets in the cube, on and far beyond the workspace boundary, then anything."""
     near = st.lists(st.floats(-1.5, 1.5), min_size=3, max_size=3).map(np.asarray)
-    far = st.lists(st.floats(-1e9, 1e9), min_size=3, max_size=3).map(np.asarray)
+    far = st.lists(st.floats(-2e6, 2e6), min_size=3, max_size=3).map(np.asarray)  # and beyond the limit
     return st.one_of(near, far, anything_like_a_vector(3))
 
 
-@fuzz(300)
+@fuzz(2000)
 @given(label=st.sampled_from(LABELS), q=_configurations(), x_d=_targets())
 def test_every_controller_step(
     controllers: dict[str, ps.Controller], label: str, q: object, x_d: object
 ) -> None:
     controller = controllers[label]
     dq, error = call(f"{label.split('/')[0]}.step", lambda: controller.step(q, x_d))
-    if as_finite_vector(q, NQ) is None or as_finite_vector(x_d, 3) is None:
+    target = as_finite_vector(x_d, 3)
+    if as_finite_vector(q, NQ) is None or target is None or np.linalg.norm(target) > TARGET_LIMIT:
         assert isinstance(error, ps.InvalidInputError)
         return
     if error is not None:

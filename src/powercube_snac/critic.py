@@ -14,7 +14,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import zipfile
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -314,7 +313,7 @@ class FuzzyCritic:
         try:
             with np.load(path, allow_pickle=False) as npz:
                 fields = {key: npz[key] for key in npz.files}
-        except (OSError, ValueError, zipfile.BadZipFile, EOFError, KeyError) as exc:
+        except Exception as exc:  # numpy's header parser alone raises ValueError, SyntaxError, ...
             raise CriticFileError(
                 str(path), f"not a readable .npz file ({exc}); retrain or re-download it"
             ) from exc

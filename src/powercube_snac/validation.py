@@ -11,11 +11,11 @@ from .exceptions import InvalidInputError
 _FLOAT64 = np.dtype(np.float64)
 
 
-def as_vector(value: object, size: int, name: str) -> np.ndarray:
-    """Return ``value`` as a finite float vector of length ``size``.
+def as_vector(value: object, size: int, name: str, *, limit: float = math.inf) -> np.ndarray:
+    """Return ``value`` as a finite float vector of length ``size`` and norm at most ``limit``.
 
     Raises:
-        InvalidInputError: Wrong shape, or a NaN or infinite entry.
+        InvalidInputError: Wrong shape, a NaN or infinite entry, or too large.
     """
     if type(value) is np.ndarray and value.dtype is _FLOAT64:  # the hot path: nothing to convert
         vector = value
@@ -30,11 +30,18 @@ def as_vector(value: object, size: int, name: str) -> np.ndarray:
             raise InvalidInputError(f"{name} must be real, got complex numbers")
     if vector.shape != (size,):
         raise InvalidInputError(f"{name} must have shape ({size},), got {vector.shape}")
-    # One dot product is the cheapest finiteness check of a short vector; it also
-    # overflows (with a RuntimeWarning) for entries beyond ~1e154, which the exact
-    # check then lets through.
-    if not math.isfinite(float(vector @ vector)) and not np.isfinite(vector).all():
-        raise InvalidInputError(f"{name} must be finite, got {vector.tolist()}")
+    # One dot product is the cheapest check of a short vector: NaN and inf make it
+    # NaN or inf. It also overflows (with a RuntimeWarning) for entries beyond
+    # ~1e154, which the exact check then lets through if there is no limit.
+    squared = float(vector @ vector)
+    if not squared <= limit * limit or squared == math.inf:
+        if not np.isfinite(vector).all():
+            raise InvalidInputError(f"{name} must be finite, got {vector.tolist()}")
+        if not squared <= limit * limit:
+            raise InvalidInputError(
+                f"{name} has norm {math.sqrt(squared):.4e}, beyond the limit {limit:.4e}; "
+                "pass a value in the same units as the robot's (metres, radians)"
+            )
     return vector
 
 

@@ -12,6 +12,10 @@ from ..kernels import get_kernel
 from ..robots.robot import Robot
 from ..validation import as_vector
 
+#: Largest distance of a tip target from the base [m]: far beyond any arm's reach, small enough
+#: that no controller's arithmetic on the error overflows (a larger one is refused, not stepped).
+TARGET_LIMIT = 1e6
+
 
 class Controller(abc.ABC):
     """One step of closed-loop tip positioning, dtheta(k) from theta(k) and x_d.
@@ -54,7 +58,7 @@ class Controller(abc.ABC):
     def step(self, q: object, x_d: object) -> np.ndarray:
         """dtheta(k) at configuration ``q`` [rad] toward the tip target ``x_d`` [m]."""
         q = self.robot.check_configuration(q)
-        target = as_vector(x_d, 3, "target x_d")
+        target = as_vector(x_d, 3, "target x_d", limit=TARGET_LIMIT)
         x, J = self.robot.kinematics(q, check=False)
         return self.control_law(q, x, J, target)
 

@@ -41,6 +41,7 @@ from ..critic import FuzzyCritic
 from ..exceptions import InvalidInputError
 from ..robots.robot import Robot
 from ..validation import as_vector
+from .controller import TARGET_LIMIT
 from .snac import SNAC
 
 #: NLMS share of the residual removed per update (averages the noise over ~10 instants).
@@ -141,8 +142,8 @@ class OnlineSNAC(SNAC):
             The relative residual before the update, or ``None`` when no step
             was taken since the last observation (nothing to learn from).
         """
-        x_next = as_vector(x_measured, 3, "measured tip position")
-        e_next = as_vector(x_d, 3, "target x_d") - x_next
+        x_next = as_vector(x_measured, 3, "measured tip position", limit=TARGET_LIMIT)
+        e_next = as_vector(x_d, 3, "target x_d", limit=TARGET_LIMIT) - x_next
         if self._pending is None:
             return None
         x, e = self._pending

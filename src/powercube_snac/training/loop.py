@@ -449,7 +449,13 @@ def _training_box(
     from ..robots.workspace import check_box, workspace_box
 
     if cube is not None:
-        lower, upper = as_box(*cube, name="training cube")
+        try:
+            corners = tuple(cube)
+        except TypeError:
+            corners = ()
+        if len(corners) != 2:
+            raise InvalidInputError(f"cube must be a pair (lower, upper) of 3-vectors [m], got {cube!r}")
+        lower, upper = as_box(*corners, name="training cube")
         # Fail in a second rather than after millions of rejected start draws.
         check_box(robot, lower, upper, seed=seed, joint_lower=q_lower, joint_upper=q_upper)
         return lower, upper
