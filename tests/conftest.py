@@ -12,6 +12,7 @@ import pytest
 
 import fuzzing
 import powercube_snac as ps
+import soaking
 from powercube_snac.comparison.controllers import CONTROLLER_NAMES, SnacFactory, build_controller
 from powercube_snac.robots.examples import example_robot
 from powercube_snac.training.loop import make_cost
@@ -76,7 +77,8 @@ def powercube_controllers(robot: ps.Robot) -> Callable[[], list[ps.Controller]]:
 
 
 def pytest_sessionfinish(session: pytest.Session) -> None:
-    """With ``PCSNAC_FUZZ_REPORT=FILE``, write the inputs each entry point was fuzzed with."""
-    path = os.environ.get("PCSNAC_FUZZ_REPORT")
-    if path and fuzzing.TRIED:
-        Path(path).write_text(json.dumps(dict(sorted(fuzzing.TRIED.items())), indent=1) + "\n")
+    """Write the fuzz counts (``PCSNAC_FUZZ_REPORT=FILE``) and the soak figures (``PCSNAC_SOAK_REPORT``)."""
+    for variable, figures in (("PCSNAC_FUZZ_REPORT", fuzzing.TRIED), ("PCSNAC_SOAK_REPORT", soaking.SOAKED)):
+        path = os.environ.get(variable)
+        if path and figures:
+            Path(path).write_text(json.dumps(dict(sorted(figures.items())), indent=1) + "\n")

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections import Counter
+
 import numpy as np
 
 from .. import paper
@@ -11,6 +13,7 @@ from ..exceptions import InvalidInputError
 from ..validation import as_box, as_vector
 from .common import StepFailure, common_metrics, experiment_bounds, make_metrics, move, timed_step
 from .records import ExperimentResult, Trajectory, finite_or_none
+from .status import run_status
 
 #: Steps a positioning run may take.
 STEPS = 150
@@ -77,6 +80,9 @@ def positioning_metrics(
         error_after_20_steps_mm_median=error_after(20),
         success_rate=float(np.isfinite(steps_to).mean()),
         steps_budget=steps,
+        run_statuses=dict(
+            Counter(run_status(t, controller.robot, lower, upper).status.value for t in trajectories)
+        ),
         **common_metrics(trajectories, lower, upper, controller),
     )
     return ExperimentResult(name, cost.name, controller.name, tuple(trajectories), metrics)

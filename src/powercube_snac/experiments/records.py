@@ -96,6 +96,8 @@ class Metrics:
     cost_ratio_to_lower_bound_mean: float | None = None
     integral_cost_lower_bound: float | None = None
     notes: list[str] = field(default_factory=list)
+    #: Positioning runs per status ("reached", "out of reach", ...; see ``experiments.status``).
+    run_statuses: dict[str, int] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
         """The metrics as SPEC section 8 names them (finite numbers or null)."""
