@@ -78,7 +78,10 @@ def powercube_controllers(robot: ps.Robot) -> Callable[[], list[ps.Controller]]:
 
 def pytest_sessionfinish(session: pytest.Session) -> None:
     """Write the fuzz counts (``PCSNAC_FUZZ_REPORT=FILE``) and the soak figures (``PCSNAC_SOAK_REPORT``)."""
-    for variable, figures in (("PCSNAC_FUZZ_REPORT", fuzzing.TRIED), ("PCSNAC_SOAK_REPORT", soaking.SOAKED)):
+    for variable, figures in (
+        ("PCSNAC_FUZZ_REPORT", dict(sorted(fuzzing.TRIED.items()))),
+        ("PCSNAC_SOAK_REPORT", soaking.report() if soaking.SOAKED else {}),
+    ):
         path = os.environ.get(variable)
         if path and figures:
-            Path(path).write_text(json.dumps(dict(sorted(figures.items())), indent=1) + "\n")
+            Path(path).write_text(json.dumps(figures, indent=1) + "\n")
