@@ -14,8 +14,9 @@ import fuzzing
 import powercube_snac as ps
 import soaking
 from powercube_snac.comparison.controllers import CONTROLLER_NAMES, SnacFactory, build_controller
+from powercube_snac.costs import make_cost
+from powercube_snac.experiments import paper_setup
 from powercube_snac.robots.examples import example_robot
-from powercube_snac.training.loop import make_cost
 
 
 @pytest.fixture(scope="session")
@@ -64,16 +65,18 @@ def spec_metrics() -> frozenset[str]:
     )
 
 
-def every_controller(robot: ps.Robot, snac: SnacFactory) -> list[ps.Controller]:
-    """One fresh controller of every kind (CONTROLLER_NAMES) under each cost, for ``robot``."""
-    costs = [make_cost(robot, name) for name in ("quadratic", "joint-limit")]
+def every_controller(
+    robot: ps.Robot, snac: SnacFactory, cost: Callable[[ps.Robot, str], ps.Cost] = make_cost
+) -> list[ps.Controller]:
+    """One fresh controller of every kind (CONTROLLER_NAMES) under each cost (``cost(robot, name)``)."""
+    costs = [cost(robot, name) for name in ("quadratic", "joint-limit")]
     return [build_controller(name, robot, cost, snac) for cost in costs for name in CONTROLLER_NAMES]
 
 
 @pytest.fixture(scope="session")
 def powercube_controllers(robot: ps.Robot) -> Callable[[], list[ps.Controller]]:
-    """Builds :func:`every_controller` for the PowerCube, the SNACs from the shipped critics."""
-    return lambda: every_controller(robot, lambda cost: ps.pretrained(cost.name, robot))
+    """:func:`every_controller` for the PowerCube in the paper's setup, the SNACs from the shipped critics."""
+    return lambda: every_controller(robot, lambda cost: ps.pretrained(cost.name, robot), paper_setup().cost)
 
 
 def pytest_sessionfinish(session: pytest.Session) -> None:

@@ -24,11 +24,12 @@ from conftest import every_controller
 from powercube_snac.baselines import QP, DampedLeastSquares, MinimumNorm
 from powercube_snac.comparison.controllers import CONTROLLER_NAMES
 from powercube_snac.controllers.online import OnlineLearner
-from powercube_snac.experiments.common import experiment_bounds, move
+from powercube_snac.costs import make_cost
+from powercube_snac.experiments import paper_setup
+from powercube_snac.experiments.common import move
 from powercube_snac.experiments.records import Trajectory
 from powercube_snac.experiments.status import RunStatus, arm_reach_of, run_status
 from powercube_snac.robots.examples import example_robot
-from powercube_snac.training.loop import make_cost
 
 pytestmark = pytest.mark.soak
 
@@ -42,12 +43,18 @@ COSTS = ("quadratic", "joint-limit")
 SLACK = 1e-4
 
 
+#: Each robot's costs: the paper's setup (theta_4 in (-1.25, 1.25)) for the PowerCube, else the URDF's limits.
+COST_OF = {"powercube": paper_setup().cost, "panda": make_cost}
+
+
 @pytest.fixture(scope="session")
 def soak_controllers(robot: ps.Robot) -> dict[str, Callable[[], list[ps.Controller]]]:
     panda = example_robot("panda")
     critics = {c: ps.train(panda, c, targets=PANDA_TARGETS, seed=0, progress=False).critic for c in COSTS}
     return {
-        "powercube": lambda: every_controller(robot, lambda cost: ps.pretrained(cost.name, robot)),
+        "powercube": lambda: every_controller(
+            robot, lambda c: ps.pretrained(c.name, robot), COST_OF["powercube"]
+        ),
         "panda": lambda: every_controller(
             panda, lambda cost: ps.SNAC(panda, copy.deepcopy(critics[cost.name]), cost)
         ),
@@ -84,13 +91,15 @@ def step_limit(controller: ps.Controller, cost: ps.Cost, J: np.ndarray, e: np.nd
         return "norm", controller.gain * error / (2.0 * controller.damping)
     critic = controller.critic  # type: ignore[attr-defined]
     largest = float(np.linalg.norm(critic.flat_weights, ord=2, axis=(1, 2)).max())
-    return "norm", s[0] * largest * critic.feedback_gain * error / cost.R_gain  # type: ignore[attr-defined]
+    constant_R = cost.constant_R
+    assert constant_R is not None  # a varying R(theta) comes with the safeguard (the first case)
+    return "norm", s[0] * largest * critic.feedback_gain * error / float(np.min(constant_R))
 
 
 def episodes(robot: ps.Robot, cost: ps.Cost, box: tuple[np.ndarray, np.ndarray], n: int, seed: int):
     """``n`` seeded (start, target, jump target or None, kind), the kinds in turn."""
     rng = np.random.default_rng([seed, 14])
-    lower, upper = experiment_bounds(robot, cost)
+    lower, upper = cost.joint_bounds(robot)
     span = upper - lower
     starts = robot.sample_configurations(n, *box, seed=rng, joint_lower=lower, joint_upper=upper)
     targets = rng.uniform(*box, size=(2, n, 3))
@@ -127,9 +136,9 @@ def test_soak(
         COSTS.index(cost_name) * len(CONTROLLER_NAMES) + CONTROLLER_NAMES.index(name)
     ]
     robot = controller.robot
-    cost = make_cost(robot, cost_name)
+    cost = COST_OF[robot_name](robot, cost_name)
     assert controller.name == name
-    lower, upper = experiment_bounds(robot, cost)
+    lower, upper = cost.joint_bounds(robot)
     critic = getattr(controller, "critic", None)
     box = (critic.lower, critic.upper) if critic is not None else (ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER)
     if robot_name == "panda" and critic is None:

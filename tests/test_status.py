@@ -10,7 +10,6 @@ import pytest
 import powercube_snac as ps
 from powercube_snac.comparison.controllers import build_controller
 from powercube_snac.experiments import run_positioning
-from powercube_snac.experiments.common import experiment_bounds
 from powercube_snac.experiments.status import RunStatus, arm_reach_of, run_status
 
 START = np.array([0.3, 0.6, -0.2, 0.9, 0.1, 0.5, 0.0])
@@ -19,7 +18,7 @@ START = np.array([0.3, 0.6, -0.2, 0.9, 0.1, 0.5, 0.0])
 def _status(robot: ps.Robot, cost: ps.Cost, name: str, target: object, steps: int) -> RunStatus:
     controller = build_controller(name, robot, cost, lambda c: ps.pretrained(c.name, robot))
     run = run_positioning(controller, cost, START, np.asarray(target, dtype=float), steps=steps)
-    return run_status(run, robot, *experiment_bounds(robot, cost)).status
+    return run_status(run, robot, *cost.joint_bounds(robot)).status
 
 
 def test_reached_and_still_converging(robot: ps.Robot, quadratic: ps.QuadraticCost) -> None:
@@ -37,14 +36,14 @@ def test_stuck_at_a_limit(robot: ps.Robot, joint_limit: ps.JointLimitCost) -> No
     # A target 0.15 m from the shoulder needs the elbow folded past theta_4 = 1.25 (eq. 20).
     controller = build_controller("qp", robot, joint_limit)
     run = run_positioning(controller, joint_limit, START, np.array([0.15, 0.0, 0.368]), steps=200)
-    report = run_status(run, robot, *experiment_bounds(robot, joint_limit))
+    report = run_status(run, robot, *joint_limit.joint_bounds(robot))
     assert report.status is RunStatus.AT_LIMIT and 3 in report.blocking_joints
 
 
 def test_a_stalled_and_a_failed_run(robot: ps.Robot, quadratic: ps.QuadraticCost) -> None:
     controller = build_controller("minimum-norm", robot, quadratic)
     run = run_positioning(controller, quadratic, START, ps.paper.FIXED_TARGET, steps=3)
-    lower, upper = experiment_bounds(robot, quadratic)
+    lower, upper = quadratic.joint_bounds(robot)
     # A run that never moved from an inner configuration, target in reach: nothing to blame.
     frozen = dataclasses.replace(
         run, q=np.repeat(run.q[:1], len(run.q), axis=0), x=np.repeat(run.x[:1], len(run.x), axis=0)
@@ -58,7 +57,7 @@ def test_progress_counts_from_the_last_target_jump(robot: ps.Robot, quadratic: p
     controller = build_controller("minimum-norm", robot, quadratic)
     run = run_positioning(controller, quadratic, START, ps.paper.FIXED_TARGET, steps=40)
     jumped = dataclasses.replace(run, x_d=np.vstack([run.x_d[:-2], np.tile([0.5, -0.1, 0.1], (2, 1))]))
-    report = run_status(jumped, robot, *experiment_bounds(robot, quadratic))
+    report = run_status(jumped, robot, *quadratic.joint_bounds(robot))
     # The error to the new target is measured over the 2 steps since the jump, not the 10 before.
     assert report.status in (RunStatus.CONVERGING, RunStatus.STALLED)
     assert report.final_error > 0.05

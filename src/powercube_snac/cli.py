@@ -1,4 +1,4 @@
-"""What the package's commands share: a parser whose errors are one line, and checked number types.
+"""What the commands share: the robot of ``--urdf``/``--tip``, one-line errors, checked number types.
 
 argparse prints the usage and the error over two lines; a command here prints
 ``error: ... (see ... --help)`` on one line of stderr and exits with status 2, as
@@ -14,8 +14,27 @@ import sys
 from pathlib import Path
 from typing import NoReturn
 
+from .exceptions import InvalidInputError
+from .robots.powercube import powercube
+from .robots.robot import Robot
+
 #: Exit status of a command called with bad arguments (argparse's, kept for every bad input).
 USAGE_ERROR = 2
+
+
+def load_robot(urdf: Path | None, tip: str | None) -> Robot:
+    """The PowerCube, or the chain of ``urdf`` ending at ``tip``.
+
+    Raises:
+        InvalidInputError: ``--tip`` without ``--urdf`` or the other way round.
+    """
+    if urdf is None:
+        if tip is not None:
+            raise InvalidInputError("--tip needs --urdf")
+        return powercube()
+    if tip is None:
+        raise InvalidInputError("--urdf needs --tip FRAME (the frame whose origin is the tool tip)")
+    return Robot.from_urdf(urdf, tip=tip)
 
 
 class CommandParser(argparse.ArgumentParser):

@@ -45,6 +45,11 @@ def as_vector(value: object, size: int, name: str, *, limit: float = math.inf) -
     return vector
 
 
+def is_real_number(value: object) -> bool:
+    """Whether ``value`` is one real number (not a bool, a string or an array)."""
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+
+
 def as_seed(seed: object, name: str = "seed") -> int | np.random.Generator:
     """Return ``seed`` if numpy can seed a generator with it: an integer >= 0, or a Generator.
 

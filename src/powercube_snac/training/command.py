@@ -18,13 +18,16 @@ from .. import paper
 from ..cli import (
     CommandParser,
     finite_float,
+    load_robot,
     non_negative_int,
     output_file,
     positive_float,
     report_error,
 )
+from ..costs import COSTS
 from ..exceptions import PowercubeSnacError
-from ..robots.robot import Robot
+from ..experiments.setup import paper_setup
+from ..files import write_text_atomically
 from .loop import TrainingConfig, train
 
 _DEFAULTS = TrainingConfig()
@@ -37,7 +40,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--urdf", type=Path, help="URDF of the robot (default: the PowerCube)")
     parser.add_argument("--tip", help="tip frame of the URDF robot")
-    parser.add_argument("--cost", default="quadratic", choices=("quadratic", "joint-limit"))
+    parser.add_argument("--cost", default="quadratic", choices=list(COSTS))
     parser.add_argument("--targets", type=int, default=paper.TRAINING_TARGETS, help="random targets [500000]")
     parser.add_argument("--seed", type=non_negative_int, default=0)
     parser.add_argument("--grid", type=int, default=paper.GRID, help="Gaussian centres per axis [5]")
@@ -65,29 +68,19 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def load_robot(urdf: Path | None, tip: str | None) -> Robot:
-    """The PowerCube, or the chain of ``urdf`` ending at ``tip``."""
-    from ..exceptions import InvalidInputError
-    from ..robots.powercube import powercube
-
-    if urdf is None:
-        if tip is not None:
-            raise InvalidInputError("--tip needs --urdf")
-        return powercube()
-    if tip is None:
-        raise InvalidInputError("--urdf needs --tip FRAME (the frame whose origin is the tool tip)")
-    return Robot.from_urdf(urdf, tip=tip)
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command; returns the exit status."""
     args = build_parser().parse_args(argv)
     try:
         robot = load_robot(args.urdf, args.tip)
+        # The PowerCube (no --urdf) trains in the paper's setup: its cube and theta_4 bound.
+        setup = paper_setup() if args.urdf is None else None
         cube = None if args.cube is None else (args.cube[:3], args.cube[3:])
+        if cube is None and setup is not None:
+            cube = setup.box
         snac = train(
             robot,
-            args.cost,
+            args.cost if setup is None else setup.cost(robot, args.cost),
             cube=cube,
             targets=args.targets,
             seed=args.seed,
@@ -102,8 +95,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.out is not None:
             snac.save(args.out)
         if args.report is not None:
-            from ..files import write_text_atomically
-
             write_text_atomically(args.report, json.dumps(report, indent=2) + "\n")
     except PowercubeSnacError as exc:
         return report_error(exc)
