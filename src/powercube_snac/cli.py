@@ -108,3 +108,26 @@ def _integer(text: str) -> int:
         return int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+
+
+def add_robot_options(parser: argparse.ArgumentParser) -> None:
+    """Add the options choosing the robot and its critics (``--urdf``, ``--tip``, ``--critic``, ...).
+
+    ``compare``'s ``_snac_factory`` reads them; ``view`` takes the same ones.
+    """
+    parser.add_argument("--urdf", type=Path, help="another robot: its URDF (default: the PowerCube)")
+    parser.add_argument("--tip", help="tip frame of the --urdf robot")
+    parser.add_argument(
+        "--critic",
+        type=Path,
+        action="append",
+        default=[],
+        metavar="FILE",
+        help="trained critic (repeat for both costs); its box becomes the experiments' box",
+    )
+    parser.add_argument(
+        "--train-targets",
+        type=int,
+        default=50_000,
+        help="budget of the critic trained on the fly for a --urdf robot without --critic [50000]",
+    )

@@ -14,13 +14,13 @@ import json
 import sys
 from collections.abc import Sequence
 from copy import deepcopy
-from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
 from .cli import (
     CommandParser,
+    add_robot_options,
     load_robot,
     non_negative_int,
     output_directory,
@@ -64,22 +64,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--json", type=output_file, metavar="FILE", help="write the results as JSON (SPEC section 8)"
     )
     parser.add_argument("--plots", type=output_directory, metavar="DIR", help="write PNG figures into DIR")
-    parser.add_argument("--urdf", type=Path, help="another robot: its URDF (default: the PowerCube)")
-    parser.add_argument("--tip", help="tip frame of the --urdf robot")
-    parser.add_argument(
-        "--critic",
-        type=Path,
-        action="append",
-        default=[],
-        metavar="FILE",
-        help="trained critic (repeat for both costs); its box becomes the experiments' box",
-    )
-    parser.add_argument(
-        "--train-targets",
-        type=int,
-        default=50_000,
-        help="budget of the critic trained on the fly for a --urdf robot without --critic [50000]",
-    )
+    add_robot_options(parser)
     parser.add_argument(
         "--no-optimal",
         action="store_true",
