@@ -32,8 +32,7 @@ def controllers(powercube_controllers: Callable[[], list[ps.Controller]]) -> dic
 @given(q=anything_like_a_vector(NQ), check=st.booleans())
 def test_kinematics(robot: ps.Robot, q: object, check: bool) -> None:
     valid = as_finite_vector(q, NQ)
-    if not check and valid is None:
-        return  # check=False promises a checked float vector: nothing to test
+    check = check or valid is None  # check=False promises a checked float vector
     out, error = call("Robot.kinematics", lambda: robot.kinematics(valid if not check else q, check=check))
     if valid is None:
         assert isinstance(error, ps.InvalidInputError)
@@ -62,8 +61,9 @@ def _targets() -> st.SearchStrategy[object]:
     return st.one_of(near, far, anything_like_a_vector(3))
 
 
-@fuzz(2000)
-@given(label=st.sampled_from(LABELS), q=_configurations(), x_d=_targets())
+@pytest.mark.parametrize("label", LABELS)
+@fuzz(150)
+@given(q=_configurations(), x_d=_targets())
 def test_every_controller_step(
     controllers: dict[str, ps.Controller], label: str, q: object, x_d: object
 ) -> None:
