@@ -17,7 +17,6 @@ from hypothesis import strategies as st
 import powercube_snac as ps
 from fuzzing import anything_like_a_vector, as_finite_vector, call, fuzz
 from powercube_snac.comparison.controllers import CONTROLLER_NAMES
-from powercube_snac.controllers.controller import TARGET_LIMIT
 
 LABELS = [f"{name}/{cost}" for cost in ("quadratic", "joint-limit") for name in CONTROLLER_NAMES]
 NQ = 7
@@ -57,7 +56,7 @@ def _configurations() -> st.SearchStrategy[object]:
 def _targets() -> st.SearchStrategy[object]:
     """Targets in the cube, on and far beyond the workspace boundary, then anything."""
     near = st.lists(st.floats(-1.5, 1.5), min_size=3, max_size=3).map(np.asarray)
-    far = st.lists(st.floats(-2e6, 2e6), min_size=3, max_size=3).map(np.asarray)  # and beyond the limit
+    far = st.lists(st.floats(-1e6, 1e6) | st.floats(-1e155, 1e155), min_size=3, max_size=3).map(np.asarray)
     return st.one_of(near, far, anything_like_a_vector(3))
 
 
@@ -70,7 +69,8 @@ def test_every_controller_step(
     controller = controllers[label]
     dq, error = call(f"{label.split('/')[0]}.step", lambda: controller.step(q, x_d))
     target = as_finite_vector(x_d, 3)
-    if as_finite_vector(q, NQ) is None or target is None or np.linalg.norm(target) > TARGET_LIMIT:
+    overflows = target is not None and not np.isfinite(np.dot(target, target))
+    if as_finite_vector(q, NQ) is None or target is None or overflows:
         assert isinstance(error, ps.InvalidInputError)
         return
     if error is not None:

@@ -11,8 +11,15 @@ from .exceptions import InvalidInputError
 _FLOAT64 = np.dtype(np.float64)
 
 
-def as_vector(value: object, size: int, name: str, *, limit: float = math.inf) -> np.ndarray:
-    """Return ``value`` as a finite float vector of length ``size`` and norm at most ``limit``.
+def as_vector(value: object, size: int, name: str, *, finite_norm: bool = False) -> np.ndarray:
+    """Return ``value`` as a finite float vector of length ``size``.
+
+    Args:
+        value: Anything array-like.
+        size: The length it must have.
+        name: Its name in the message.
+        finite_norm: Also refuse a vector whose squared norm overflows (an
+            entry beyond about 1e154), as the kernels' fast check does.
 
     Raises:
         InvalidInputError: Wrong shape, a NaN or infinite entry, or too large.
@@ -32,15 +39,14 @@ def as_vector(value: object, size: int, name: str, *, limit: float = math.inf) -
         raise InvalidInputError(f"{name} must have shape ({size},), got {vector.shape}")
     # One dot product is the cheapest check of a short vector: NaN and inf make it
     # NaN or inf. It also overflows (with a RuntimeWarning) for entries beyond
-    # ~1e154, which the exact check then lets through if there is no limit.
-    squared = float(vector @ vector)
-    if not squared <= limit * limit or squared == math.inf:
+    # ~1e154, which the exact check then lets through unless ``finite_norm``.
+    if not math.isfinite(float(vector @ vector)):
         if not np.isfinite(vector).all():
             raise InvalidInputError(f"{name} must be finite, got {vector.tolist()}")
-        if not squared <= limit * limit:
+        if finite_norm:
             raise InvalidInputError(
-                f"{name} has norm {math.sqrt(squared):.4e}, beyond the limit {limit:.4e}; "
-                "pass a value in the same units as the robot's (metres, radians)"
+                f"{name} is too large (largest entry {np.abs(vector).max():.3e}: its squared norm "
+                "overflows); pass a value in the robot's units (metres, radians)"
             )
     return vector
 
