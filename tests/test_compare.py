@@ -65,7 +65,7 @@ def test_json_follows_spec_section_8(quick_run: tuple[dict, Path, str], spec_met
         assert isinstance(m["limit_violations"], int)
         # The optimal reference row is not a controller: it has no step time.
         assert (m["step_us_median"] is None) == (row["controller"] == "optimal")
-        if row["experiment"] in ("ellipse", "stereo-ellipse"):
+        if row["experiment"] in ("ellipse", "stereo-ellipse", "tracking"):
             assert m["steps_to_0.1mm_median"] is None and m["tracking_error_mm_max"] is not None
         else:
             assert m["tracking_error_mm_max"] is None and m["error_after_10_steps_mm_median"] is not None
@@ -131,15 +131,17 @@ def test_every_experiment_and_controller_on_the_panda(
         (e, c, "optimal") for e in ("fixed-target", "random-targets") for c in ("quadratic", "joint-limit")
     }
     runs -= references
-    # snac-online learns from the stereo loop's measurements, which only the PowerCube has.
+    # snac-online learns from the stereo loop's measurements, which only the PowerCube has;
+    # snac-paper differs from snac only for the shipped joint-limit critic (its overshoot guard).
     assert runs == {
         (e, c, k)
-        for e in ("fixed-target", "random-targets", "ellipse")
+        for e in ("fixed-target", "random-targets", "ellipse", "tracking")
         for c in ("quadratic", "joint-limit")
         for k in CONTROLLER_NAMES
-        if k not in ONLY_IN
+        if k not in ONLY_IN and k != "snac-paper"
     }
     assert any("stereo-ellipse" in reason for reason in document["skipped"])
+    assert any("snac-paper is the same controller as snac" in reason for reason in document["skipped"])
     critic = ps.SNAC.load(panda_critics["quadratic"], example_robot("panda")).critic
     np.testing.assert_allclose(document["settings"]["box"], [critic.lower, critic.upper])
     for result in document["results"]:
@@ -148,6 +150,9 @@ def test_every_experiment_and_controller_on_the_panda(
         if result["experiment"] == "ellipse":
             # A fitted ellipse inside the box, tracked by every controller from one start.
             assert metrics["tracking_error_mm_max"] is not None and metrics["success_rate"] > 0.5
+        elif result["experiment"] == "tracking":
+            # Paths drawn in the critic's box (in reach of the Panda), one start each.
+            assert metrics["paths"] == 2 and metrics["tracking_error_mm_max"] is not None
         else:
             assert metrics["error_after_10_steps_mm_median"] is not None
     baseline = [r for r in document["results"] if r["controller"] == "minimum-norm"]

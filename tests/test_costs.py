@@ -105,3 +105,54 @@ def test_params_round_trip(joint_limit: ps.JointLimitCost) -> None:
     assert rebuilt.feedback_gain == joint_limit.feedback_gain
     with pytest.raises(ps.UnknownNameError, match="valid costs: joint-limit, quadratic"):
         cost_from_params("minimum-jerk", 7, {})
+
+
+def test_direction_rule_penalises_the_joints_moving_toward_a_limit(robot: ps.Robot) -> None:
+    cost = ps.JointLimitCost(*ps.joint_limit_bounds(robot), rule="direction")
+    q = np.zeros(7)
+    q[3] = 0.8  # dH/dtheta_4 > 0: theta_4 sits above mid-range
+    gradient = cost.gradient(q)
+    toward, away = np.zeros(7), np.zeros(7)
+    toward[3], away[3] = 0.01, -0.01
+    R_toward, state = cost.input_weights(q, cost.initial_state(), toward)
+    R_away, _ = cost.input_weights(q, None, away)
+    assert state is None and cost.initial_state() is None  # stateless
+    assert R_toward[3] == pytest.approx(1.0 + abs(gradient[3])) and R_away[3] == 1.0
+    # Without a direction (the Riccati start) every joint is penalised, the cautious choice.
+    np.testing.assert_allclose(cost.input_weights(q, None).R, 1.0 + np.abs(gradient))
+    # A batch: one direction per configuration.
+    batch = cost.input_weights(np.stack([q, q]), None, np.stack([toward, away])).R
+    np.testing.assert_allclose(batch, np.stack([R_toward, R_away]))
+
+
+def test_direction_rule_scores_a_path_by_its_own_steps(robot: ps.Robot) -> None:
+    cost = ps.JointLimitCost(*ps.joint_limit_bounds(robot), rule="direction")
+    q = np.zeros((2, 7))
+    q[:, 3] = 0.8
+    e = np.zeros((2, 3))
+    dq = np.zeros((2, 7))
+    dq[0, 3], dq[1, 3] = 0.1, -0.1
+    R = 1.0 + abs(cost.gradient(q[0])[3])
+    assert cost.trajectory_cost(q, e, dq) == pytest.approx(0.5 * (R * 0.01 + 0.01))
+
+
+def test_always_rule_is_the_stateless_weight(joint_limit: ps.JointLimitCost, robot: ps.Robot) -> None:
+    cost = ps.JointLimitCost(*ps.joint_limit_bounds(robot), rule="always")
+    q = np.full(7, 0.3)
+    R, state = cost.input_weights(q, cost.initial_state())
+    np.testing.assert_allclose(R, 1.0 + np.abs(cost.gradient(q)))
+    assert state is None and cost.initial_state() is None
+
+
+def test_rule_is_saved_and_old_files_mean_the_paper_rule(robot: ps.Robot) -> None:
+    from powercube_snac.costs import cost_from_params
+
+    cost = ps.JointLimitCost(*ps.joint_limit_bounds(robot), rule="direction")
+    assert cost_from_params("joint-limit", 7, cost.params()).rule == "direction"
+    old = {k: v for k, v in cost.params().items() if k != "rule"}
+    assert cost_from_params("joint-limit", 7, old).rule == "previous"
+
+
+def test_unknown_rule_is_refused(robot: ps.Robot) -> None:
+    with pytest.raises(ps.UnknownNameError, match=r"unknown joint-limit rule 'sideways'; valid .*direction"):
+        ps.JointLimitCost(*ps.joint_limit_bounds(robot), rule="sideways")

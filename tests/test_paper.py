@@ -26,10 +26,11 @@ OPTIMUM_IS_SLOWER = (
 )
 
 
-def _run(kind: str, cost_name: str) -> ExperimentResult:
+def _run(kind: str, name: str) -> ExperimentResult:
+    """``name``: a shipped SNAC (``joint-limit-paper`` is the joint-limit critic without its guard)."""
     robot = ps.powercube()
-    cost = make_cost(robot, cost_name)
-    snac = ps.pretrained(cost_name, robot)
+    cost = make_cost(robot, name.removesuffix("-paper"))
+    snac = ps.pretrained(name, robot)
     if kind == "fixed-target":
         return fixed_target(snac, cost, starts=RUNS)
     if kind == "random-targets":
@@ -42,7 +43,8 @@ def results() -> dict[tuple[str, str], ExperimentResult]:
     return {
         (kind, cost): _run(kind, cost)
         for kind in ("fixed-target", "random-targets", "ellipse")
-        for cost in ("quadratic", "joint-limit")
+        for cost in ("quadratic", "joint-limit", "joint-limit-paper")
+        if not (kind == "random-targets" and cost == "joint-limit-paper")
     }
 
 
@@ -70,8 +72,9 @@ def test_untrained_critic_misses_what_the_trained_one_reaches(results: dict) -> 
     assert after.integral_cost < before.integral_cost
 
 
-def test_fixed_target_joint_limit_within_50_steps(results: dict) -> None:
-    m = results["fixed-target", "joint-limit"].metrics
+@pytest.mark.parametrize("name", ["joint-limit", "joint-limit-paper"])
+def test_fixed_target_joint_limit_within_50_steps(results: dict, name: str) -> None:
+    m = results["fixed-target", name].metrics
     assert m.steps_to_accuracy_median <= 50
     assert m.limit_violations == 0 and -1.25 < m.joint_min_rad[3] and m.joint_max_rad[3] < 1.25
 
@@ -108,18 +111,40 @@ def test_ellipse_quadratic_within_7_5_mm(results: dict) -> None:
     assert results["ellipse", "quadratic"].metrics.tracking_error_mm_max <= 7.5
 
 
-def test_ellipse_joint_limit_keeps_theta4_inside(results: dict) -> None:
-    m = results["ellipse", "joint-limit"].metrics
+@pytest.mark.parametrize("name", ["joint-limit", "joint-limit-paper"])
+def test_ellipse_joint_limit_keeps_theta4_inside(results: dict, name: str) -> None:
+    m = results["ellipse", name].metrics
     assert -1.25 < m.joint_min_rad[3] and m.joint_max_rad[3] < 1.25
     assert m.limit_violations == 0
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="measured 10 mm and ~4 iterations per instant (one instant of 126 "
-    "stalls at the 50-iteration cap with joint 6 near its bound): the step that takes ~50 steps "
-    "to 0.1 mm (f ~ 0.85 per step) needs ~4 iterations per 7.5 mm instant to stay under 1 cm",
+SLOW_STEP = (
+    "the step that takes ~50 steps to 0.1 mm (f ~ 0.85 per step) needs ~4 iterations per 7.5 mm "
+    "instant to stay under 1 cm"
 )
-def test_ellipse_joint_limit_within_8_mm_and_1_6_iterations(results: dict) -> None:
-    m = results["ellipse", "joint-limit"].metrics
+
+
+def _missed(name: str, measured: str) -> object:
+    return pytest.param(
+        name, marks=pytest.mark.xfail(strict=True, reason=f"measured {measured}: {SLOW_STEP}")
+    )
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        _missed(
+            "joint-limit-paper",
+            "10.0 mm and 3.95 iterations per instant (one instant of 126 stalls at the 50-iteration "
+            "cap with joint 6 near its bound)",
+        ),
+        _missed(
+            "joint-limit",
+            "9.98 mm and 3.53 iterations per instant (the overshoot guard removes the capped "
+            "instant, not the slow rate)",
+        ),
+    ],
+)
+def test_ellipse_joint_limit_within_8_mm_and_1_6_iterations(results: dict, name: str) -> None:
+    m = results["ellipse", name].metrics
     assert m.tracking_error_mm_max <= 8.0 and m.iterations_per_instant_mean <= 1.6

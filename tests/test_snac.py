@@ -114,5 +114,30 @@ def test_bad_step_input(snac_quadratic: ps.SNAC) -> None:
 
 
 def test_pretrained_names() -> None:
-    with pytest.raises(ps.UnknownNameError, match="valid pretrained critics: joint-limit, quadratic"):
+    with pytest.raises(
+        ps.UnknownNameError, match="valid pretrained critics: joint-limit, joint-limit-paper, quadratic"
+    ):
         ps.pretrained("minimum-jerk")
+
+
+@pytest.mark.parametrize("kernel", ["numpy", "auto"])
+def test_direction_rule_weighs_the_step_by_its_own_direction(
+    robot: ps.Robot, starts: np.ndarray, kernel: str
+) -> None:
+    cost = make_cost(robot, "joint-limit", rule="direction")
+    critic = initial_critic(robot, cost, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER, grid=5, starts=starts)
+    snac = ps.SNAC(robot, critic, kernel=kernel, safeguard=False)
+    x_d = np.array([0.4, 0.1, 0.2])
+    for q in starts[:10]:
+        x, J = robot.kinematics(q)
+        u = J.T @ critic.costate(x, x_d - x)
+        gradient = cost.gradient(q)
+        R = np.where(u * gradient > 0.0, 1.0 + np.abs(gradient), 1.0)
+        np.testing.assert_allclose(snac.step(q, x_d), u / R, rtol=1e-12, atol=1e-15)
+    assert snac.cost_state is None
+
+
+def test_refuses_a_critic_of_another_rule(robot: ps.Robot, snac_joint_limit: ps.SNAC) -> None:
+    direction = make_cost(robot, "joint-limit", rule="direction")
+    with pytest.raises(ps.RobotMismatchError, match="rule: trained previous, given direction"):
+        ps.SNAC(robot, snac_joint_limit.critic, direction)

@@ -137,7 +137,8 @@ def _snac_factory(
 
     def factory(cost: Cost) -> SNAC:
         if cost.name in loaded:
-            return SNAC(robot, _fresh(loaded[cost.name].critic), cost)
+            # The critic's own cost: a joint-limit critic trained with another --rule keeps it.
+            return SNAC(robot, _fresh(loaded[cost.name].critic))
         if args.urdf is None:
             return pretrained(cost.name, robot)
         if cost.name not in trained:

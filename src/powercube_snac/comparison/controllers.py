@@ -16,7 +16,7 @@ from ..controllers.controller import Controller
 from ..controllers.online import OnlineSNAC
 from ..controllers.snac import SNAC
 from ..costs import Cost, JointLimitCost
-from ..exceptions import UnknownNameError
+from ..exceptions import ExperimentNotApplicable, UnknownNameError
 from ..robots.robot import Robot
 
 #: Builds the SNAC for a cost.
@@ -45,8 +45,19 @@ _BUILDERS: dict[str, Callable[[Robot, Cost], Controller]] = {
     QP.name: lambda robot, cost: QP(robot, gain=paper.K_QUADRATIC, **_bounds(robot, cost)),
 }
 
+#: The SNAC as the paper runs it, beside the shipped one where they differ (the joint-limit
+#: critic's overshoot guard, README "Tracking any path").
+SNAC_PAPER = "snac-paper"
+
+
+class PaperSNAC(SNAC):
+    """The shipped SNAC's critic run as the paper runs it (no overshoot guard), under its own name."""
+
+    name = SNAC_PAPER
+
+
 #: Names of the controllers, in report order.
-CONTROLLER_NAMES: tuple[str, ...] = (SNAC.name, OnlineSNAC.name, *_BUILDERS)
+CONTROLLER_NAMES: tuple[str, ...] = (SNAC.name, SNAC_PAPER, OnlineSNAC.name, *_BUILDERS)
 
 
 def build_controller(name: str, robot: Robot, cost: Cost, snac: SnacFactory | None = None) -> Controller:
@@ -54,7 +65,13 @@ def build_controller(name: str, robot: Robot, cost: Cost, snac: SnacFactory | No
 
     Raises:
         UnknownNameError: ``name`` is not one of :data:`CONTROLLER_NAMES`.
+        ExperimentNotApplicable: ``snac-paper`` where the SNAC already is the paper's.
     """
+    if name == SNAC_PAPER and snac is not None:
+        shipped = snac(cost)
+        if not shipped.overshoot_guard:
+            raise ExperimentNotApplicable(f"{SNAC_PAPER} is the same controller as {SNAC.name} here")
+        return PaperSNAC(robot, shipped.critic, shipped.cost, safeguard=shipped.safeguard is not None)
     if name in (SNAC.name, OnlineSNAC.name):
         if snac is None:
             raise UnknownNameError("controller", name, _BUILDERS)

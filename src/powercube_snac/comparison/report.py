@@ -85,11 +85,34 @@ _STEREO: list[Column] = [
     *_TRACKING[3:],
 ]
 
+
+def _quantile(result: ExperimentResult, name: str, key: str) -> str:
+    values = getattr(result.metrics, name, None)
+    return _number(None if values is None else values.get(key), 1)
+
+
+#: Tracking a family of paths: the distribution over paths of each path's max and rms error.
+_FAMILY: list[Column] = [
+    ("paths", lambda r: _metric(r, "paths")),
+    ("max <= 12 mm", lambda r: _metric(r, "paths_within_12mm")),
+    ("path max [mm] median", lambda r: _quantile(r, "path_max_error_mm", "median")),
+    ("p95", lambda r: _quantile(r, "path_max_error_mm", "p95")),
+    ("worst", lambda r: _quantile(r, "path_max_error_mm", "max")),
+    ("path rms [mm] median", lambda r: _quantile(r, "path_rms_error_mm", "median")),
+    ("iterations/instant", lambda r: _number(r.metrics.iterations_per_instant_mean, 2)),
+    ("max", lambda r: _metric(r, "iterations_per_instant_max")),
+    ("instants error grew", lambda r: _metric(r, "instants_error_grew")),
+    ("theta4 range [rad]", _theta4),
+    ("violations", lambda r: str(r.metrics.limit_violations)),
+    ("step [us]", lambda r: _number(r.metrics.step_us_median, 1)),
+]
+
 #: Columns of each experiment's table; experiments not listed use the tracking columns.
 COLUMNS: dict[str, list[Column]] = {
     "fixed-target": _POSITIONING,
     "random-targets": _POSITIONING,
     "stereo-ellipse": _STEREO,
+    "tracking": _FAMILY,
 }
 
 

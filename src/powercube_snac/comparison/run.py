@@ -15,6 +15,7 @@ from ..environment import describe_environment
 from ..exceptions import ExperimentNotApplicable, UnknownNameError
 from ..experiments import EllipsePath, ExperimentResult, ellipse, fixed_target, random_targets
 from ..experiments.stereo import StereoSetup, stereo_ellipse
+from ..experiments.tracking import tracking_family
 from ..robots.robot import Robot
 from .controllers import CONTROLLER_NAMES, SnacFactory, build_controller
 
@@ -25,7 +26,8 @@ class Settings:
 
     Attributes:
         seed: Seed of every random start and target.
-        runs: Random starts (fixed target) and start-target pairs (random targets).
+        runs: Random starts (fixed target), start-target pairs (random targets) and
+            paths (tracking).
         steps: Steps of a positioning run.
         cycles: Ellipse cycles.
         box: Box of starts and targets [m] (the critic's box).
@@ -74,12 +76,17 @@ def _stereo(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult
     )
 
 
+def _tracking(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult:
+    return tracking_family(controller, cost, paths=s.runs, seed=s.seed, box=s.box)
+
+
 #: Experiments by name, in report order. Other modules may register more.
 EXPERIMENTS: dict[str, Experiment] = {
     "fixed-target": _fixed,
     "random-targets": _random,
     "ellipse": _ellipse,
     "stereo-ellipse": _stereo,
+    "tracking": _tracking,
 }
 
 #: Controllers only some experiments can drive (name -> those experiments); skipped elsewhere.
@@ -180,8 +187,8 @@ def run_comparison(
                 if only is not None and experiment not in only:
                     comparison.skipped.append(f"{label}: {name} runs only in {', '.join(only)}")
                 else:
-                    controller = build_controller(name, robot, cost, snac)
                     try:
+                        controller = build_controller(name, robot, cost, snac)
                         comparison.results.append(EXPERIMENTS[experiment](controller, cost, settings))
                     except ExperimentNotApplicable as exc:
                         comparison.skipped.append(f"{label}: {exc}")

@@ -81,6 +81,7 @@ class OnlineSNAC(SNAC):
         learning_rate: float = DEFAULT_LEARNING_RATE,
         error_floor: float = DEFAULT_ERROR_FLOOR,
         safeguard: bool = True,
+        overshoot_guard: bool = False,
     ) -> None:
         """Create the controller on a copy of ``critic``.
 
@@ -91,13 +92,16 @@ class OnlineSNAC(SNAC):
             learning_rate: NLMS share of the residual removed per update, in (0, 1].
             error_floor: Floor of ||e|| in the normaliser [m], positive.
             safeguard: Keep the joint-limit safeguard (see :class:`SNAC`).
+            overshoot_guard: Shorten overshooting steps (see :class:`SNAC`).
         """
         if not (math.isfinite(learning_rate) and 0.0 < learning_rate <= 1.0):
             raise InvalidInputError(f"learning_rate must be in (0, 1], got {learning_rate}")
         if not (math.isfinite(error_floor) and error_floor > 0.0):
             raise InvalidInputError(f"error_floor must be positive [m], got {error_floor}")
         self._pending: tuple[np.ndarray, np.ndarray] | None = None
-        super().__init__(robot, copy.deepcopy(critic), cost, safeguard=safeguard)
+        super().__init__(
+            robot, copy.deepcopy(critic), cost, safeguard=safeguard, overshoot_guard=overshoot_guard
+        )
         self.learning_rate = float(learning_rate)
         self.error_floor = float(error_floor)
         self.updates = 0
@@ -107,7 +111,14 @@ class OnlineSNAC(SNAC):
     @classmethod
     def from_snac(cls, snac: SNAC, **kwargs: float) -> OnlineSNAC:
         """The online version of a SNAC controller (same robot, cost and critic, copied)."""
-        return cls(snac.robot, snac.critic, snac.cost, safeguard=snac.safeguard is not None, **kwargs)
+        return cls(
+            snac.robot,
+            snac.critic,
+            snac.cost,
+            safeguard=snac.safeguard is not None,
+            overshoot_guard=snac.overshoot_guard,
+            **kwargs,
+        )
 
     def reset(self) -> None:
         """Forget the last step (the learned weights stay: they are the point)."""

@@ -18,8 +18,15 @@ from ..kernels import get_kernel
 from ..robots.robot import Robot
 from .controller import Controller, LimitSafeguard
 
-#: Critics shipped with the package, trained with the paper's budget.
-PRETRAINED = {"quadratic": "quadratic.npz", "joint-limit": "joint-limit.npz"}
+#: Critics shipped with the package, trained with the paper's budget (name -> file).
+PRETRAINED = {
+    "quadratic": "quadratic.npz",
+    "joint-limit": "joint-limit.npz",
+    "joint-limit-paper": "joint-limit.npz",
+}
+#: Controller options of the shipped names: the joint-limit critic tracks any path in the
+#: cube only with the overshoot guard (README, "Tracking any path"); "-paper" is without it.
+PRETRAINED_OPTIONS: dict[str, dict[str, Any]] = {"joint-limit": {"overshoot_guard": True}}
 
 
 class SNAC(Controller):
@@ -32,6 +39,9 @@ class SNAC(Controller):
         safeguard: Step limiter keeping joints inside the joint-limit cost's
             bounds (``None`` for the quadratic cost); ``safeguard.activations``
             counts the steps it shortened.
+        overshoot_guard: Whether steps are shortened where the linearised model
+            says they overshoot (see ``__init__``).
+        guard_activations: Steps the overshoot guard shortened so far.
     """
 
     name = "snac"
@@ -44,6 +54,7 @@ class SNAC(Controller):
         *,
         safeguard: bool = True,
         kernel: str = "auto",
+        overshoot_guard: bool = False,
     ) -> None:
         """Create the controller.
 
@@ -56,6 +67,13 @@ class SNAC(Controller):
             kernel: Backend of the step (``powercube_snac.kernels``): ``"auto"``
                 (the compiled one if built), ``"numpy"`` or ``"compiled"``; all
                 give the same steps to rounding.
+            overshoot_guard: Scale the step of eq. (13) by
+                alpha = min(1, e^T J dtheta / ||J dtheta||^2), the length that
+                minimises the linearised error ||e - alpha J dtheta|| when it is
+                below 1. It never lengthens or turns the step, and needs two dot
+                products, no inverse. The critic's gain suits the R it was
+                trained with; where R(theta) switches a joint to a far smaller
+                weight the full step overshoots, and iterating it oscillates.
 
         Raises:
             UnknownNameError: ``kernel`` is not a backend name.
@@ -76,7 +94,11 @@ class SNAC(Controller):
                 f"critic was trained for the {critic.cost.get('name')!r} cost, not {cost.name!r}; "
                 "load the matching critic"
             )
-        differing = _differing_params(critic.cost.get("params") if critic.cost else None, cost.params())
+        # Rebuilt so that files saved before a parameter existed compare with its default.
+        trained = (
+            cost_from_params(cost.name, robot.nq, critic.cost["params"]).params() if critic.cost else None
+        )
+        differing = _differing_params(trained, cost.params())
         if differing:
             raise RobotMismatchError(
                 f"critic was trained for the {cost.name!r} cost with other parameters ("
@@ -85,6 +107,8 @@ class SNAC(Controller):
             )
         self.critic = critic
         self.cost = cost
+        self.overshoot_guard = bool(overshoot_guard)
+        self.guard_activations = 0
         self.kernel = get_kernel(kernel)
         self.safeguard = (
             LimitSafeguard(cost.lower, cost.upper, kernel=self.kernel.name)
@@ -95,9 +119,14 @@ class SNAC(Controller):
         constant = getattr(cost, "R_gain", None)
         # A constant R is inverted once (eq. 13's R^-1); R(theta) is divided by, every step.
         self._inv_R = None if constant is None else np.full(robot.nq, 1.0 / constant)
-        # The joint-limit cost's R(theta) through the same backend; any other cost: its own method.
-        self._table = cost.kernel_table if isinstance(cost, JointLimitCost) else None
+        # The paper's joint-limit rule through the same backend; any other cost or rule: its own method.
+        self._table = (
+            cost.kernel_table if isinstance(cost, JointLimitCost) and cost.rule == "previous" else None
+        )
         self._weights = self.kernel.joint_limit_weights
+        # The direction rule weighs the step by its own direction, J^T lambda_hat (R > 0 keeps its sign).
+        self._direction_cost = cost if isinstance(cost, JointLimitCost) and cost.needs_direction else None
+        self._ones = np.ones(robot.nq)
         self._cost_state: Any = None
         self.reset()
 
@@ -120,16 +149,35 @@ class SNAC(Controller):
         params, cells = critic.kernel_inputs()
         if self._inv_R is not None:
             dq, clamped = self._law(params, cells, x, x_d, J, self._inv_R, True)
+        elif self._direction_cost is not None:
+            u, clamped = self._law(params, cells, x, x_d, J, self._ones, True)
+            R, self._cost_state = self._direction_cost.input_weights(q, self._cost_state, u)
+            dq = u / R
         else:
             if self._table is not None:
                 R, self._cost_state = self._weights(self._table, q, self._cost_state)
             else:
                 R, self._cost_state = self.cost.input_weights(q, self._cost_state)
             dq, clamped = self._law(params, cells, x, x_d, J, R, False)
-            if self.safeguard is not None:
-                dq = self.safeguard(q, dq)
+        if self.overshoot_guard:
+            dq = self._shorten(x_d - x, J, dq)
+        if self.safeguard is not None:
+            dq = self.safeguard(q, dq)
         if clamped:
             critic.clamped_count += 1
+        return dq
+
+    def _shorten(self, e: np.ndarray, J: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """The overshoot guard: ``dq`` scaled to the minimiser of the linearised error, if that is shorter.
+
+        A step that does not reduce the linearised error at all (e^T J dq <= 0)
+        is left as it is: shortening it would only stall the iteration.
+        """
+        moved = J @ dq
+        along, length_sq = float(e @ moved), float(moved @ moved)
+        if 0.0 < along < length_sq:
+            self.guard_activations += 1
+            return dq * (along / length_sq)
         return dq
 
     # -- persistence ----------------------------------------------------------------
@@ -147,7 +195,8 @@ class SNAC(Controller):
         Args:
             path: The ``.npz`` file.
             robot: The robot to attach; its ``identity`` must be the critic's.
-            **kwargs: ``cost`` (by default the critic's own; must match it) and ``safeguard``.
+            **kwargs: ``cost`` (by default the critic's own; must match it), ``safeguard``,
+                ``kernel`` and ``overshoot_guard``.
 
         Raises:
             CriticFileError: Missing or corrupt file.
@@ -165,6 +214,11 @@ def _differing_params(
     out = []
     for key in sorted(set(trained) | set(given)):
         a, b = trained.get(key), given.get(key)
+        if isinstance(a, str) or isinstance(b, str):
+            same = a == b
+            if not same:
+                out.append((key, a, b))
+            continue
         try:
             same = a is not None and b is not None and np.allclose(a, b, rtol=1e-9, atol=1e-12)
         except (TypeError, ValueError):  # different shapes or types
@@ -175,7 +229,7 @@ def _differing_params(
 
 
 def pretrained_path(name: str) -> Path:
-    """Path of a shipped critic (``"quadratic"`` or ``"joint-limit"``)."""
+    """Path of a shipped critic (a name of :data:`PRETRAINED`)."""
     if name not in PRETRAINED:
         raise UnknownNameError("pretrained critic", name, PRETRAINED)
     return Path(str(resources.files("powercube_snac") / "data" / PRETRAINED[name]))
@@ -185,8 +239,11 @@ def pretrained(name: str, robot: Robot | None = None, *, kernel: str = "auto") -
     """The shipped SNAC for the PowerCube, trained with the paper's budget.
 
     Args:
-        name: ``"quadratic"`` (R = I, K = 0.5) or ``"joint-limit"``
-            (R(theta) of eq. 16 with theta_4 in (-1.25, 1.25), K = 0.1).
+        name: ``"quadratic"`` (R = I, K = 0.5), ``"joint-limit"`` (R(theta) of
+            eq. 16 with theta_4 in (-1.25, 1.25), K = 0.1, with the overshoot
+            guard that makes it track any path in the cube), or
+            ``"joint-limit-paper"`` (the same critic without the guard, as
+            the paper runs it).
         robot: The PowerCube model to attach (built if omitted).
         kernel: Backend of the step (see :class:`SNAC`).
 
@@ -196,4 +253,5 @@ def pretrained(name: str, robot: Robot | None = None, *, kernel: str = "auto") -
     from ..robots.powercube import powercube
 
     path = pretrained_path(name)
-    return SNAC.load(path, robot if robot is not None else powercube(), kernel=kernel)
+    robot = robot if robot is not None else powercube()
+    return SNAC.load(path, robot, kernel=kernel, **PRETRAINED_OPTIONS.get(name, {}))

@@ -20,8 +20,12 @@ def cost_from_params(name: str, nq: int, params: dict[str, Any]) -> Cost:
     if name == QuadraticCost.name:
         return QuadraticCost(nq, **params)
     if name == JointLimitCost.name:
+        # Files saved before the rule existed hold the paper's ("previous").
         return JointLimitCost(
-            np.asarray(params["lower"]), np.asarray(params["upper"]), feedback_gain=params["feedback_gain"]
+            np.asarray(params["lower"]),
+            np.asarray(params["upper"]),
+            feedback_gain=params["feedback_gain"],
+            rule=params.get("rule", "previous"),
         )
     raise UnknownNameError("cost", name, COSTS)
 

@@ -9,7 +9,7 @@ dtheta(t_k) = theta(k) - theta(0) is applied to the arm.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -139,8 +139,11 @@ def iterate_instant(
     epsilon_max: float,
     max_iterations: int,
     times: list[float],
+    errors: list[float] | None = None,
 ) -> tuple[np.ndarray, int, bool]:
     """Steps 1-3 of Section VI-A: iterate on the model from ``q`` toward ``x_desired``.
+
+    ``errors``, if given, gets the predicted error [m] after every iteration appended.
 
     Returns:
         ``(theta, iterations, converged)``: the configuration to apply, the
@@ -151,7 +154,10 @@ def iterate_instant(
     theta = q
     for iteration in range(1, max_iterations + 1):
         theta = move(robot, theta, timed_step(controller, theta, x_desired, times))
-        if float(np.linalg.norm(x_desired - robot.position(theta))) < epsilon_max:
+        error = float(np.linalg.norm(x_desired - robot.position(theta)))
+        if errors is not None:
+            errors.append(error)
+        if error < epsilon_max:
             return theta, iteration, True
     return theta, max_iterations, False
 
@@ -186,21 +192,70 @@ def run_ellipse(
         iteration converged.
     """
     check_tracking(cycles, epsilon_max, max_iterations)
+    instants = int(cycles) * path.instants_per_cycle
+    run = track_points(
+        controller,
+        cost,
+        q0,
+        path.point(np.arange(instants + 1)),
+        epsilon_max=epsilon_max,
+        max_iterations=max_iterations,
+    )
+    return run.trajectory, run.converged
+
+
+class TrackedRun(NamedTuple):
+    """A tracking run and what happened inside each instant.
+
+    Attributes:
+        trajectory: One row per instant.
+        converged: Per instant, whether the predicted error fell below epsilon_max.
+        grew: Per instant, whether the predicted error grew by more than
+            ``growth_tolerance`` from one iteration to the next (the first
+            compared with the error before iterating).
+    """
+
+    trajectory: Trajectory
+    converged: np.ndarray
+    grew: np.ndarray
+
+
+def track_points(
+    controller: Controller,
+    cost: Cost,
+    q0: np.ndarray,
+    x_d: np.ndarray,
+    *,
+    epsilon_max: float,
+    max_iterations: int,
+    growth_tolerance: float = 1e-6,
+) -> TrackedRun:
+    """Track the desired positions ``x_d`` [m] (row k: instant t_k) from ``q0``, tip at ``x_d[0]``.
+
+    Each instant is iterated on the model toward ``x_d[k + 1]`` (steps 1-5 of
+    Section VI-A) and the arm ends where the model predicted.
+    """
     robot = controller.robot
     controller.reset()
-    instants = int(cycles) * path.instants_per_cycle
-    x_d = path.point(np.arange(instants + 1))
     q = np.array(q0, dtype=float)
     Q, X = [q], [robot.position(q)]
     DQ: list[np.ndarray] = []
     iterations: list[int] = []
     converged: list[bool] = []
+    grew: list[bool] = []
     times: list[float] = []
     failure = None
-    for k in range(instants):
+    for target in x_d[1:]:
+        errors = [float(np.linalg.norm(target - X[-1]))]
         try:
             theta, count, ok = iterate_instant(
-                controller, q, x_d[k + 1], epsilon_max=epsilon_max, max_iterations=max_iterations, times=times
+                controller,
+                q,
+                target,
+                epsilon_max=epsilon_max,
+                max_iterations=max_iterations,
+                times=times,
+                errors=errors,
             )
         except StepFailure as exc:
             failure = str(exc)
@@ -211,8 +266,9 @@ def run_ellipse(
         X.append(robot.position(q))
         iterations.append(count)
         converged.append(ok)
+        grew.append(bool(np.any(np.diff(errors) > growth_tolerance)))
     trajectory = Trajectory(**tracking_record(cost, Q, X, DQ, x_d, times, iterations, failure))
-    return trajectory, np.array(converged, dtype=bool)
+    return TrackedRun(trajectory, np.array(converged, dtype=bool), np.array(grew, dtype=bool))
 
 
 def tracking_record(

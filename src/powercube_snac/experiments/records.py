@@ -95,6 +95,13 @@ class Metrics:
     cost_ratio_to_optimal_min: float | None = None
     cost_ratio_to_lower_bound_mean: float | None = None
     integral_cost_lower_bound: float | None = None
+    iterations_per_instant_max: int | None = None
+    paths: int | None = None
+    paths_within_12mm: float | None = None
+    path_max_error_mm: dict[str, float] | None = None
+    path_rms_error_mm: dict[str, float] | None = None
+    instants_error_grew: int | None = None
+    paths_error_grew: int | None = None
     notes: list[str] = field(default_factory=list)
 
     def to_json(self) -> dict[str, Any]:

@@ -102,6 +102,17 @@ def joint_limit_weights(
     return np.where(growing, 1.0 + magnitude, 1.0), magnitude
 
 
+def joint_limit_direction_weights(table: np.ndarray, q: np.ndarray, direction: np.ndarray) -> np.ndarray:
+    """R(theta) of the direction rule: 1 + |dH/dtheta_i| where the step raises H, else 1.
+
+    A joint is penalised when its step ``direction`` (the unweighted step
+    J^T lambda_hat; R > 0 never flips its sign) moves it toward its nearer
+    limit, i.e. when direction_i * dH/dtheta_i > 0.
+    """
+    gradient = joint_limit_gradient(table, q)
+    return np.where(direction * gradient > 0.0, 1.0 + np.abs(gradient), 1.0)
+
+
 def clip_step(bounds: np.ndarray, fraction: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
     """``dq`` itself if every joint stays within ``fraction`` of its way to a bound, else a clipped copy."""
     low = np.minimum(fraction * (bounds[0] - q), 0.0)

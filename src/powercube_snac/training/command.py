@@ -16,9 +16,10 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from .. import paper
+from ..costs.joint_limit import RULES
 from ..exceptions import PowercubeSnacError
 from ..robots.robot import Robot
-from .loop import TrainingConfig, train
+from .loop import LINEARISATIONS, TrainingConfig, make_cost, train
 
 _DEFAULTS = TrainingConfig()
 
@@ -31,6 +32,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--urdf", type=Path, help="URDF of the robot (default: the PowerCube)")
     parser.add_argument("--tip", help="tip frame of the URDF robot")
     parser.add_argument("--cost", default="quadratic", choices=("quadratic", "joint-limit"))
+    parser.add_argument(
+        "--rule",
+        default=None,
+        choices=RULES,
+        help="joint-limit cost: what 'dH/dtheta grows' compares (eq. 16) [previous: the paper's]",
+    )
     parser.add_argument("--targets", type=int, default=paper.TRAINING_TARGETS, help="random targets [500000]")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--grid", type=int, default=paper.GRID, help="Gaussian centres per axis [5]")
@@ -44,6 +51,17 @@ def build_parser() -> argparse.ArgumentParser:
         help="step on W [0.2 / K^2: 0.8 quadratic, 20 joint-limit]",
     )
     parser.add_argument("--normalized", action="store_true", help="normalised (NLMS) gradient steps")
+    parser.add_argument(
+        "--linearisation",
+        default=_DEFAULTS.linearisation,
+        choices=LINEARISATIONS,
+        help="where the Riccati start linearises [nearest]",
+    )
+    parser.add_argument(
+        "--safeguard",
+        action="store_true",
+        help="clip training steps as the controller's limit safeguard does",
+    )
     parser.add_argument("--batch", type=int, default=_DEFAULTS.batch, help="episodes in lock step")
     parser.add_argument(
         "--cube",
@@ -78,9 +96,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         robot = load_robot(args.urdf, args.tip)
         cube = None if args.cube is None else (args.cube[:3], args.cube[3:])
+        if args.rule is not None and args.cost != "joint-limit":
+            from ..exceptions import InvalidInputError
+
+            raise InvalidInputError("--rule applies to --cost joint-limit only")
         snac = train(
             robot,
-            args.cost,
+            make_cost(robot, args.cost, args.K, rule=args.rule or "previous"),
             cube=cube,
             targets=args.targets,
             seed=args.seed,
@@ -89,6 +111,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             learning_rate=args.learning_rate,
             normalized=args.normalized,
             batch=args.batch,
+            linearisation=args.linearisation,
+            safeguard=args.safeguard,
             progress=not args.no_progress,
         )
         report = snac.critic.info["training"]

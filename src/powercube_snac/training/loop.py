@@ -39,11 +39,14 @@ from ..exceptions import (
     UnknownNameError,
     WorkspaceError,
 )
+from ..kernels import numpy_ as numpy_kernel
 from ..robots.robot import Robot
 from ..validation import as_box
 
 #: Learning rate of the effective gain K W; the step on W is this / K^2.
 GAIN_LEARNING_RATE = 0.2
+#: Where the Riccati start may linearise (``TrainingConfig.linearisation``).
+LINEARISATIONS = ("nearest", "mid-range")
 #: Numerical floor of the NLMS normaliser.
 _NLMS_FLOOR = 1e-18
 
@@ -71,6 +74,14 @@ class TrainingConfig:
         batch: Episodes advanced in lock step.
         pool: Random start configurations drawn once (starts are picked from them).
         held_out: Size of the fixed held-out set the report measures.
+        linearisation: Where the Riccati start (eq. 10) linearises: ``"nearest"``,
+            the IK solution from the pool start nearest the box centre (the
+            first found), or ``"mid-range"``, of the solutions from the 16
+            nearest starts the one with the smallest total input weight sum(R),
+            i.e. the farthest from the cost's joint bounds.
+        safeguard: Clip training steps as the controller's ``LimitSafeguard``
+            does (half the remaining way to a bound, 1 mrad margin), under a
+            cost with joint bounds, in training and in the held-out residual.
     """
 
     targets: int = paper.TRAINING_TARGETS
@@ -85,9 +96,15 @@ class TrainingConfig:
     batch: int = 256
     pool: int = 50_000
     held_out: int = 2000
+    linearisation: str = "nearest"
+    safeguard: bool = False
 
     def check(self) -> None:
         """Raise :class:`InvalidInputError` for unusable settings."""
+        if self.linearisation not in LINEARISATIONS:
+            raise InvalidInputError(
+                f"linearisation must be one of {', '.join(LINEARISATIONS)}, got {self.linearisation!r}"
+            )
         for name in ("targets", "n_max", "zones", "targets_per_pass", "batch", "pool", "held_out"):
             value = getattr(self, name)
             if not isinstance(value, (int, np.integer)) or value < 1:
@@ -143,11 +160,14 @@ class TrainingReport:
         return cls(**{**data, "config": TrainingConfig(**data["config"])})
 
 
-def make_cost(robot: Robot, cost: str | Cost, feedback_gain: float | None = None) -> Cost:
+def make_cost(
+    robot: Robot, cost: str | Cost, feedback_gain: float | None = None, *, rule: str = "previous"
+) -> Cost:
     """The cost ``"quadratic"`` or ``"joint-limit"`` for ``robot`` (or ``cost`` itself).
 
     The joint-limit cost uses theta_4 in (-1.25, 1.25) on the PowerCube (eq. 20)
-    and the URDF limits on any other robot.
+    and the URDF limits on any other robot; ``rule`` is its growth rule
+    (``JointLimitCost``).
     """
     if isinstance(cost, Cost):
         return cost
@@ -157,7 +177,7 @@ def make_cost(robot: Robot, cost: str | Cost, feedback_gain: float | None = None
         from ..robots.powercube import is_powercube, joint_limit_bounds
 
         lower, upper = joint_limit_bounds(robot) if is_powercube(robot) else (robot.lower, robot.upper)
-        return JointLimitCost(lower, upper, feedback_gain=feedback_gain or paper.K_JOINT_LIMIT)
+        return JointLimitCost(lower, upper, feedback_gain=feedback_gain or paper.K_JOINT_LIMIT, rule=rule)
     raise UnknownNameError("cost", str(cost), (QuadraticCost.name, JointLimitCost.name))
 
 
@@ -177,14 +197,20 @@ def initial_critic(
     grid: int,
     starts: np.ndarray,
     centre: np.ndarray | None = None,
+    linearisation: str = "nearest",
 ) -> FuzzyCritic:
     """The critic with every zone at the Riccati optimum of the centre zone, eq. (10).
 
     The linearisation point theta_f0 puts the tip at ``centre`` (the box centre
-    by default): the pool start nearest to it, moved onto it by Newton steps.
+    by default): the pool start nearest to it, moved onto it by Newton steps
+    (``linearisation="nearest"``), or of the solutions from the 16 nearest
+    starts the one whose R has the smallest sum (``"mid-range"``).
     """
     x_f0 = (lower + upper) / 2.0 if centre is None else np.asarray(centre, dtype=float)
-    theta_f0 = _place_tip(robot, x_f0, starts[:512])
+    if linearisation == "mid-range":
+        theta_f0 = _mid_range_tip(robot, cost, x_f0, starts[:512])
+    else:
+        theta_f0 = _place_tip(robot, x_f0, starts[:512])
     _, J = robot.kinematics(theta_f0)
     R, _ = cost.input_weights(theta_f0, cost.initial_state())
     W = riccati_weights(J, np.asarray(R))
@@ -219,6 +245,24 @@ def _place_tip(robot: Robot, x: np.ndarray, seeds: np.ndarray, attempts: int = 1
     )
 
 
+def _mid_range_tip(robot: Robot, cost: Cost, x: np.ndarray, seeds: np.ndarray) -> np.ndarray:
+    """Of the IK solutions at ``x`` from the 16 seeds nearest it, the one with the smallest sum(R)."""
+    order = np.argsort(np.linalg.norm(robot.positions(seeds) - x, axis=1), kind="stable")
+    best, best_weight = None, np.inf
+    lower, upper = cost_bounds(robot, cost)
+    for index in order[:16]:
+        try:
+            q = robot.solve_position(x, seeds[index])
+        except WorkspaceError:
+            continue
+        if not np.all((q > lower) & (q < upper)):
+            continue
+        weight = float(np.sum(cost.input_weights(q, cost.initial_state()).R))
+        if weight < best_weight:
+            best, best_weight = q, weight
+    return _place_tip(robot, x, seeds) if best is None else best
+
+
 class _Batch:
     """Episodes advanced in lock step: configurations, targets, kinematics, state."""
 
@@ -245,9 +289,13 @@ class _Batch:
         self.x[slots], self.J[slots] = X, J
 
 
-def _weights(cost: Cost, q: np.ndarray, state: Any) -> tuple[np.ndarray, Any]:
-    R, new_state = cost.input_weights(q, state)
-    return np.broadcast_to(R, q.shape), new_state
+def _weighted_steps(cost: Cost, q: np.ndarray, u: np.ndarray, state: Any) -> tuple[np.ndarray, Any]:
+    """Dtheta = R^-1 u for the unweighted steps u = J^T lambda_hat, and the cost's next state."""
+    if getattr(cost, "needs_direction", False):
+        R, new_state = cost.input_weights(q, state, u)  # type: ignore[call-arg]
+    else:
+        R, new_state = cost.input_weights(q, state)
+    return u / np.broadcast_to(R, q.shape), new_state
 
 
 def nlms_step(learning_rate: float, weights: np.ndarray, s: np.ndarray) -> np.ndarray:
@@ -279,12 +327,15 @@ def _transition(
     J: np.ndarray,
     x_d: np.ndarray,
     state: Any,
+    guard: np.ndarray | None = None,
 ) -> _Transition:
     e = x_d - x
     firing = critic.firing(x)
     lam = critic.costate_from_firing(firing, e)
-    R, state = _weights(cost, q, state)
-    q_next = np.clip(q + np.einsum("bij,bi->bj", J, lam) / R, robot.lower, robot.upper)
+    dq, state = _weighted_steps(cost, q, np.einsum("bij,bi->bj", J, lam), state)
+    if guard is not None:
+        dq = numpy_kernel.clip_step(guard, 0.5, q, dq)
+    q_next = np.clip(q + dq, robot.lower, robot.upper)
     if not np.isfinite(q_next).all():
         raise TrainingDivergedError(
             "the critic's weights blew up (non-finite steps); lower the learning rate or use normalized=True"
@@ -305,6 +356,7 @@ def costate_residual(
     *,
     epsilon_e: float,
     n_max: int,
+    guard: np.ndarray | None = None,
 ) -> float:
     """Relative costate residual sum ||lambda_d - lambda_hat|| / sum ||lambda_d|| on closed-loop episodes.
 
@@ -323,7 +375,7 @@ def costate_residual(
         if not live.size:
             break
         sub_state = None if state is None else state[live]
-        t = _transition(robot, critic, cost, q[live], x[live], J[live], x_d[live], sub_state)
+        t = _transition(robot, critic, cost, q[live], x[live], J[live], x_d[live], sub_state, guard)
         residual += float(np.linalg.norm(t.lam_d - t.lam, axis=1).sum())
         target += float(np.linalg.norm(t.lam_d, axis=1).sum())
         q[live], x[live], J[live] = t.q_next, t.x_next, t.J_next
@@ -402,15 +454,25 @@ def train(
     held_q, held_xd = held_out_set(robot, lower, upper, the_cost, config.held_out)
     # A small budget makes a small pool; the held-out starts give the IK more seeds then.
     seeds = pool if len(pool) >= 512 else np.concatenate([pool, held_q])
-    critic = initial_critic(robot, the_cost, lower, upper, grid=int(grid), starts=seeds)
+    critic = initial_critic(
+        robot, the_cost, lower, upper, grid=int(grid), starts=seeds, linearisation=config.linearisation
+    )
+    guard = _guard(robot, the_cost) if config.safeguard else None
 
     def measure() -> float:
         return costate_residual(
-            robot, critic, the_cost, held_q, held_xd, epsilon_e=config.epsilon_e, n_max=config.n_max
+            robot,
+            critic,
+            the_cost,
+            held_q,
+            held_xd,
+            epsilon_e=config.epsilon_e,
+            n_max=config.n_max,
+            guard=guard,
         )
 
     before = measure()
-    stats = _run(robot, critic, the_cost, config, pool, rng, lower, upper, progress, callback)
+    stats = _run(robot, critic, the_cost, config, pool, rng, lower, upper, progress, callback, guard)
     after = measure()
     report = TrainingReport(
         config=config,
@@ -423,6 +485,14 @@ def train(
     critic.info["box"] = {"lower": lower.tolist(), "upper": upper.tolist()}
     critic.info["environment"] = describe_environment()
     return SNAC(robot, critic, the_cost)
+
+
+def _guard(robot: Robot, cost: Cost) -> np.ndarray | None:
+    """The ``LimitSafeguard`` bounds (1 mrad inside) of a cost with joint bounds, else ``None``."""
+    if not isinstance(cost, JointLimitCost):
+        return None
+    lower, upper = cost_bounds(robot, cost)
+    return np.stack([lower + 1e-3, upper - 1e-3])
 
 
 def _training_box(
@@ -468,6 +538,7 @@ def _run(
     upper: np.ndarray,
     progress: bool | None,
     callback: Callable[[int, int], None] | None,
+    guard: np.ndarray | None = None,
 ) -> dict[str, Any]:
     """The training loop; returns the counters of :class:`TrainingReport`."""
     from tqdm import tqdm
@@ -505,7 +576,15 @@ def _run(
         live = np.flatnonzero(batch.active)
         sub_state = None if batch.state is None else batch.state[live]
         t = _transition(
-            robot, critic, cost, batch.q[live], batch.x[live], batch.J[live], batch.x_d[live], sub_state
+            robot,
+            critic,
+            cost,
+            batch.q[live],
+            batch.x[live],
+            batch.J[live],
+            batch.x_d[live],
+            sub_state,
+            guard,
         )
         residual = t.lam_d - t.lam
         step = nlms_step(lr, t.firing.weights, K * t.e) if config.normalized else np.full(len(live), lr)
