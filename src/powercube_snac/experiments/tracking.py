@@ -163,6 +163,26 @@ def path_family(
     )
 
 
+def _solution_inside(
+    robot: Robot,
+    point: np.ndarray,
+    pool: np.ndarray,
+    tips: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    attempts: int,
+) -> np.ndarray | None:
+    """Newton steps to ``point`` from the ``attempts`` pool configurations nearest it; the first inside."""
+    for index in np.argsort(np.linalg.norm(tips - point, axis=1), kind="stable")[:attempts]:
+        try:
+            q = robot.solve_position(point, pool[index])
+        except WorkspaceError:
+            continue
+        if np.all((q > lower) & (q < upper)):
+            return q
+    return None
+
+
 def path_start(
     robot: Robot,
     path: TrackedPath,
@@ -172,31 +192,27 @@ def path_start(
     *,
     clearance: float = 0.02,
 ) -> np.ndarray | None:
-    """A start on the path's first point from which the arm can follow the path inside the bounds.
+    """A start on the path's first point, if the whole path is in reach inside the bounds.
 
-    From each of the 32 pool configurations whose tips are nearest the first
-    point, Newton steps (``Robot.solve_position``) place the tip on it, and
-    then follow every 5th point of the path, each from the previous solution.
-    The first start whose solutions all keep every joint ``clearance`` of its
-    range inside ``(lower, upper)`` is returned; ``None`` if there is none.
-    This only decides which paths are in reach; no controller is involved.
+    The start is a Newton solution (``Robot.solve_position``) from one of the
+    32 pool configurations nearest the first point, with every joint
+    ``clearance`` of its range inside ``(lower, upper)``. The path is in reach
+    if every 5th point has a solution strictly inside the bounds from one of
+    the 8 pool configurations nearest it, each point on its own: no
+    controller and no continuation decides which paths are kept.
+    ``None`` if either fails.
     """
+    tips = robot.positions(pool)
     span = upper - lower
-    inner_lower, inner_upper = lower + clearance * span, upper - clearance * span
-    order = np.argsort(np.linalg.norm(robot.positions(pool) - path.points[0], axis=1), kind="stable")
-    for index in order[:32]:
-        try:
-            start = q = robot.solve_position(path.points[0], pool[index])
-            for point in path.points[5::5]:
-                if not np.all((q > inner_lower) & (q < inner_upper)):
-                    break
-                q = robot.solve_position(point, q)
-            else:
-                if np.all((q > inner_lower) & (q < inner_upper)):
-                    return start
-        except WorkspaceError:
-            continue
-    return None
+    start = _solution_inside(
+        robot, path.points[0], pool, tips, lower + clearance * span, upper - clearance * span, 32
+    )
+    if start is None:
+        return None
+    for point in path.points[5::5]:
+        if _solution_inside(robot, point, pool, tips, lower, upper, 8) is None:
+            return None
+    return start
 
 
 @dataclass(frozen=True)
