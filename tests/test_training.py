@@ -42,6 +42,18 @@ def test_joint_limit_training_keeps_theta4_bound(robot: ps.Robot) -> None:
     assert snac.safeguard is not None
 
 
+def test_training_safeguard_keeps_steps_inside_and_counts_the_others(robot: ps.Robot) -> None:
+    free = TrainingReport.from_json(train(robot, "joint-limit", seed=0, **SMALL).critic.info["training"])
+    guarded = train(robot, "joint-limit", seed=0, safeguard=True, linearisation="mid-range", **SMALL)
+    report = TrainingReport.from_json(guarded.critic.info["training"])
+    assert report.config.safeguard and report.config.linearisation == "mid-range"
+    assert report.outside_bounds == 0.0  # every step clipped inside, 1 mrad from the bounds
+    assert free.outside_bounds > 0.0  # without it some steps leave theta_4's (-1.25, 1.25)
+    # The mid-range linearisation point keeps the Riccati start's R small (the nearest one: R_5 ~ 450).
+    theta = np.asarray(guarded.critic.info["theta_f0"])
+    assert np.max(guarded.cost.input_weights(theta, guarded.cost.initial_state()).R) < 50.0
+
+
 def test_progress_callback(robot: ps.Robot) -> None:
     calls: list[tuple[int, int]] = []
     train(
@@ -73,6 +85,7 @@ def test_divergence_is_reported(robot: ps.Robot) -> None:
         ({"targets": -5}, ps.InvalidInputError, "targets must be a positive integer"),
         ({"grid": 1}, ps.InvalidInputError, "grid"),
         ({"learning_rate": -1.0}, ps.InvalidInputError, "learning_rate"),
+        ({"linearisation": "far"}, ps.InvalidInputError, "linearisation must be one of nearest, mid-range"),
         ({"cube": ([3.0, 3.0, 3.0], [3.1, 3.1, 3.1])}, ps.WorkspaceError, "reachable workspace"),
         ({"cube": ([0.0, 0.0, 0.0], [0.0, 1.0, 1.0])}, ps.InvalidInputError, "lower < upper"),
     ],

@@ -73,6 +73,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="skip the optimal reference row and the cost ratios to it (the optimum of the integral "
         "cost of every positioning run; about 1 s per joint-limit run, most of the default run's time)",
     )
+    parser.add_argument(
+        "--overshoot-guard",
+        action="store_true",
+        help="run --critic and trained-here SNACs with the overshoot guard (the shipped joint-limit "
+        "SNAC has it; snac-paper is then the same critic without)",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser
 
@@ -138,7 +144,7 @@ def _snac_factory(
     def factory(cost: Cost) -> SNAC:
         if cost.name in loaded:
             # The critic's own cost: a joint-limit critic trained with another --rule keeps it.
-            return SNAC(robot, _fresh(loaded[cost.name].critic))
+            return SNAC(robot, _fresh(loaded[cost.name].critic), overshoot_guard=args.overshoot_guard)
         if args.urdf is None:
             return pretrained(cost.name, robot)
         if cost.name not in trained:
@@ -150,7 +156,7 @@ def _snac_factory(
                 seed=args.seed,
                 progress=not args.no_progress,
             )
-        return SNAC(robot, _fresh(trained[cost.name].critic), cost)
+        return SNAC(robot, _fresh(trained[cost.name].critic), cost, overshoot_guard=args.overshoot_guard)
 
     return factory, box
 

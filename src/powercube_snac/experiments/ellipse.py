@@ -213,11 +213,13 @@ class TrackedRun(NamedTuple):
         grew: Per instant, whether the predicted error grew by more than
             ``growth_tolerance`` from one iteration to the next (the first
             compared with the error before iterating).
+        largest_increase: Per instant, the largest such growth [m] (0 if none).
     """
 
     trajectory: Trajectory
     converged: np.ndarray
     grew: np.ndarray
+    largest_increase: np.ndarray
 
 
 def track_points(
@@ -242,7 +244,7 @@ def track_points(
     DQ: list[np.ndarray] = []
     iterations: list[int] = []
     converged: list[bool] = []
-    grew: list[bool] = []
+    increase: list[float] = []
     times: list[float] = []
     failure = None
     for target in x_d[1:]:
@@ -266,9 +268,10 @@ def track_points(
         X.append(robot.position(q))
         iterations.append(count)
         converged.append(ok)
-        grew.append(bool(np.any(np.diff(errors) > growth_tolerance)))
+        increase.append(max(0.0, float(np.max(np.diff(errors)))))
     trajectory = Trajectory(**tracking_record(cost, Q, X, DQ, x_d, times, iterations, failure))
-    return TrackedRun(trajectory, np.array(converged, dtype=bool), np.array(grew, dtype=bool))
+    largest = np.array(increase)
+    return TrackedRun(trajectory, np.array(converged, dtype=bool), largest > growth_tolerance, largest)
 
 
 def tracking_record(

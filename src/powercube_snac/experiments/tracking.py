@@ -224,12 +224,14 @@ class PathRun:
         trajectory: One row per instant.
         converged: Per instant, whether the predicted error fell below epsilon_max.
         grew: Per instant, whether the predicted error grew between two iterations.
+        largest_increase: Per instant, the largest growth between two iterations [m].
     """
 
     path: TrackedPath
     trajectory: Trajectory
     converged: np.ndarray
     grew: np.ndarray
+    largest_increase: np.ndarray
 
     @property
     def tracking_error_mm(self) -> np.ndarray:
@@ -298,6 +300,28 @@ def tracking_family_metrics(controller: Controller, cost: Cost, runs: list[PathR
     }
 
 
+def family_starts(
+    robot: Robot,
+    cost: Cost,
+    *,
+    paths: int = 50,
+    seed: int = 0,
+    box: tuple[object, object] = (paper.CUBE_LOWER, paper.CUBE_UPPER),
+) -> list[tuple[TrackedPath, np.ndarray]]:
+    """The family's paths in reach under the cost's joint bounds, each with its start (:func:`path_start`)."""
+    lower, upper = experiment_bounds(robot, cost)
+    pool = robot.sample_configurations(512, *box, seed=seed, joint_lower=lower, joint_upper=upper)
+    starts: dict[int, np.ndarray] = {}
+
+    def reachable(path: TrackedPath) -> bool:
+        start = path_start(robot, path, pool, lower, upper)
+        if start is not None:
+            starts[id(path)] = start
+        return start is not None
+
+    return [(path, starts[id(path)]) for path in path_family(paths, seed=seed, box=box, accept=reachable)]
+
+
 def tracking_family(
     controller: Controller,
     cost: Cost,
@@ -322,23 +346,10 @@ def tracking_family(
         epsilon_max: Predicted-error tolerance of the iteration [m].
         max_iterations: Cap of iterations per instant.
     """
-    robot = controller.robot
-    lower, upper = experiment_bounds(robot, cost)
-    pool = robot.sample_configurations(512, *box, seed=seed, joint_lower=lower, joint_upper=upper)
-    starts: dict[int, np.ndarray] = {}
-
-    def reachable(path: TrackedPath) -> bool:
-        start = path_start(robot, path, pool, lower, upper)
-        if start is not None:
-            starts[id(path)] = start
-        return start is not None
-
-    family = path_family(paths, seed=seed, box=box, accept=reachable)
+    family = family_starts(controller.robot, cost, paths=paths, seed=seed, box=box)
     runs = [
-        track_path(
-            controller, cost, path, starts[id(path)], epsilon_max=epsilon_max, max_iterations=max_iterations
-        )
-        for path in family
+        track_path(controller, cost, path, q0, epsilon_max=epsilon_max, max_iterations=max_iterations)
+        for path, q0 in family
     ]
     metrics = make_metrics(**tracking_family_metrics(controller, cost, runs))
     return ExperimentResult(

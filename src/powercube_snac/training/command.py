@@ -129,7 +129,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"{robot.name} {args.cost}: {report['episodes']} targets, {report['steps']} steps in "
         f"{report['seconds']:.1f} s ({report['episodes'] / report['seconds']:.0f} targets/s); "
         f"held-out costate residual {report['residual_before']:.4f} -> {report['residual_after']:.4f}; "
-        f"{100 * report['reached']:.1f} % of episodes reached {1e3 * report['config']['epsilon_e']:.1f} mm"
+        f"{100 * report['reached']:.1f} % of episodes reached {1e3 * report['config']['epsilon_e']:.1f} mm; "
+        f"{100 * report['outside_bounds']:.2f} % of steps ended at or past the cost's joint bounds"
         + (f"; wrote {args.out}" if args.out else "")
     )
     return 0

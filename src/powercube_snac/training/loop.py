@@ -136,6 +136,8 @@ class TrainingReport:
         seconds: Wall time [s].
         learning_rate: The step on W actually used.
         passes: Per pass: ball radius [m], targets, residual, reached share.
+        outside_bounds: Share of steps that ended with a joint at or past the cost's
+            joint bounds (theta_4's (-1.25, 1.25) for the paper's joint-limit cost).
     """
 
     config: TrainingConfig
@@ -147,6 +149,7 @@ class TrainingReport:
     seconds: float
     learning_rate: float
     passes: list[dict[str, float]] = field(default_factory=list)
+    outside_bounds: float = 0.0
 
     def to_json(self) -> dict[str, Any]:
         """The report as plain JSON types."""
@@ -564,6 +567,8 @@ def _run(
     passes: list[dict[str, float]] = []
     K = critic.feedback_gain
     lr = config.step_size(K)
+    q_lower, q_upper = cost_bounds(robot, cost)
+    outside = 0
     while done < config.targets:
         free = np.flatnonzero(~batch.active)
         room = min(len(free), config.targets - issued, config.targets_per_pass - pass_issued)
@@ -590,6 +595,7 @@ def _run(
         step = nlms_step(lr, t.firing.weights, K * t.e) if config.normalized else np.full(len(live), lr)
         critic.update(t.firing, t.e, residual, step)
         steps += len(live)
+        outside += int(np.any((t.q_next <= q_lower) | (t.q_next >= q_upper), axis=1).sum())
         ids = batch.pass_id[live]
         for p in np.unique(ids):
             sel = ids == p
@@ -638,6 +644,7 @@ def _run(
         "episodes": done,
         "learning_rate": lr,
         "steps": steps,
+        "outside_bounds": outside / max(steps, 1),
         "reached": reached / max(done, 1),
         "passes": passes,
     }
