@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 import powercube_snac as ps
-from powercube_snac.training.loop import initial_critic, make_cost
+from powercube_snac.experiments import paper_setup
+from powercube_snac.training.start import initial_critic
 
 
 @pytest.fixture(scope="module")
@@ -18,7 +19,7 @@ def starts(robot: ps.Robot) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def snac_quadratic(robot: ps.Robot, starts: np.ndarray) -> ps.SNAC:
-    cost = make_cost(robot, "quadratic")
+    cost = paper_setup().cost(robot, "quadratic")
     return ps.SNAC(
         robot, initial_critic(robot, cost, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER, grid=5, starts=starts)
     )
@@ -26,7 +27,7 @@ def snac_quadratic(robot: ps.Robot, starts: np.ndarray) -> ps.SNAC:
 
 @pytest.fixture(scope="module")
 def snac_joint_limit(robot: ps.Robot, starts: np.ndarray) -> ps.SNAC:
-    cost = make_cost(robot, "joint-limit")
+    cost = paper_setup().cost(robot, "joint-limit")
     return ps.SNAC(
         robot, initial_critic(robot, cost, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER, grid=5, starts=starts)
     )
@@ -100,7 +101,7 @@ def test_save_and_load(tmp_path: Path, snac_joint_limit: ps.SNAC, robot: ps.Robo
     path = snac_joint_limit.save(tmp_path / "jl.npz")
     loaded = ps.SNAC.load(path, robot)
     assert loaded.critic.weights.tobytes() == snac_joint_limit.critic.weights.tobytes()
-    assert isinstance(loaded.cost, ps.JointLimitCost)
+    assert loaded.cost.name == "joint-limit"
     np.testing.assert_array_equal(loaded.cost.upper, snac_joint_limit.cost.upper)
     with pytest.raises(ps.RobotMismatchError):
         ps.SNAC.load(path, panda)
@@ -124,7 +125,7 @@ def test_pretrained_names() -> None:
 def test_direction_rule_weighs_the_step_by_its_own_direction(
     robot: ps.Robot, starts: np.ndarray, kernel: str
 ) -> None:
-    cost = make_cost(robot, "joint-limit", rule="direction")
+    cost = ps.JointLimitCost(*ps.joint_limit_bounds(robot), rule="direction")
     critic = initial_critic(robot, cost, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER, grid=5, starts=starts)
     snac = ps.SNAC(robot, critic, kernel=kernel, safeguard=False)
     x_d = np.array([0.4, 0.1, 0.2])
@@ -138,6 +139,6 @@ def test_direction_rule_weighs_the_step_by_its_own_direction(
 
 
 def test_refuses_a_critic_of_another_rule(robot: ps.Robot, snac_joint_limit: ps.SNAC) -> None:
-    direction = make_cost(robot, "joint-limit", rule="direction")
+    direction = ps.JointLimitCost(*ps.joint_limit_bounds(robot), rule="direction")
     with pytest.raises(ps.RobotMismatchError, match="rule: trained previous, given direction"):
         ps.SNAC(robot, snac_joint_limit.critic, direction)

@@ -15,8 +15,8 @@ from ..baselines import QP, DampedLeastSquares, MinimumNorm, NullspaceGradient, 
 from ..controllers.controller import Controller
 from ..controllers.online import OnlineSNAC
 from ..controllers.snac import SNAC
-from ..costs import Cost, JointLimitCost
-from ..exceptions import ExperimentNotApplicable, UnknownNameError
+from ..costs import Cost
+from ..exceptions import UnknownNameError
 from ..robots.robot import Robot
 
 #: Builds the SNAC for a cost.
@@ -24,9 +24,8 @@ SnacFactory = Callable[[Cost], SNAC]
 
 
 def _bounds(robot: Robot, cost: Cost) -> dict[str, object]:
-    if isinstance(cost, JointLimitCost):
-        return {"lower": cost.lower, "upper": cost.upper}
-    return {"lower": robot.lower, "upper": robot.upper}
+    lower, upper = cost.joint_bounds(robot)
+    return {"lower": lower, "upper": upper}
 
 
 _BUILDERS: dict[str, Callable[[Robot, Cost], Controller]] = {
@@ -64,19 +63,26 @@ def build_controller(name: str, robot: Robot, cost: Cost, snac: SnacFactory | No
     """The controller ``name`` for ``robot`` under ``cost``.
 
     Raises:
-        UnknownNameError: ``name`` is not one of :data:`CONTROLLER_NAMES`.
-        ExperimentNotApplicable: ``snac-paper`` where the SNAC already is the paper's.
+        UnknownNameError: ``name`` is not one of :data:`CONTROLLER_NAMES` (or a SNAC without ``snac``).
     """
-    if name == SNAC_PAPER and snac is not None:
-        shipped = snac(cost)
-        if not shipped.overshoot_guard:
-            raise ExperimentNotApplicable(f"{SNAC_PAPER} is the same controller as {SNAC.name} here")
-        return PaperSNAC(robot, shipped.critic, shipped.cost, safeguard=shipped.safeguard is not None)
-    if name in (SNAC.name, OnlineSNAC.name):
+    if name in (SNAC.name, SNAC_PAPER, OnlineSNAC.name):
         if snac is None:
             raise UnknownNameError("controller", name, _BUILDERS)
+        shipped = snac(cost)
+        if name == SNAC_PAPER:
+            return PaperSNAC(robot, shipped.critic, shipped.cost, safeguard=shipped.safeguard is not None)
         # snac-online learns on a copy of the critic: the factory's SNAC is never changed.
-        return snac(cost) if name == SNAC.name else OnlineSNAC.from_snac(snac(cost))
+        return shipped if name == SNAC.name else OnlineSNAC.from_snac(shipped)
     if name not in _BUILDERS:
         raise UnknownNameError("controller", name, CONTROLLER_NAMES)
     return _BUILDERS[name](robot, cost)
+
+
+def repeats(name: str, cost: Cost, snac: SnacFactory | None) -> str | None:
+    """Why the run of ``name`` under ``cost`` would repeat another controller's, else ``None``.
+
+    ``snac-paper`` is ``snac`` itself where the shipped SNAC has no overshoot guard.
+    """
+    if name == SNAC_PAPER and snac is not None and not snac(cost).overshoot_guard:
+        return f"{SNAC_PAPER} is the same controller as {SNAC.name} here"
+    return None

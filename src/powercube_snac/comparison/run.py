@@ -14,10 +14,12 @@ from ..costs import Cost
 from ..environment import describe_environment
 from ..exceptions import ExperimentNotApplicable, UnknownNameError
 from ..experiments import EllipsePath, ExperimentResult, ellipse, fixed_target, random_targets
+from ..experiments.setup import Setup
 from ..experiments.stereo import StereoSetup, stereo_ellipse
 from ..experiments.tracking import tracking_family
+from ..optimal import add_optimal_reference
 from ..robots.robot import Robot
-from .controllers import CONTROLLER_NAMES, SnacFactory, build_controller
+from .controllers import CONTROLLER_NAMES, SnacFactory, build_controller, repeats
 
 
 @dataclass(frozen=True)
@@ -50,6 +52,11 @@ class Settings:
     ellipse_start: np.ndarray | None = None
     stereo: StereoSetup = field(default_factory=StereoSetup)
     optimal: bool = True
+
+    @classmethod
+    def of(cls, setup: Setup, **run: Any) -> Settings:
+        """Settings placing the experiments by ``setup`` (box, fixed target, ellipse); ``run``: the rest."""
+        return cls(box=setup.box, fixed_target=setup.fixed_target, ellipse=setup.ellipse, **run)
 
 
 #: An experiment: (controller, cost, settings) -> result.
@@ -184,18 +191,19 @@ def run_comparison(
             for name in controllers:
                 label = f"{experiment} / {cost.name} / {name}"
                 only = CONTROLLER_EXPERIMENTS.get(name)
+                repeated = repeats(name, cost, snac)
                 if only is not None and experiment not in only:
                     comparison.skipped.append(f"{label}: {name} runs only in {', '.join(only)}")
+                elif repeated is not None:
+                    comparison.skipped.append(f"{label}: {repeated}")
                 else:
+                    controller = build_controller(name, robot, cost, snac)
                     try:
-                        controller = build_controller(name, robot, cost, snac)
                         comparison.results.append(EXPERIMENTS[experiment](controller, cost, settings))
                     except ExperimentNotApplicable as exc:
                         comparison.skipped.append(f"{label}: {exc}")
                 if progress is not None:
                     progress(label)
     if settings.optimal:
-        from ..optimal import add_optimal_reference
-
         add_optimal_reference(comparison, robot, costs, progress=progress)
     return comparison

@@ -11,10 +11,11 @@ from typing import Any
 
 import numpy as np
 
-from ..costs import Cost, JointLimitCost, cost_from_params
+from ..costs import Cost, cost_from_params
 from ..critic import FuzzyCritic
 from ..exceptions import RobotMismatchError, UnknownNameError
 from ..kernels import get_kernel
+from ..robots.powercube import powercube
 from ..robots.robot import Robot
 from .controller import Controller, LimitSafeguard
 
@@ -111,21 +112,18 @@ class SNAC(Controller):
         self.guard_activations = 0
         self.kernel = get_kernel(kernel)
         self.safeguard = (
-            LimitSafeguard(cost.lower, cost.upper, kernel=self.kernel.name)
-            if safeguard and isinstance(cost, JointLimitCost)
+            LimitSafeguard(*cost.joint_bounds(robot), kernel=self.kernel.name)
+            if safeguard and cost.bounded
             else None
         )
         self._law = self.kernel.snac_law
-        constant = getattr(cost, "R_gain", None)
+        constant = cost.constant_R
         # A constant R is inverted once (eq. 13's R^-1); R(theta) is divided by, every step.
-        self._inv_R = None if constant is None else np.full(robot.nq, 1.0 / constant)
-        # The paper's joint-limit rule through the same backend; any other cost or rule: its own method.
-        self._table = (
-            cost.kernel_table if isinstance(cost, JointLimitCost) and cost.rule == "previous" else None
-        )
-        self._weights = self.kernel.joint_limit_weights
+        self._inv_R = None if constant is None else 1.0 / np.asarray(constant, dtype=float)
+        # R(theta) through the same backend where the cost has a kernel helper.
+        self._weights = cost.weights_function(self.kernel)
         # The direction rule weighs the step by its own direction, J^T lambda_hat (R > 0 keeps its sign).
-        self._direction_cost = cost if isinstance(cost, JointLimitCost) and cost.needs_direction else None
+        self._needs_direction = cost.needs_direction
         self._ones = np.ones(robot.nq)
         self._cost_state: Any = None
         self.reset()
@@ -149,15 +147,12 @@ class SNAC(Controller):
         params, cells = critic.kernel_inputs()
         if self._inv_R is not None:
             dq, clamped = self._law(params, cells, x, x_d, J, self._inv_R, True)
-        elif self._direction_cost is not None:
+        elif self._needs_direction:
             u, clamped = self._law(params, cells, x, x_d, J, self._ones, True)
-            R, self._cost_state = self._direction_cost.input_weights(q, self._cost_state, u)
+            R, self._cost_state = self.cost.step_weights(q, self._cost_state, u)
             dq = u / R
         else:
-            if self._table is not None:
-                R, self._cost_state = self._weights(self._table, q, self._cost_state)
-            else:
-                R, self._cost_state = self.cost.input_weights(q, self._cost_state)
+            R, self._cost_state = self._weights(q, self._cost_state)
             dq, clamped = self._law(params, cells, x, x_d, J, R, False)
         if self.overshoot_guard:
             dq = self._shorten(x_d - x, J, dq)
@@ -250,8 +245,6 @@ def pretrained(name: str, robot: Robot | None = None, *, kernel: str = "auto") -
     Regenerate the files with ``python -m powercube_snac.training --cost NAME --out ...``
     (see the README); they are rebuilt bit for bit.
     """
-    from ..robots.powercube import powercube
-
     path = pretrained_path(name)
     robot = robot if robot is not None else powercube()
     return SNAC.load(path, robot, kernel=kernel, **PRETRAINED_OPTIONS.get(name, {}))

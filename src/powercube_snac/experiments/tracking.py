@@ -23,7 +23,7 @@ from ..costs import Cost
 from ..exceptions import InvalidInputError, WorkspaceError
 from ..robots.robot import Robot
 from ..validation import as_box
-from .common import common_metrics, experiment_bounds, make_metrics
+from .common import common_metrics, make_metrics
 from .ellipse import check_tracking, track_points
 from .records import ExperimentResult, Trajectory
 
@@ -283,7 +283,7 @@ def tracking_family_metrics(controller: Controller, cost: Cost, runs: list[PathR
     errors = np.concatenate([r.tracking_error_mm for r in runs])
     iterations = np.concatenate([np.asarray(r.trajectory.iterations, dtype=float) for r in runs])
     converged = np.concatenate([r.converged for r in runs])
-    lower, upper = experiment_bounds(controller.robot, cost)
+    lower, upper = cost.joint_bounds(controller.robot)
     return {
         "tracking_error_mm_max": float(errors.max()) if errors.size else None,
         "tracking_error_mm_rms": float(np.sqrt(np.mean(errors**2))) if errors.size else None,
@@ -309,7 +309,7 @@ def family_starts(
     box: tuple[object, object] = (paper.CUBE_LOWER, paper.CUBE_UPPER),
 ) -> list[tuple[TrackedPath, np.ndarray]]:
     """The family's paths in reach under the cost's joint bounds, each with its start (:func:`path_start`)."""
-    lower, upper = experiment_bounds(robot, cost)
+    lower, upper = cost.joint_bounds(robot)
     pool = robot.sample_configurations(512, *box, seed=seed, joint_lower=lower, joint_upper=upper)
     starts: dict[int, np.ndarray] = {}
 

@@ -24,16 +24,16 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import paper
 from ..controllers.snac import SNAC, pretrained_path
-from ..costs import JointLimitCost
+from ..costs import Cost
 from ..exceptions import PowercubeSnacError, WorkspaceError
-from ..robots.powercube import joint_limit_bounds, powercube
+from ..robots.powercube import powercube
 from ..robots.robot import Robot
+from .setup import paper_setup
 from .tracking import family_starts, track_path
 
 
-def growth_report(snac: SNAC, cost: JointLimitCost, paths: int, seed: int) -> str:
+def growth_report(snac: SNAC, cost: Cost, paths: int, seed: int) -> str:
     """Instants whose predicted error grows, their largest growth, and capped instants."""
     runs = [
         track_path(snac, cost, path, q0)
@@ -75,11 +75,10 @@ def training_report(snac: SNAC) -> str:
 def representation_report(snac: SNAC, points: int = 60, seed: int = 7) -> str:
     """Spread of the one-iteration gain over configurations sharing a tip position."""
     robot, cost, critic = snac.robot, snac.cost, snac.critic
-    if not isinstance(cost, JointLimitCost):
-        return "(not a joint-limit critic)"
+    lower, upper = cost.joint_bounds(robot)
     rng = np.random.default_rng(seed)
     pool = robot.sample_configurations(
-        2048, critic.lower, critic.upper, seed=seed, joint_lower=cost.lower, joint_upper=cost.upper
+        2048, critic.lower, critic.upper, seed=seed, joint_lower=lower, joint_upper=upper
     )
     tips = robot.positions(pool)
     spreads, expanding_penalised, expanding_free, pairs = [], 0, 0, 0
@@ -91,10 +90,10 @@ def representation_report(snac: SNAC, points: int = 60, seed: int = 7) -> str:
                 q = robot.solve_position(x, pool[index])
             except WorkspaceError:
                 continue
-            if not cost.within_limits(q):
+            if not np.all((q > lower) & (q < upper)):
                 continue
             _, J = robot.kinematics(q)
-            penalised = 1.0 + np.abs(cost.gradient(q))
+            penalised = cost.input_weights(q, cost.initial_state()).R  # the first step: all penalised
             for R, is_free in ((penalised, False), (np.ones(robot.nq), True)):
                 M = (J / R) @ J.T @ A
                 expands = max(abs(np.linalg.eigvals(np.eye(3) - M))) > 1.0
@@ -124,7 +123,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         robot: Robot = powercube()
-        cost = JointLimitCost(*joint_limit_bounds(robot), feedback_gain=paper.K_JOINT_LIMIT)
+        cost = paper_setup().cost(robot, "joint-limit")
         for path in args.critic or [pretrained_path("joint-limit")]:
             print(f"== {path} ==")
             for guard in (False, True):

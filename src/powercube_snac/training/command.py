@@ -16,10 +16,14 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from .. import paper
+from ..cli import load_robot
+from ..costs import COSTS, make_cost
 from ..costs.joint_limit import RULES
-from ..exceptions import PowercubeSnacError
-from ..robots.robot import Robot
-from .loop import LINEARISATIONS, TrainingConfig, make_cost, train
+from ..exceptions import InvalidInputError, PowercubeSnacError
+from ..experiments.setup import paper_setup
+from ..files import write_text_atomically
+from .config import LINEARISATIONS
+from .loop import TrainingConfig, train
 
 _DEFAULTS = TrainingConfig()
 
@@ -31,7 +35,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--urdf", type=Path, help="URDF of the robot (default: the PowerCube)")
     parser.add_argument("--tip", help="tip frame of the URDF robot")
-    parser.add_argument("--cost", default="quadratic", choices=("quadratic", "joint-limit"))
+    parser.add_argument("--cost", default="quadratic", choices=list(COSTS))
     parser.add_argument(
         "--rule",
         default=None,
@@ -76,33 +80,26 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def load_robot(urdf: Path | None, tip: str | None) -> Robot:
-    """The PowerCube, or the chain of ``urdf`` ending at ``tip``."""
-    from ..exceptions import InvalidInputError
-    from ..robots.powercube import powercube
-
-    if urdf is None:
-        if tip is not None:
-            raise InvalidInputError("--tip needs --urdf")
-        return powercube()
-    if tip is None:
-        raise InvalidInputError("--urdf needs --tip FRAME (the frame whose origin is the tool tip)")
-    return Robot.from_urdf(urdf, tip=tip)
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command; returns the exit status."""
     args = build_parser().parse_args(argv)
     try:
         robot = load_robot(args.urdf, args.tip)
+        # The PowerCube (no --urdf) trains in the paper's setup: its cube and theta_4 bound.
+        setup = paper_setup() if args.urdf is None else None
         cube = None if args.cube is None else (args.cube[:3], args.cube[3:])
-        if args.rule is not None and args.cost != "joint-limit":
-            from ..exceptions import InvalidInputError
-
-            raise InvalidInputError("--rule applies to --cost joint-limit only")
+        if cube is None and setup is not None:
+            cube = setup.box
+        params = {} if setup is None else dict(setup.cost_params.get(args.cost, {}))
+        if args.rule is not None:
+            if args.cost != "joint-limit":
+                raise InvalidInputError("--rule applies to --cost joint-limit only")
+            params["rule"] = args.rule
+        if args.K is not None:
+            params["feedback_gain"] = args.K
         snac = train(
             robot,
-            make_cost(robot, args.cost, args.K, rule=args.rule or "previous"),
+            make_cost(robot, args.cost, **params),
             cube=cube,
             targets=args.targets,
             seed=args.seed,
@@ -119,8 +116,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.out is not None:
             snac.save(args.out)
         if args.report is not None:
-            from ..files import write_text_atomically
-
             write_text_atomically(args.report, json.dumps(report, indent=2) + "\n")
     except PowercubeSnacError as exc:
         print(f"error: {exc}", file=sys.stderr)
