@@ -65,9 +65,12 @@ def training_report(snac: SNAC) -> str:
     if theta.size:
         cost = snac.cost
         R = cost.input_weights(theta, cost.initial_state()).R
+        lower, upper = cost.joint_bounds(snac.robot)
+        way = np.abs(2.0 * theta - (lower + upper)) / (upper - lower)  # 0 mid-range, 1 at a limit
         lines.append(
             f"Riccati linearisation theta_f0 = {np.round(theta, 3).tolist()}, "
-            f"R there = {np.round(R, 1).tolist()}"
+            f"R there = {np.round(R, 1).tolist()}, share of the way from mid-range to a limit "
+            f"{np.round(way, 2).tolist()}"
         )
     return "\n  ".join(lines)
 
