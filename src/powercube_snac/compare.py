@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from .cli import load_robot
+from .cli import add_robot_options, load_robot
 from .comparison.controllers import CONTROLLER_NAMES, SnacFactory
 from .comparison.plots import write_plots
 from .comparison.report import render
@@ -54,22 +54,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--json", type=Path, metavar="FILE", help="write the results as JSON (SPEC section 8)"
     )
     parser.add_argument("--plots", type=Path, metavar="DIR", help="write PNG figures into DIR")
-    parser.add_argument("--urdf", type=Path, help="another robot: its URDF (default: the PowerCube)")
-    parser.add_argument("--tip", help="tip frame of the --urdf robot")
-    parser.add_argument(
-        "--critic",
-        type=Path,
-        action="append",
-        default=[],
-        metavar="FILE",
-        help="trained critic (repeat for both costs); its box becomes the experiments' box",
-    )
-    parser.add_argument(
-        "--train-targets",
-        type=int,
-        default=50_000,
-        help="budget of the critic trained on the fly for a --urdf robot without --critic [50000]",
-    )
+    add_robot_options(parser)
     parser.add_argument(
         "--no-optimal",
         action="store_true",
