@@ -71,6 +71,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="skip the optimal reference row and the cost ratios to it (the optimum of the integral "
         "cost of every positioning run; about 1 s per joint-limit run, most of the default run's time)",
     )
+    parser.add_argument(
+        "--overshoot-guard",
+        action="store_true",
+        help="run --critic and trained-here SNACs with the overshoot guard (the shipped joint-limit "
+        "SNAC has it; snac-paper is then the same critic without)",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser
 
@@ -121,7 +127,8 @@ def _snac_factory(robot: Robot, args: argparse.Namespace) -> tuple[SnacFactory, 
 
     def factory(cost: Cost) -> SNAC:
         if cost.name in loaded:
-            return SNAC(robot, _fresh(loaded[cost.name].critic), cost)
+            # The critic's own cost: a joint-limit critic trained with another --rule keeps it.
+            return SNAC(robot, _fresh(loaded[cost.name].critic), overshoot_guard=args.overshoot_guard)
         if args.urdf is None:
             return pretrained(cost.name, robot)
         if cost.name not in trained:
@@ -133,7 +140,7 @@ def _snac_factory(robot: Robot, args: argparse.Namespace) -> tuple[SnacFactory, 
                 seed=args.seed,
                 progress=not args.no_progress,
             )
-        return SNAC(robot, _fresh(trained[cost.name].critic), cost)
+        return SNAC(robot, _fresh(trained[cost.name].critic), cost, overshoot_guard=args.overshoot_guard)
 
     return factory, setup
 

@@ -44,21 +44,45 @@ _BUILDERS: dict[str, Callable[[Robot, Cost], Controller]] = {
     QP.name: lambda robot, cost: QP(robot, gain=paper.K_QUADRATIC, **_bounds(robot, cost)),
 }
 
+#: The SNAC as the paper runs it, beside the shipped one where they differ (the joint-limit
+#: critic's overshoot guard, README "Tracking any path").
+SNAC_PAPER = "snac-paper"
+
+
+class PaperSNAC(SNAC):
+    """The shipped SNAC's critic run as the paper runs it (no overshoot guard), under its own name."""
+
+    name = SNAC_PAPER
+
+
 #: Names of the controllers, in report order.
-CONTROLLER_NAMES: tuple[str, ...] = (SNAC.name, OnlineSNAC.name, *_BUILDERS)
+CONTROLLER_NAMES: tuple[str, ...] = (SNAC.name, SNAC_PAPER, OnlineSNAC.name, *_BUILDERS)
 
 
 def build_controller(name: str, robot: Robot, cost: Cost, snac: SnacFactory | None = None) -> Controller:
     """The controller ``name`` for ``robot`` under ``cost``.
 
     Raises:
-        UnknownNameError: ``name`` is not one of :data:`CONTROLLER_NAMES`.
+        UnknownNameError: ``name`` is not one of :data:`CONTROLLER_NAMES` (or a SNAC without ``snac``).
     """
-    if name in (SNAC.name, OnlineSNAC.name):
+    if name in (SNAC.name, SNAC_PAPER, OnlineSNAC.name):
         if snac is None:
             raise UnknownNameError("controller", name, _BUILDERS)
+        shipped = snac(cost)
+        if name == SNAC_PAPER:
+            return PaperSNAC(robot, shipped.critic, shipped.cost, safeguard=shipped.safeguard is not None)
         # snac-online learns on a copy of the critic: the factory's SNAC is never changed.
-        return snac(cost) if name == SNAC.name else OnlineSNAC.from_snac(snac(cost))
+        return shipped if name == SNAC.name else OnlineSNAC.from_snac(shipped)
     if name not in _BUILDERS:
         raise UnknownNameError("controller", name, CONTROLLER_NAMES)
     return _BUILDERS[name](robot, cost)
+
+
+def repeats(name: str, cost: Cost, snac: SnacFactory | None) -> str | None:
+    """Why the run of ``name`` under ``cost`` would repeat another controller's, else ``None``.
+
+    ``snac-paper`` is ``snac`` itself where the shipped SNAC has no overshoot guard.
+    """
+    if name == SNAC_PAPER and snac is not None and not snac(cost).overshoot_guard:
+        return f"{SNAC_PAPER} is the same controller as {SNAC.name} here"
+    return None

@@ -16,9 +16,10 @@ from ..exceptions import ExperimentNotApplicable, UnknownNameError
 from ..experiments import EllipsePath, ExperimentResult, ellipse, fixed_target, random_targets
 from ..experiments.setup import Setup
 from ..experiments.stereo import StereoSetup, stereo_ellipse
+from ..experiments.tracking import tracking_family
 from ..optimal import add_optimal_reference
 from ..robots.robot import Robot
-from .controllers import CONTROLLER_NAMES, SnacFactory, build_controller
+from .controllers import CONTROLLER_NAMES, SnacFactory, build_controller, repeats
 
 
 @dataclass(frozen=True)
@@ -27,7 +28,8 @@ class Settings:
 
     Attributes:
         seed: Seed of every random start and target.
-        runs: Random starts (fixed target) and start-target pairs (random targets).
+        runs: Random starts (fixed target), start-target pairs (random targets) and
+            paths (tracking).
         steps: Steps of a positioning run.
         cycles: Ellipse cycles.
         box: Box of starts and targets [m] (the critic's box).
@@ -81,12 +83,17 @@ def _stereo(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult
     )
 
 
+def _tracking(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult:
+    return tracking_family(controller, cost, paths=s.runs, seed=s.seed, box=s.box)
+
+
 #: Experiments by name, in report order. Other modules may register more.
 EXPERIMENTS: dict[str, Experiment] = {
     "fixed-target": _fixed,
     "random-targets": _random,
     "ellipse": _ellipse,
     "stereo-ellipse": _stereo,
+    "tracking": _tracking,
 }
 
 #: Controllers only some experiments can drive (name -> those experiments); skipped elsewhere.
@@ -184,8 +191,11 @@ def run_comparison(
             for name in controllers:
                 label = f"{experiment} / {cost.name} / {name}"
                 only = CONTROLLER_EXPERIMENTS.get(name)
+                repeated = repeats(name, cost, snac)
                 if only is not None and experiment not in only:
                     comparison.skipped.append(f"{label}: {name} runs only in {', '.join(only)}")
+                elif repeated is not None:
+                    comparison.skipped.append(f"{label}: {repeated}")
                 else:
                     controller = build_controller(name, robot, cost, snac)
                     try:

@@ -13,6 +13,8 @@ from ..validation import is_real_number
 
 #: Learning rate of the effective gain K W; the step on W is this / K^2.
 GAIN_LEARNING_RATE = 0.2
+#: Where the Riccati start may linearise (``TrainingConfig.linearisation``).
+LINEARISATIONS = ("nearest", "mid-range")
 
 
 @dataclass(frozen=True)
@@ -38,6 +40,14 @@ class TrainingConfig:
         batch: Episodes advanced in lock step.
         pool: Random start configurations drawn once (starts are picked from them).
         held_out: Size of the fixed held-out set the report measures.
+        linearisation: Where the Riccati start (eq. 10) linearises: ``"nearest"``,
+            the IK solution from the pool start nearest the box centre (the
+            first found), or ``"mid-range"``, of the solutions from the 16
+            nearest starts the one with the smallest total input weight sum(R),
+            i.e. the farthest from the cost's joint bounds.
+        safeguard: Clip training steps as the controller's ``LimitSafeguard``
+            does (half the remaining way to a bound, 1 mrad margin), under a
+            cost with joint bounds, in training and in the held-out residual.
     """
 
     targets: int = paper.TRAINING_TARGETS
@@ -52,9 +62,15 @@ class TrainingConfig:
     batch: int = 256
     pool: int = 50_000
     held_out: int = 2000
+    linearisation: str = "nearest"
+    safeguard: bool = False
 
     def check(self) -> None:
         """Raise :class:`InvalidInputError` for unusable settings."""
+        if self.linearisation not in LINEARISATIONS:
+            raise InvalidInputError(
+                f"linearisation must be one of {', '.join(LINEARISATIONS)}, got {self.linearisation!r}"
+            )
         for name in ("targets", "n_max", "zones", "targets_per_pass", "batch", "pool", "held_out"):
             value = getattr(self, name)
             if not isinstance(value, (int, np.integer)) or value < 1:
@@ -92,6 +108,8 @@ class TrainingReport:
         seconds: Wall time [s].
         learning_rate: The step on W actually used.
         passes: Per pass: ball radius [m], targets, residual, reached share.
+        outside_bounds: Share of steps that ended with a joint at or past the cost's
+            joint bounds (theta_4's (-1.25, 1.25) for the paper's joint-limit cost).
     """
 
     config: TrainingConfig
@@ -103,6 +121,7 @@ class TrainingReport:
     seconds: float
     learning_rate: float
     passes: list[dict[str, float]] = field(default_factory=list)
+    outside_bounds: float = 0.0
 
     def to_json(self) -> dict[str, Any]:
         """The report as plain JSON types."""

@@ -38,6 +38,7 @@ from ..exceptions import (
     NotRedundantError,
     TrainingDivergedError,
 )
+from ..kernels import numpy_ as numpy_kernel
 from ..robots.robot import Robot
 from ..robots.workspace import check_box, workspace_box
 from ..validation import as_box, is_real_number
@@ -74,9 +75,10 @@ class _Batch:
         self.x[slots], self.J[slots] = X, J
 
 
-def _weights(cost: Cost, q: np.ndarray, state: Any) -> tuple[np.ndarray, Any]:
-    R, new_state = cost.input_weights(q, state)
-    return np.broadcast_to(R, q.shape), new_state
+def _weighted_steps(cost: Cost, q: np.ndarray, u: np.ndarray, state: Any) -> tuple[np.ndarray, Any]:
+    """Dtheta = R^-1 u for the unweighted steps u = J^T lambda_hat, and the cost's next state."""
+    R, new_state = cost.step_weights(q, state, u) if cost.needs_direction else cost.input_weights(q, state)
+    return u / np.broadcast_to(R, q.shape), new_state
 
 
 def nlms_step(learning_rate: float, weights: np.ndarray, s: np.ndarray) -> np.ndarray:
@@ -108,12 +110,15 @@ def _transition(
     J: np.ndarray,
     x_d: np.ndarray,
     state: Any,
+    guard: np.ndarray | None = None,
 ) -> _Transition:
     e = x_d - x
     firing = critic.firing(x)
     lam = critic.costate_from_firing(firing, e)
-    R, state = _weights(cost, q, state)
-    q_next = np.clip(q + np.einsum("bij,bi->bj", J, lam) / R, robot.lower, robot.upper)
+    dq, state = _weighted_steps(cost, q, np.einsum("bij,bi->bj", J, lam), state)
+    if guard is not None:
+        dq = numpy_kernel.clip_step(guard, 0.5, q, dq)
+    q_next = np.clip(q + dq, robot.lower, robot.upper)
     if not np.isfinite(q_next).all():
         raise TrainingDivergedError(
             "the critic's weights blew up (non-finite steps); lower the learning rate or use normalized=True"
@@ -134,6 +139,7 @@ def costate_residual(
     *,
     epsilon_e: float,
     n_max: int,
+    guard: np.ndarray | None = None,
 ) -> float:
     """Relative costate residual sum ||lambda_d - lambda_hat|| / sum ||lambda_d|| on closed-loop episodes.
 
@@ -152,7 +158,7 @@ def costate_residual(
         if not live.size:
             break
         sub_state = None if state is None else state[live]
-        t = _transition(robot, critic, cost, q[live], x[live], J[live], x_d[live], sub_state)
+        t = _transition(robot, critic, cost, q[live], x[live], J[live], x_d[live], sub_state, guard)
         residual += float(np.linalg.norm(t.lam_d - t.lam, axis=1).sum())
         target += float(np.linalg.norm(t.lam_d, axis=1).sum())
         q[live], x[live], J[live] = t.q_next, t.x_next, t.J_next
@@ -240,15 +246,25 @@ def train(
     held_q, held_xd = held_out_set(robot, lower, upper, the_cost, config.held_out)
     # A small budget makes a small pool; the held-out starts give the IK more seeds then.
     seeds = pool if len(pool) >= 512 else np.concatenate([pool, held_q])
-    critic = initial_critic(robot, the_cost, lower, upper, grid=int(grid), starts=seeds)
+    critic = initial_critic(
+        robot, the_cost, lower, upper, grid=int(grid), starts=seeds, linearisation=config.linearisation
+    )
+    guard = _guard(robot, the_cost) if config.safeguard else None
 
     def measure() -> float:
         return costate_residual(
-            robot, critic, the_cost, held_q, held_xd, epsilon_e=config.epsilon_e, n_max=config.n_max
+            robot,
+            critic,
+            the_cost,
+            held_q,
+            held_xd,
+            epsilon_e=config.epsilon_e,
+            n_max=config.n_max,
+            guard=guard,
         )
 
     before = measure()
-    stats = _run(robot, critic, the_cost, config, pool, rng, lower, upper, progress, callback)
+    stats = _run(robot, critic, the_cost, config, pool, rng, lower, upper, progress, callback, guard)
     after = measure()
     report = TrainingReport(
         config=config,
@@ -261,6 +277,14 @@ def train(
     critic.info["box"] = {"lower": lower.tolist(), "upper": upper.tolist()}
     critic.info["environment"] = describe_environment()
     return SNAC(robot, critic, the_cost)
+
+
+def _guard(robot: Robot, cost: Cost) -> np.ndarray | None:
+    """The ``LimitSafeguard`` bounds (1 mrad inside) of a cost with joint bounds, else ``None``."""
+    if not cost.bounded:
+        return None
+    lower, upper = cost.joint_bounds(robot)
+    return np.stack([lower + 1e-3, upper - 1e-3])
 
 
 def _training_box(
@@ -306,6 +330,7 @@ def _run(
     upper: np.ndarray,
     progress: bool | None,
     callback: Callable[[int, int], None] | None,
+    guard: np.ndarray | None = None,
 ) -> dict[str, Any]:
     """The training loop; returns the counters of :class:`TrainingReport`."""
     centre = np.asarray(critic.info["x_f0"])
@@ -329,6 +354,8 @@ def _run(
     passes: list[dict[str, float]] = []
     K = critic.feedback_gain
     lr = config.step_size(K)
+    q_lower, q_upper = cost.joint_bounds(robot)
+    outside = 0
     while done < config.targets:
         free = np.flatnonzero(~batch.active)
         room = min(len(free), config.targets - issued, config.targets_per_pass - pass_issued)
@@ -341,12 +368,21 @@ def _run(
         live = np.flatnonzero(batch.active)
         sub_state = None if batch.state is None else batch.state[live]
         t = _transition(
-            robot, critic, cost, batch.q[live], batch.x[live], batch.J[live], batch.x_d[live], sub_state
+            robot,
+            critic,
+            cost,
+            batch.q[live],
+            batch.x[live],
+            batch.J[live],
+            batch.x_d[live],
+            sub_state,
+            guard,
         )
         residual = t.lam_d - t.lam
         step = nlms_step(lr, t.firing.weights, K * t.e) if config.normalized else np.full(len(live), lr)
         critic.update(t.firing, t.e, residual, step)
         steps += len(live)
+        outside += int(np.any((t.q_next <= q_lower) | (t.q_next >= q_upper), axis=1).sum())
         ids = batch.pass_id[live]
         for p in np.unique(ids):
             sel = ids == p
@@ -395,6 +431,7 @@ def _run(
         "episodes": done,
         "learning_rate": lr,
         "steps": steps,
+        "outside_bounds": outside / max(steps, 1),
         "reached": reached / max(done, 1),
         "passes": passes,
     }

@@ -19,14 +19,20 @@ def initial_critic(
     grid: int,
     starts: np.ndarray,
     centre: np.ndarray | None = None,
+    linearisation: str = "nearest",
 ) -> FuzzyCritic:
     """The critic with every zone at the Riccati optimum of the centre zone, eq. (10).
 
     The linearisation point theta_f0 puts the tip at ``centre`` (the box centre
-    by default): the pool start nearest to it, moved onto it by Newton steps.
+    by default): the pool start nearest to it, moved onto it by Newton steps
+    (``linearisation="nearest"``), or of the solutions from the 16 nearest
+    starts the one whose R has the smallest sum (``"mid-range"``).
     """
     x_f0 = (lower + upper) / 2.0 if centre is None else np.asarray(centre, dtype=float)
-    theta_f0 = _place_tip(robot, x_f0, starts[:512])
+    if linearisation == "mid-range":
+        theta_f0 = _mid_range_tip(robot, cost, x_f0, starts[:512])
+    else:
+        theta_f0 = _place_tip(robot, x_f0, starts[:512])
     _, J = robot.kinematics(theta_f0)
     R, _ = cost.input_weights(theta_f0, cost.initial_state())
     W = riccati_weights(J, np.asarray(R))
@@ -59,3 +65,21 @@ def _place_tip(robot: Robot, x: np.ndarray, seeds: np.ndarray, attempts: int = 1
         f"the {min(attempts, len(seeds))} nearest random starts; move the box (or its centre) "
         "further inside the reachable workspace"
     )
+
+
+def _mid_range_tip(robot: Robot, cost: Cost, x: np.ndarray, seeds: np.ndarray) -> np.ndarray:
+    """Of the IK solutions at ``x`` from the 16 seeds nearest it, the one with the smallest sum(R)."""
+    order = np.argsort(np.linalg.norm(robot.positions(seeds) - x, axis=1), kind="stable")
+    best, best_weight = None, np.inf
+    lower, upper = cost.joint_bounds(robot)
+    for index in order[:16]:
+        try:
+            q = robot.solve_position(x, seeds[index])
+        except WorkspaceError:
+            continue
+        if not np.all((q > lower) & (q < upper)):
+            continue
+        weight = float(np.sum(cost.input_weights(q, cost.initial_state()).R))
+        if weight < best_weight:
+            best, best_weight = q, weight
+    return _place_tip(robot, x, seeds) if best is None else best
