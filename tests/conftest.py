@@ -2,10 +2,20 @@
 
 from __future__ import annotations
 
+import json
+import os
+from collections.abc import Callable
+from pathlib import Path
+
 import numpy as np
 import pytest
 
+import fuzzing
 import powercube_snac as ps
+import soaking
+from powercube_snac.comparison.controllers import CONTROLLER_NAMES, SnacFactory, build_controller
+from powercube_snac.costs import make_cost
+from powercube_snac.experiments import paper_setup
 from powercube_snac.robots.examples import example_robot
 
 
@@ -53,3 +63,28 @@ def spec_metrics() -> frozenset[str]:
             "step_us_median",
         }
     )
+
+
+def every_controller(
+    robot: ps.Robot, snac: SnacFactory, cost: Callable[[ps.Robot, str], ps.Cost] = make_cost
+) -> list[ps.Controller]:
+    """One fresh controller of every kind (CONTROLLER_NAMES) under each cost (``cost(robot, name)``)."""
+    costs = [cost(robot, name) for name in ("quadratic", "joint-limit")]
+    return [build_controller(name, robot, cost, snac) for cost in costs for name in CONTROLLER_NAMES]
+
+
+@pytest.fixture(scope="session")
+def powercube_controllers(robot: ps.Robot) -> Callable[[], list[ps.Controller]]:
+    """:func:`every_controller` for the PowerCube in the paper's setup, the SNACs from the shipped critics."""
+    return lambda: every_controller(robot, lambda cost: ps.pretrained(cost.name, robot), paper_setup().cost)
+
+
+def pytest_sessionfinish(session: pytest.Session) -> None:
+    """Write the fuzz counts (``PCSNAC_FUZZ_REPORT=FILE``) and the soak figures (``PCSNAC_SOAK_REPORT``)."""
+    for variable, figures in (
+        ("PCSNAC_FUZZ_REPORT", dict(sorted(fuzzing.TRIED.items()))),
+        ("PCSNAC_SOAK_REPORT", soaking.report() if soaking.SOAKED else {}),
+    ):
+        path = os.environ.get(variable)
+        if path and figures:
+            Path(path).write_text(json.dumps(figures, indent=1) + "\n")

@@ -20,7 +20,16 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from .cli import add_robot_options, load_robot
+from .cli import (
+    CommandParser,
+    add_robot_options,
+    load_robot,
+    non_negative_int,
+    output_directory,
+    output_file,
+    positive_int,
+    report_error,
+)
 from .comparison.controllers import CONTROLLER_NAMES, SnacFactory
 from .comparison.plots import write_plots
 from .comparison.report import render
@@ -40,7 +49,7 @@ from .training.loop import train
 
 def build_parser() -> argparse.ArgumentParser:
     """The command-line interface."""
-    parser = argparse.ArgumentParser(
+    parser = CommandParser(
         prog="python -m powercube_snac.compare",
         description="SNAC against Moore-Penrose, damped least squares, nullspace gradient, "
         "weighted least norm and QP: accuracy, integral cost, joint limits, speed.",
@@ -48,17 +57,21 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--experiments", nargs="+", default=list(EXPERIMENTS), choices=list(EXPERIMENTS))
     parser.add_argument("--costs", nargs="+", default=list(COSTS), choices=list(COSTS))
     parser.add_argument("--controllers", nargs="+", default=list(CONTROLLER_NAMES), choices=CONTROLLER_NAMES)
-    parser.add_argument("--seed", type=int, default=0, help="seed of starts and targets [0]")
-    parser.add_argument("--runs", type=int, help="runs per positioning experiment [50; 5 with --quick]")
-    parser.add_argument("--steps", type=int, help="steps per positioning run [150; 60 with --quick]")
+    parser.add_argument("--seed", type=non_negative_int, default=0, help="seed of starts and targets [0]")
     parser.add_argument(
-        "--ellipse-starts", type=int, help="seeded starts of the ellipse-starts experiment [20; 3 --quick]"
+        "--runs", type=positive_int, help="runs per positioning experiment [50; 5 with --quick]"
+    )
+    parser.add_argument("--steps", type=positive_int, help="steps per positioning run [150; 60 with --quick]")
+    parser.add_argument(
+        "--ellipse-starts",
+        type=positive_int,
+        help="seeded starts of the ellipse-starts experiment [20; 3 --quick]",
     )
     parser.add_argument("--quick", action="store_true", help="a fast smoke run")
     parser.add_argument(
-        "--json", type=Path, metavar="FILE", help="write the results as JSON (SPEC section 8)"
+        "--json", type=output_file, metavar="FILE", help="write the results as JSON (SPEC section 8)"
     )
-    parser.add_argument("--plots", type=Path, metavar="DIR", help="write PNG figures into DIR")
+    parser.add_argument("--plots", type=output_directory, metavar="DIR", help="write PNG figures into DIR")
     add_robot_options(parser)
     parser.add_argument(
         "--no-optimal",
@@ -74,6 +87,12 @@ def build_parser() -> argparse.ArgumentParser:
         "each adds a 'tuned' row beside the baseline's 'paper' row",
     )
     parser.add_argument("--no-tuned", action="store_true", help="only the paper's settings (K = 0.5)")
+    parser.add_argument(
+        "--overshoot-guard",
+        action="store_true",
+        help="run --critic and trained-here SNACs with the overshoot guard (the shipped joint-limit "
+        "SNAC has it; snac-paper is then the same critic without)",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser
 
@@ -84,8 +103,6 @@ def _settings(args: argparse.Namespace, setup: Setup) -> Settings:
     # Commands that share these settings (the viewer) may not offer --ellipse-starts.
     starts = getattr(args, "ellipse_starts", None)
     starts = starts if starts is not None else (3 if args.quick else 20)
-    if starts < 1:
-        raise InvalidInputError(f"--ellipse-starts must be a positive integer, got {starts}")
     return Settings.of(
         setup, seed=args.seed, runs=runs, steps=steps, optimal=not args.no_optimal, ellipse_starts=starts
     )
@@ -131,7 +148,8 @@ def _snac_factory(robot: Robot, args: argparse.Namespace) -> tuple[SnacFactory, 
 
     def factory(cost: Cost) -> SNAC:
         if cost.name in loaded:
-            return SNAC(robot, _fresh(loaded[cost.name].critic), cost)
+            # The critic's own cost: a joint-limit critic trained with another --rule keeps it.
+            return SNAC(robot, _fresh(loaded[cost.name].critic), overshoot_guard=args.overshoot_guard)
         if args.urdf is None:
             return pretrained(cost.name, robot)
         if cost.name not in trained:
@@ -143,7 +161,7 @@ def _snac_factory(robot: Robot, args: argparse.Namespace) -> tuple[SnacFactory, 
                 seed=args.seed,
                 progress=not args.no_progress,
             )
-        return SNAC(robot, _fresh(trained[cost.name].critic), cost)
+        return SNAC(robot, _fresh(trained[cost.name].critic), cost, overshoot_guard=args.overshoot_guard)
 
     return factory, setup
 
@@ -185,8 +203,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
         bar.close()
     except PowercubeSnacError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        return report_error(exc)
     print(render(comparison))
     if args.json is not None:
         write_text_atomically(args.json, json.dumps(comparison.to_json(), indent=1) + "\n")

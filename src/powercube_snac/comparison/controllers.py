@@ -52,8 +52,19 @@ _BUILDERS: dict[str, Callable[..., Controller]] = {
     QP.name: lambda robot, cost, **params: QP(robot, **_bounds(robot, cost), **params),
 }
 
+#: The SNAC as the paper runs it, beside the shipped one where they differ (the joint-limit
+#: critic's overshoot guard, README "Tracking any path").
+SNAC_PAPER = "snac-paper"
+
+
+class PaperSNAC(SNAC):
+    """The shipped SNAC's critic run as the paper runs it (no overshoot guard), under its own name."""
+
+    name = SNAC_PAPER
+
+
 #: Names of the controllers, in report order.
-CONTROLLER_NAMES: tuple[str, ...] = (SNAC.name, OnlineSNAC.name, *_BUILDERS)
+CONTROLLER_NAMES: tuple[str, ...] = (SNAC.name, SNAC_PAPER, OnlineSNAC.name, *_BUILDERS)
 
 
 def build_controller(
@@ -75,16 +86,19 @@ def build_controller(
             :data:`PAPER_PARAMS` by default. The SNAC takes none.
 
     Raises:
-        UnknownNameError: ``name`` is not one of :data:`CONTROLLER_NAMES`.
+        UnknownNameError: ``name`` is not one of :data:`CONTROLLER_NAMES` (or a SNAC without ``snac``).
         InvalidInputError: ``params`` names a gain the controller does not have.
     """
-    if name in (SNAC.name, OnlineSNAC.name):
+    if name in (SNAC.name, SNAC_PAPER, OnlineSNAC.name):
         if snac is None:
             raise UnknownNameError("controller", name, _BUILDERS)
         if params:
             raise InvalidInputError(f"{name} takes no params (its gains are its cost's), got {dict(params)}")
+        shipped = snac(cost)
+        if name == SNAC_PAPER:
+            return PaperSNAC(robot, shipped.critic, shipped.cost, safeguard=shipped.safeguard is not None)
         # snac-online learns on a copy of the critic: the factory's SNAC is never changed.
-        return snac(cost) if name == SNAC.name else OnlineSNAC.from_snac(snac(cost))
+        return shipped if name == SNAC.name else OnlineSNAC.from_snac(shipped)
     if name not in _BUILDERS:
         raise UnknownNameError("controller", name, CONTROLLER_NAMES)
     chosen = {**PAPER_PARAMS[name], **(params or {})}
@@ -98,7 +112,17 @@ def build_controller(
 
 def controller_params(name: str, cost: Cost, params: Mapping[str, float] | None = None) -> dict[str, Any]:
     """The gains a controller built by :func:`build_controller` runs with (for the report)."""
-    if name in (SNAC.name, OnlineSNAC.name):
+    if name in (SNAC.name, SNAC_PAPER, OnlineSNAC.name):
         shape = {k: v for k, v in cost.params().items() if k not in ("lower", "upper", "feedback_gain")}
         return {"K": cost.feedback_gain, **shape}
     return {**PAPER_PARAMS.get(name, {}), **(params or {})}
+
+
+def repeats(name: str, cost: Cost, snac: SnacFactory | None) -> str | None:
+    """Why the run of ``name`` under ``cost`` would repeat another controller's, else ``None``.
+
+    ``snac-paper`` is ``snac`` itself where the shipped SNAC has no overshoot guard.
+    """
+    if name == SNAC_PAPER and snac is not None and not snac(cost).overshoot_guard:
+        return f"{SNAC_PAPER} is the same controller as {SNAC.name} here"
+    return None

@@ -18,9 +18,10 @@ from ..experiments.ellipse_starts import STARTS as ELLIPSE_STARTS
 from ..experiments.ellipse_starts import ellipse_from_starts
 from ..experiments.setup import Setup
 from ..experiments.stereo import StereoSetup, stereo_ellipse
+from ..experiments.tracking import tracking_family
 from ..optimal import add_optimal_reference
 from ..robots.robot import Robot
-from .controllers import CONTROLLER_NAMES, SnacFactory, build_controller, controller_params
+from .controllers import CONTROLLER_NAMES, SnacFactory, build_controller, controller_params, repeats
 
 
 @dataclass(frozen=True)
@@ -29,7 +30,8 @@ class Settings:
 
     Attributes:
         seed: Seed of every random start and target.
-        runs: Random starts (fixed target) and start-target pairs (random targets).
+        runs: Random starts (fixed target), start-target pairs (random targets) and
+            paths (tracking).
         steps: Steps of a positioning run.
         cycles: Ellipse cycles.
         box: Box of starts and targets [m] (the critic's box).
@@ -94,6 +96,10 @@ def _stereo(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult
     )
 
 
+def _tracking(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult:
+    return tracking_family(controller, cost, paths=s.runs, seed=s.seed, box=s.box)
+
+
 #: Experiments by name, in report order. Other modules may register more.
 EXPERIMENTS: dict[str, Experiment] = {
     "fixed-target": _fixed,
@@ -101,6 +107,7 @@ EXPERIMENTS: dict[str, Experiment] = {
     "ellipse": _ellipse,
     "ellipse-starts": _ellipse_starts,
     "stereo-ellipse": _stereo,
+    "tracking": _tracking,
 }
 
 #: Controllers only some experiments can drive (name -> those experiments); skipped elsewhere.
@@ -210,8 +217,11 @@ def run_comparison(
             for name in controllers:
                 label = f"{experiment} / {cost.name} / {name}"
                 only = CONTROLLER_EXPERIMENTS.get(name)
+                repeated = repeats(name, cost, snac)
                 if only is not None and experiment not in only:
                     comparison.skipped.append(f"{label}: {name} runs only in {', '.join(only)}")
+                elif repeated is not None:
+                    comparison.skipped.append(f"{label}: {repeated}")
                 else:
                     tuned = (settings.tuned or {}).get((experiment, cost.name, name))
                     rows = [("paper", None)] + ([("tuned", tuned)] if tuned is not None else [])

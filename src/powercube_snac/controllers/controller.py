@@ -70,14 +70,19 @@ class Controller(abc.ABC):
         """
 
     def step(self, q: object, x_d: object) -> np.ndarray:
-        """dtheta(k) at configuration ``q`` [rad] toward the tip target ``x_d`` [m]."""
+        """dtheta(k) at configuration ``q`` [rad] toward the tip target ``x_d`` [m].
+
+        A target whose squared norm overflows (beyond about 1.3e154 m) is refused,
+        as the kernels' check sends it to the validator: the laws' arithmetic on
+        the error would overflow too.
+        """
         check = self._check
         configuration = check(q, self._nq)
         if configuration is None:
             configuration = self.robot.check_configuration(q)
         target = check(x_d, 3)
         if target is None:
-            target = as_vector(x_d, 3, "target x_d")
+            target = as_vector(x_d, 3, "target x_d", finite_norm=True)
         x, J = self.robot.kinematics(configuration, check=False)
         return self.control_law(configuration, x, J, target)
 

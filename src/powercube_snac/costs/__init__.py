@@ -27,8 +27,8 @@ def cost_class(name: str) -> type[Cost]:
     Raises:
         UnknownNameError: No cost has that name (the message lists them).
     """
-    if name not in COSTS:
-        raise UnknownNameError("cost", name, COSTS)
+    if not isinstance(name, str) or name not in COSTS:  # a list or dict would not even hash
+        raise UnknownNameError("cost", repr(name) if not isinstance(name, str) else name, COSTS)
     return COSTS[name]
 
 

@@ -74,6 +74,8 @@ class Cost(abc.ABC):
     switching: ClassVar[bool] = False
 
     kernel_table: np.ndarray | None = None
+    #: R depends on the direction of the step being taken (see :meth:`step_weights`).
+    needs_direction: bool = False
 
     def __init__(self, nq: int, feedback_gain: float) -> None:
         """Initialise the common attributes.
@@ -130,6 +132,14 @@ class Cost(abc.ABC):
         Returns:
             R's diagonal and the state for the next step.
         """
+
+    def step_weights(self, q: np.ndarray, state: Any, direction: np.ndarray) -> InputWeights:
+        """R for a step along ``direction`` (for eq. 13: J^T lambda_hat, whose signs R > 0 keeps).
+
+        By default :meth:`input_weights`, which ignores the direction; a cost
+        with :attr:`needs_direction` uses it.
+        """
+        return self.input_weights(q, state)
 
     def weights_function(self, kernel: Kernel) -> WeightsFunction:
         """R(theta) of one configuration through ``kernel`` (the hot path of a controller).

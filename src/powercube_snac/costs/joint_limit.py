@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .. import kernels, paper
-from ..exceptions import InvalidInputError
+from ..exceptions import InvalidInputError, UnknownNameError
 from ..kernels import Kernel
 from ..kernels import numpy_ as numpy_kernel
 from .cost import Cost, InputWeights, SmoothWeights, WeightsFunction
@@ -23,15 +23,28 @@ RELAXED = "relaxed"
 
 #: Joints at or past a limit are evaluated this fraction of their range inside it.
 _EDGE = 1e-9
+#: Rules deciding which joints eq. (16) penalises (see :class:`JointLimitCost`).
+RULES = ("previous", "direction", "always")
 
 
 class JointLimitCost(Cost):
     """R_i = 1 + |dH/dtheta_i| while |dH/dtheta_i| grows, else 1 (eq. 16).
 
-    H is Zghal's criterion (eq. 14). Whether |dH/dtheta_i| grows compares the
-    current configuration with the previous one, so the cost carries a state:
-    the previous |dH/dtheta| (``NaN`` before the first step, when every joint
-    counts as growing, the cautious choice).
+    H is Zghal's criterion (eq. 14). Two rules decide "grows":
+
+    * ``"previous"`` (the paper's reading, the default): |dH/dtheta_i| at this
+      configuration against the previous one, so the cost carries a state:
+      the previous |dH/dtheta| (``NaN`` before the first step, when every
+      joint counts as growing, the cautious choice). A joint that turns back
+      toward a limit gets one unpenalised step, then a tiny one: the rule can
+      chatter.
+    * ``"direction"``: whether the step being taken raises |dH/dtheta_i|,
+      i.e. sign(dtheta_i dH/dtheta_i) > 0. Stateless; it needs the step's
+      direction (``input_weights(..., direction=)``), which for eq. (13) is
+      that of J^T lambda_hat since R > 0. Routed through the numpy kernel only.
+    * ``"always"``: every joint counts as growing, R_i = 1 + |dH/dtheta_i|
+      (stateless, continuous in theta; a joint is slowed near a limit in both
+      directions).
 
     Attributes:
         lower: Lower joint bounds theta_min [rad].
@@ -52,6 +65,7 @@ class JointLimitCost(Cost):
         upper: np.ndarray,
         *,
         feedback_gain: float = paper.K_JOINT_LIMIT,
+        rule: str = "previous",
     ) -> None:
         """Create the cost.
 
@@ -60,7 +74,14 @@ class JointLimitCost(Cost):
                 :func:`powercube_snac.powercube.joint_limit_bounds`).
             upper: Upper joint bounds [rad].
             feedback_gain: K (0.1 in the paper).
+            rule: What "|dH/dtheta_i| grows" compares, one of :data:`RULES`.
+
+        Raises:
+            InvalidInputError: Bounds that are not finite vectors with lower < upper.
+            UnknownNameError: ``rule`` is not one of :data:`RULES`.
         """
+        if rule not in RULES:
+            raise UnknownNameError("joint-limit rule", str(rule), RULES)
         lower = np.array(lower, dtype=float)
         upper = np.array(upper, dtype=float)
         if lower.ndim != 1 or lower.shape != upper.shape:
@@ -70,6 +91,8 @@ class JointLimitCost(Cost):
         if not (np.isfinite(lower).all() and np.isfinite(upper).all() and np.all(lower < upper)):
             raise InvalidInputError("joint-limit cost needs finite bounds with lower < upper on every joint")
         super().__init__(len(lower), feedback_gain)
+        self.rule = rule
+        self.needs_direction = rule == "direction"
         self.lower, self.upper = lower, upper
         self.lower.setflags(write=False)
         self.upper.setflags(write=False)
@@ -102,7 +125,12 @@ class JointLimitCost(Cost):
         return np.asarray(self.lower), np.asarray(self.upper)
 
     def weights_function(self, kernel: Kernel) -> WeightsFunction:
-        """``kernel.joint_limit_weights`` on this cost's table: eq. (16) in the backend's code."""
+        """``kernel.joint_limit_weights`` on this cost's table: eq. (16) in the backend's code.
+
+        The other rules go through :meth:`input_weights` (numpy only).
+        """
+        if self.rule != "previous":
+            return self.input_weights
         return partial(kernel.joint_limit_weights, self.kernel_table)
 
     def criterion(self, q: np.ndarray) -> np.ndarray:
@@ -123,17 +151,35 @@ class JointLimitCost(Cost):
             return kernels.DEFAULT.joint_limit_gradient(self.kernel_table, q)
         return numpy_kernel.joint_limit_gradient(self.kernel_table, q)
 
-    def initial_state(self, batch: tuple[int, ...] = ()) -> np.ndarray:
-        """No previous step yet: ``NaN`` for every joint."""
+    def step_weights(self, q: np.ndarray, state: Any, direction: np.ndarray) -> InputWeights:
+        """R for a step along ``direction``: the direction rule's weights, else :meth:`input_weights`."""
+        return self.input_weights(q, state, direction)
+
+    def initial_state(self, batch: tuple[int, ...] = ()) -> np.ndarray | None:
+        """No previous step yet: ``NaN`` for every joint (``None`` for the stateless direction rule)."""
+        if self.rule != "previous":
+            return None
         return np.full((*batch, self.nq), np.nan)
 
-    def input_weights(self, q: np.ndarray, state: Any) -> InputWeights:
-        """R(theta) of eq. (16) and the |dH/dtheta| the next step compares against.
+    def input_weights(self, q: np.ndarray, state: Any, direction: np.ndarray | None = None) -> InputWeights:
+        """R(theta) of eq. (16) and the state the next step needs.
 
-        ``state`` is the previous |dH/dtheta| (or ``None``); a joint whose
-        |dH/dtheta| did not shrink is penalised, so the first step penalises all.
+        ``"previous"`` rule: ``state`` is the previous |dH/dtheta| (or ``None``);
+        a joint whose |dH/dtheta| did not shrink is penalised, so the first step
+        penalises all. ``"direction"`` rule: a joint is penalised where
+        ``direction`` (the step, or J^T lambda_hat, same shape as ``q``) raises
+        H; without a direction every joint is (the cautious choice, used for
+        the Riccati start).
         """
         q = np.asarray(q, dtype=float)
+        if self.rule == "always":
+            return InputWeights(1.0 + np.abs(self.gradient(q)), None)
+        if self.needs_direction:
+            if direction is None:
+                return InputWeights(1.0 + np.abs(self.gradient(q)), None)
+            return InputWeights(
+                numpy_kernel.joint_limit_direction_weights(self.kernel_table, q, direction), None
+            )
         kernel = kernels.DEFAULT if q.ndim == 1 else numpy_kernel
         return InputWeights(*kernel.joint_limit_weights(self.kernel_table, q, state))
 
@@ -148,7 +194,15 @@ class JointLimitCost(Cost):
         """
         if len(q) and not bool(np.all(self.within_limits(np.asarray(q)))):
             return float("inf")
-        return super().trajectory_cost(q, e, dq)
+        if self.rule != "direction":
+            return super().trajectory_cost(q, e, dq)
+        return sum(
+            (
+                self.stage_cost(e_k, dq_k, self.input_weights(q_k, None, dq_k).R)
+                for q_k, e_k, dq_k in zip(q, e, dq)
+            ),
+            0.0,
+        )
 
     def params(self) -> dict[str, Any]:
         """Parameters that rebuild this cost."""
@@ -156,6 +210,7 @@ class JointLimitCost(Cost):
             "lower": self.lower.tolist(),
             "upper": self.upper.tolist(),
             "feedback_gain": self.feedback_gain,
+            "rule": self.rule,
         }
 
     def switching_pattern(self, Q: np.ndarray) -> np.ndarray:
@@ -164,6 +219,7 @@ class JointLimitCost(Cost):
         The rule of :meth:`input_weights`: |dH/dtheta| not smaller than at the
         previous step, and every joint at k = 0.
         """
+        self._paper_rule_only()
         magnitude = np.abs(self.gradient(Q))
         growing = np.ones_like(magnitude, dtype=bool)
         growing[1:] = ~(magnitude[1:] < magnitude[:-1])
@@ -181,6 +237,7 @@ class JointLimitCost(Cost):
           the growth of |dH/dtheta| (even in theta - centre, increasing in rho). As
           the width goes to 0, w_k tends to the step of eq. (16).
         """
+        self._paper_rule_only()
         H, n = Q.shape
         zeros = np.zeros((H, n))
         if switch == RELAXED:
@@ -209,6 +266,14 @@ class JointLimitCost(Cost):
         half = 0.5 / sqrt_R
         d_this = half * (d_magnitude * w + magnitude * d_w_this)
         return SmoothWeights(sqrt_R, d_this, half * magnitude * d_w_prev)
+
+    def _paper_rule_only(self) -> None:
+        """The optimum models eq. (16) as the paper reads it; refuse the other rules."""
+        if self.rule != "previous":
+            raise InvalidInputError(
+                f"the optimum models the 'previous' rule of eq. (16) only, not {self.rule!r}; "
+                "score runs with JointLimitCost(..., rule='previous')"
+            )
 
 
 def _sigmoid(u: np.ndarray) -> np.ndarray:

@@ -125,7 +125,16 @@ class Metrics:
     integral_cost_median: float | None = None
     integral_cost_worst: float | None = None
     starts_with_violations: int | None = None
+    iterations_per_instant_max: int | None = None
+    paths: int | None = None
+    paths_within_12mm: float | None = None
+    path_max_error_mm: dict[str, float] | None = None
+    path_rms_error_mm: dict[str, float] | None = None
+    instants_error_grew: int | None = None
+    paths_error_grew: int | None = None
     notes: list[str] = field(default_factory=list)
+    #: Positioning runs per status ("reached", "out of reach", ...; see ``experiments.status``).
+    run_statuses: dict[str, int] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
         """The metrics as SPEC section 8 names them (finite numbers or null)."""

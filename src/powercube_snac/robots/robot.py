@@ -3,12 +3,17 @@
 Kinematics come from Pinocchio. The model is reduced to the joints that move
 the tip frame (gripper fingers, other branches are locked), so ``nq`` counts
 only the chain's joints.
+
+A robot is safe to share between threads: Pinocchio's workspace (``pin.Data``)
+is kept per thread, made on a thread's first call, so interleaved calls never
+mix configurations.
 """
 
 from __future__ import annotations
 
 import hashlib
 import math
+import threading
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -23,7 +28,8 @@ from ..exceptions import (
     URDFError,
     WorkspaceError,
 )
-from ..validation import as_box, as_vector
+from ..validation import as_box, as_seed, as_vector
+from .urdf_tree import check_joint_tree
 
 _ONE_DOF_JOINTS = ("JointModelR", "JointModelP")  # revolute / prismatic, any axis
 _LIMIT_MAGNITUDE = 1e3  # a URDF "limit" beyond this is a placeholder for "none"
@@ -33,6 +39,8 @@ class Robot:
     """Tip-position kinematics of a serial chain, computed by Pinocchio.
 
     Build it with :meth:`from_urdf` (or :func:`powercube_snac.powercube`).
+    Every method may be called from several threads at once: each thread
+    computes in its own Pinocchio ``Data`` (see :attr:`data`).
 
     Attributes:
         name: Robot name.
@@ -67,7 +75,7 @@ class Robot:
                 "Load the robot with Robot.from_urdf, which locks them, or pick a tip they move."
             )
         self.model = model
-        self.data = model.createData()
+        self._local = threading.local()
         self.tip = tip
         self.name = name or model.name
         self.nq = model.nq
@@ -77,6 +85,28 @@ class Robot:
         self.velocity_limit = _read_only(model.velocityLimit)
         self._check_joints()
         self.identity = self._identity()
+
+    @property
+    def data(self) -> pin.Data:
+        """The calling thread's Pinocchio workspace (made on the thread's first use)."""
+        try:
+            return self._local.data
+        except AttributeError:
+            return self._new_data()
+
+    def _new_data(self) -> pin.Data:
+        data = self._local.data = self.model.createData()
+        return data
+
+    def __getstate__(self) -> dict[str, object]:
+        """Pickle and deepcopy without the per-thread workspaces (they are remade on use)."""
+        state = self.__dict__.copy()
+        del state["_local"]
+        return state
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        self.__dict__.update(state)
+        self._local = threading.local()
 
     # -- construction ---------------------------------------------------------------
     @classmethod
@@ -110,6 +140,11 @@ class Robot:
         if not path.is_file():
             raise URDFError(str(path), "no such file; check the path")
         try:
+            xml = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise URDFError(str(path), f"cannot read it as UTF-8 text ({exc})") from exc
+        check_joint_tree(xml, str(path))
+        try:
             model = pin.buildModelFromUrdf(str(path))
         except Exception as exc:  # Pinocchio raises bare RuntimeError/ValueError
             raise URDFError(str(path), f"Pinocchio could not parse it ({exc}); fix the XML") from exc
@@ -125,6 +160,7 @@ class Robot:
         locked: Mapping[str, float] | None = None,
     ) -> Robot:
         """Like :meth:`from_urdf`, from the URDF text itself."""
+        check_joint_tree(xml, "<string>")
         try:
             model = pin.buildModelFromXML(xml)
         except Exception as exc:
@@ -211,7 +247,11 @@ class Robot:
         """
         if check:
             q = self.check_configuration(q)
-        model, data, frame_id = self.model, self.data, self._frame_id
+        try:  # the property, inlined: this is the hot path
+            data = self._local.data
+        except AttributeError:
+            data = self._new_data()
+        model, frame_id = self.model, self._frame_id
         pin.computeJointJacobians(model, data, q)
         x = pin.updateFramePlacement(model, data, frame_id).translation.copy()
         J = pin.getFrameJacobian(model, data, frame_id, pin.LOCAL_WORLD_ALIGNED)[:3]
@@ -222,8 +262,9 @@ class Robot:
         return self._position(self.check_configuration(q))
 
     def _position(self, q: np.ndarray) -> np.ndarray:
-        pin.forwardKinematics(self.model, self.data, q)
-        return pin.updateFramePlacement(self.model, self.data, self._frame_id).translation.copy()
+        data = self.data
+        pin.forwardKinematics(self.model, data, q)
+        return pin.updateFramePlacement(self.model, data, self._frame_id).translation.copy()
 
     def positions(self, configurations: np.ndarray) -> np.ndarray:
         """Tip positions [m], shape ``(n, 3)``, of configurations of shape ``(n, nq)``."""
@@ -331,6 +372,7 @@ class Robot:
         lo, hi = as_box(box_lower, box_upper)
         q_lo = self.lower if joint_lower is None else as_vector(joint_lower, self.nq, "joint_lower")
         q_hi = self.upper if joint_upper is None else as_vector(joint_upper, self.nq, "joint_upper")
+        seed = as_seed(seed)
         rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         budget = max_draws if max_draws is not None else 20000 * n + 10**6
         accepted: list[np.ndarray] = []

@@ -11,16 +11,25 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from collections.abc import Sequence
 from pathlib import Path
 
 from .. import paper
-from ..cli import load_robot
-from ..costs import COSTS
-from ..exceptions import PowercubeSnacError
+from ..cli import (
+    CommandParser,
+    finite_float,
+    load_robot,
+    non_negative_int,
+    output_file,
+    positive_float,
+    report_error,
+)
+from ..costs import COSTS, make_cost
+from ..costs.joint_limit import RULES
+from ..exceptions import InvalidInputError, PowercubeSnacError
 from ..experiments.setup import paper_setup
 from ..files import write_text_atomically
+from .config import LINEARISATIONS
 from .loop import TrainingConfig, train
 
 _DEFAULTS = TrainingConfig()
@@ -28,35 +37,52 @@ _DEFAULTS = TrainingConfig()
 
 def build_parser() -> argparse.ArgumentParser:
     """The command-line interface."""
-    parser = argparse.ArgumentParser(
+    parser = CommandParser(
         prog="python -m powercube_snac.training", description="Train a SNAC critic (paper Section V-C)."
     )
     parser.add_argument("--urdf", type=Path, help="URDF of the robot (default: the PowerCube)")
     parser.add_argument("--tip", help="tip frame of the URDF robot")
     parser.add_argument("--cost", default="quadratic", choices=list(COSTS))
+    parser.add_argument(
+        "--rule",
+        default=None,
+        choices=RULES,
+        help="joint-limit cost: what 'dH/dtheta grows' compares (eq. 16) [previous: the paper's]",
+    )
     parser.add_argument("--targets", type=int, default=paper.TRAINING_TARGETS, help="random targets [500000]")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=non_negative_int, default=0)
     parser.add_argument("--grid", type=int, default=paper.GRID, help="Gaussian centres per axis [5]")
     parser.add_argument(
-        "--K", type=float, default=None, help="feedback gain (0.5 quadratic, 0.1 joint-limit)"
+        "--K", type=positive_float, default=None, help="feedback gain (0.5 quadratic, 0.1 joint-limit)"
     )
     parser.add_argument(
         "--learning-rate",
-        type=float,
+        type=positive_float,
         default=None,
         help="step on W [0.2 / K^2: 0.8 quadratic, 20 joint-limit]",
     )
     parser.add_argument("--normalized", action="store_true", help="normalised (NLMS) gradient steps")
+    parser.add_argument(
+        "--linearisation",
+        default=_DEFAULTS.linearisation,
+        choices=LINEARISATIONS,
+        help="where the Riccati start linearises [nearest]",
+    )
+    parser.add_argument(
+        "--safeguard",
+        action="store_true",
+        help="clip training steps as the controller's limit safeguard does",
+    )
     parser.add_argument("--batch", type=int, default=_DEFAULTS.batch, help="episodes in lock step")
     parser.add_argument(
         "--cube",
-        type=float,
+        type=finite_float,
         nargs=6,
         metavar=("XMIN", "YMIN", "ZMIN", "XMAX", "YMAX", "ZMAX"),
         help="box of the critic [m] (default: the paper's cube, or one sampled in the arm's workspace)",
     )
-    parser.add_argument("--out", type=Path, help="write the critic here (.npz)")
-    parser.add_argument("--report", type=Path, help="write the training report here (.json)")
+    parser.add_argument("--out", type=output_file, help="write the critic here (.npz)")
+    parser.add_argument("--report", type=output_file, help="write the training report here (.json)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser
 
@@ -71,9 +97,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         cube = None if args.cube is None else (args.cube[:3], args.cube[3:])
         if cube is None and setup is not None:
             cube = setup.box
+        params = {} if setup is None else dict(setup.cost_params.get(args.cost, {}))
+        if args.rule is not None:
+            if args.cost != "joint-limit":
+                raise InvalidInputError("--rule applies to --cost joint-limit only")
+            params["rule"] = args.rule
+        if args.K is not None:
+            params["feedback_gain"] = args.K
         snac = train(
             robot,
-            args.cost if setup is None else setup.cost(robot, args.cost),
+            make_cost(robot, args.cost, **params),
             cube=cube,
             targets=args.targets,
             seed=args.seed,
@@ -82,6 +115,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             learning_rate=args.learning_rate,
             normalized=args.normalized,
             batch=args.batch,
+            linearisation=args.linearisation,
+            safeguard=args.safeguard,
             progress=not args.no_progress,
         )
         report = snac.critic.info["training"]
@@ -90,13 +125,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.report is not None:
             write_text_atomically(args.report, json.dumps(report, indent=2) + "\n")
     except PowercubeSnacError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        return report_error(exc)
     print(
         f"{robot.name} {args.cost}: {report['episodes']} targets, {report['steps']} steps in "
         f"{report['seconds']:.1f} s ({report['episodes'] / report['seconds']:.0f} targets/s); "
         f"held-out costate residual {report['residual_before']:.4f} -> {report['residual_after']:.4f}; "
-        f"{100 * report['reached']:.1f} % of episodes reached {1e3 * report['config']['epsilon_e']:.1f} mm"
+        f"{100 * report['reached']:.1f} % of episodes reached {1e3 * report['config']['epsilon_e']:.1f} mm; "
+        f"{100 * report['outside_bounds']:.2f} % of steps ended at or past the cost's joint bounds"
         + (f"; wrote {args.out}" if args.out else "")
     )
     return 0
