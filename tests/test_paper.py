@@ -114,8 +114,8 @@ def test_random_targets_reach_0_1_mm_by_about_20_steps(results: dict) -> None:
 
 @pytest.mark.xfail(
     strict=True,
-    reason="measured 96 steps (median of 50 runs; 35 of 50 reach 0.1 mm within 150 steps; > 55): the "
-    "K = 0.1 critic's slow step, twice the fixed target's 49",
+    reason="measured 94.5 steps (median of 50 runs; 35 of 50 reach 0.1 mm within 150 steps; > 55; "
+    "96 without the overshoot guard): the K = 0.1 critic's slow step, twice the fixed target's 47.5",
 )
 def test_random_targets_joint_limit_within_50_steps(results: dict) -> None:
     assert _reaches(
@@ -212,8 +212,8 @@ def test_ellipse_joint_limit_within_7_4_mm_and_1_5_iterations(results: dict, nam
             "joint-limit",
             marks=pytest.mark.xfail(
                 strict=True,
-                reason="measured median over 20 starts 2.70 iterations per instant (worst start 3.83; "
-                "> 1.66), max error median 10.0 mm (worst start 37 mm): the slow joint-limit step",
+                reason="measured median over 20 starts 1.98 iterations per instant (worst start 3.60; "
+                "> 1.66), max error median 9.99 mm (worst start 10.0 mm): the slow joint-limit step",
             ),
         ),
     ],
