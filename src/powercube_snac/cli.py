@@ -113,7 +113,7 @@ def _integer(text: str) -> int:
 def add_robot_options(parser: argparse.ArgumentParser) -> None:
     """Add the options choosing the robot and its critics (``--urdf``, ``--tip``, ``--critic``, ...).
 
-    ``compare``'s ``_snac_factory`` reads them; ``view`` takes the same ones.
+    ``compare``'s ``snac_factory`` reads them; ``view`` takes the same ones.
     """
     parser.add_argument("--urdf", type=Path, help="another robot: its URDF (default: the PowerCube)")
     parser.add_argument("--tip", help="tip frame of the --urdf robot")

@@ -97,7 +97,8 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _settings(args: argparse.Namespace, setup: Setup) -> Settings:
+def settings_from_args(args: argparse.Namespace, setup: Setup) -> Settings:
+    """The comparison's settings from the command's options, placed by ``setup`` (the viewer shares it)."""
     runs = args.runs if args.runs is not None else (5 if args.quick else 50)
     steps = args.steps if args.steps is not None else (60 if args.quick else 150)
     # Commands that share these settings (the viewer) may not offer --ellipse-starts.
@@ -108,7 +109,7 @@ def _settings(args: argparse.Namespace, setup: Setup) -> Settings:
     )
 
 
-def _snac_factory(robot: Robot, args: argparse.Namespace) -> tuple[SnacFactory, Setup]:
+def snac_factory(robot: Robot, args: argparse.Namespace) -> tuple[SnacFactory, Setup]:
     """How to get the SNAC for each cost, and the setup of the experiments.
 
     ``--critic`` files come first (any robot; they must share one box, which
@@ -178,8 +179,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         robot = load_robot(args.urdf, args.tip)
-        factory, setup = _snac_factory(robot, args)
-        settings = _settings(args, setup)
+        factory, setup = snac_factory(robot, args)
+        settings = settings_from_args(args, setup)
         if not args.no_tuned:
             settings = replace(settings, tuned=load_tuned(robot, args.tuned))
         costs = [setup.cost(robot, name) for name in args.costs]
@@ -218,4 +219,4 @@ if __name__ == "__main__":
     sys.exit(main())
 
 
-__all__ = ["build_parser", "main"]
+__all__ = ["build_parser", "main", "settings_from_args", "snac_factory"]

@@ -17,7 +17,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from .cli import add_robot_options, load_robot
-from .compare import _settings, _snac_factory
+from .compare import settings_from_args, snac_factory
 from .comparison.controllers import CONTROLLER_NAMES
 from .comparison.run import EXPERIMENTS, check_names, run_comparison
 from .costs import COSTS
@@ -75,7 +75,7 @@ def page_for(args: argparse.Namespace) -> str:
     args.quick, args.no_optimal = False, True
     robot = load_robot(args.urdf, args.tip)
     geometry = arm_geometry(robot, powercube_urdf() if args.urdf is None else args.urdf, args.geometry)
-    factory, setup = _snac_factory(robot, args)
+    factory, setup = snac_factory(robot, args)
     cost = setup.cost(robot, args.cost)
     comparison = run_comparison(
         robot,
@@ -83,7 +83,7 @@ def page_for(args: argparse.Namespace) -> str:
         snac=factory,
         experiments=[args.experiment],
         controllers=args.controllers,
-        settings=_settings(args, setup),
+        settings=settings_from_args(args, setup),
     )
     for note in comparison.skipped:
         print(f"skipped {note}", file=sys.stderr)

@@ -109,6 +109,7 @@ class SNAC(Controller):
         self.cost = cost
         self.overshoot_guard = bool(overshoot_guard)
         self.guard_activations = 0
+        self._guard = self.kernel.overshoot_guard
         self.safeguard = (
             LimitSafeguard(*cost.joint_bounds(robot), kernel=self.kernel.name)
             if safeguard and cost.bounded
@@ -153,25 +154,24 @@ class SNAC(Controller):
             R, self._cost_state = self._weights(q, self._cost_state)
             dq, clamped = self._law(params, cells, x, x_d, J, R, False)
         if self.overshoot_guard:
-            dq = self._shorten(x_d - x, J, dq)
+            dq = self._shorten(x, x_d, J, dq)
         if self.safeguard is not None:
             dq = self.safeguard(q, dq)
         if clamped:
             critic.clamped_count += 1
         return dq
 
-    def _shorten(self, e: np.ndarray, J: np.ndarray, dq: np.ndarray) -> np.ndarray:
+    def _shorten(self, x: np.ndarray, x_d: np.ndarray, J: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """The overshoot guard: ``dq`` scaled to the minimiser of the linearised error, if that is shorter.
 
         A step that does not reduce the linearised error at all (e^T J dq <= 0)
-        is left as it is: shortening it would only stall the iteration.
+        is left as it is: shortening it would only stall the iteration. One
+        kernel call (``Kernel.overshoot_guard``).
         """
-        moved = J @ dq
-        along, length_sq = float(e @ moved), float(moved @ moved)
-        if 0.0 < along < length_sq:
+        out = self._guard(x, x_d, J, dq)
+        if out is not dq:
             self.guard_activations += 1
-            return dq * (along / length_sq)
-        return dq
+        return out
 
     # -- persistence ----------------------------------------------------------------
     def save(self, path: str | Path) -> Path:

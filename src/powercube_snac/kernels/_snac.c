@@ -845,6 +845,75 @@ check_vector(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     Py_RETURN_NONE;
 }
 
+/*
+ * overshoot_guard(x, x_d, J, dq) -> dq itself, or a scaled copy
+ *
+ * With m = J dq and e = x_d - x: a = (e . m) / (m . m) minimises the
+ * linearised error |e - a m|; the step is scaled by a when 0 < a < 1 (the
+ * caller counts an activation when a copy comes back), else returned as is.
+ * Sums run in index order, as numpy's 3-element dot products do.
+ */
+static PyObject *
+overshoot_guard(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (check_nargs("overshoot_guard", nargs, 4) < 0) {
+        return NULL;
+    }
+    PyObject *result = NULL;
+    PyArrayObject *x_d = NULL, *J = NULL, *dq = NULL;
+    PyArrayObject *x = as_doubles(args[0], 1, "x");
+    if (x == NULL || check_length(x, 3, "x") < 0) {
+        goto done;
+    }
+    x_d = as_doubles(args[1], 1, "x_d");
+    if (x_d == NULL || check_length(x_d, 3, "x_d") < 0) {
+        goto done;
+    }
+    J = as_doubles(args[2], 2, "J");
+    if (J == NULL || check_length(J, 3, "J") < 0) {
+        goto done;
+    }
+    npy_intp nq = PyArray_DIM(J, 1);
+    dq = as_doubles(args[3], 1, "dq");
+    if (dq == NULL || check_length(dq, nq, "dq") < 0) {
+        goto done;
+    }
+    double moved[3], along = 0.0, length_sq = 0.0;
+    for (int i = 0; i < 3; ++i) {
+        double m = 0.0;
+        for (npy_intp k = 0; k < nq; ++k) {
+            m += AT2(J, i, k) * AT1(dq, k);
+        }
+        moved[i] = m;
+    }
+    for (int i = 0; i < 3; ++i) {
+        along += (AT1(x_d, i) - AT1(x, i)) * moved[i];
+    }
+    for (int i = 0; i < 3; ++i) {
+        length_sq += moved[i] * moved[i];
+    }
+    if (!(0.0 < along && along < length_sq)) {
+        result = args[3];
+        Py_INCREF(result);
+        goto done;
+    }
+    result = PyArray_SimpleNew(1, &nq, NPY_DOUBLE);
+    if (result != NULL) {
+        double *out = (double *)PyArray_DATA((PyArrayObject *)result);
+        double scale = along / length_sq;
+        for (npy_intp k = 0; k < nq; ++k) {
+            out[k] = AT1(dq, k) * scale;
+        }
+    }
+done:
+    Py_XDECREF(x);
+    Py_XDECREF(x_d);
+    Py_XDECREF(J);
+    Py_XDECREF(dq);
+    return result;
+}
+
 static PyMethodDef methods[] = {
     {"snac_law", (PyCFunction)(void (*)(void))snac_law, METH_FASTCALL,
      "snac_law(params, cells, x, x_d, J, R, inverse) -> (dtheta, clamped): eq. (13), critic of eq. (12)."},
@@ -858,6 +927,8 @@ static PyMethodDef methods[] = {
      "task_step(x, x_d, gain, J, weights, damping_sq, rcond, cholesky) -> D J^T (J D J^T + d^2 I)^+ v."},
     {"nullspace_step", (PyCFunction)(void (*)(void))nullspace_step, METH_FASTCALL,
      "nullspace_step(x, x_d, gain, J, table, q, k0, max_self_motion, rcond, cholesky) -> z + J^+ (v - J z)."},
+    {"overshoot_guard", (PyCFunction)(void (*)(void))overshoot_guard, METH_FASTCALL,
+     "overshoot_guard(x, x_d, J, dq) -> dq or a copy scaled to the linearised error's minimiser"},
     {"check_vector", (PyCFunction)(void (*)(void))check_vector, METH_FASTCALL,
      "check_vector(value, size) -> value if a finite float64 vector of that length, else None."},
     {NULL, NULL, 0, NULL},

@@ -18,6 +18,7 @@ _FUNCTIONS = (
     "task_step",
     "nullspace_step",
     "check_vector",
+    "overshoot_guard",
 )
 
 _missing = [name for name in _FUNCTIONS if not hasattr(_snac, name)]

@@ -52,6 +52,8 @@ class Kernel:
         check_vector: ``(value, size) -> value`` if it is a float64 vector of
             that length with finite entries, else ``None`` (the fast path of
             ``Controller.step``'s input checks).
+        overshoot_guard: ``(x, x_d, J, dq) -> dq`` or a copy scaled to the
+            minimiser of the linearised error (the SNAC's overshoot guard).
     """
 
     name: str
@@ -67,3 +69,4 @@ class Kernel:
         np.ndarray,
     ]
     check_vector: Callable[[object, int], np.ndarray | None]
+    overshoot_guard: Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray]

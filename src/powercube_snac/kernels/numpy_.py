@@ -166,6 +166,21 @@ def nullspace_step(
     return z + task_solve(J, gain * (x_d - x) - J @ z, None, 0.0, rcond, cholesky)
 
 
+def overshoot_guard(x: np.ndarray, x_d: np.ndarray, J: np.ndarray, dq: np.ndarray) -> np.ndarray:
+    """``dq``, or ``dq`` scaled to the minimiser of the linearised error ``|x_d - x - J a dq|``.
+
+    With m = J dq and e = x_d - x, the minimiser is a = e.m / m.m; the step is
+    shortened (a copy returned) only when 0 < a < 1. A step that does not
+    reduce the linearised error at all (e.m <= 0) is returned as it is.
+    """
+    moved = J @ dq
+    along = float((x_d - x) @ moved)
+    length_sq = float(moved @ moved)
+    if 0.0 < along < length_sq:
+        return dq * (along / length_sq)
+    return dq
+
+
 KERNEL = Kernel(
     "numpy",
     snac_law,
@@ -175,4 +190,5 @@ KERNEL = Kernel(
     task_step,
     nullspace_step,
     check_vector,
+    overshoot_guard,
 )
