@@ -329,7 +329,7 @@ class FuzzyCritic:
             raise RobotMismatchError(
                 f"critic {path} was trained for robot {critic.robot_name!r} (chain {critic.robot_identity}), "
                 f"not for this robot (chain {robot_identity}); train one for it with "
-                "powercube_snac.train or `python -m powercube_snac.training --urdf ...`"
+                "ps.train or `python -m powercube_snac.training --urdf ...`"
             )
         return critic
 

@@ -2,7 +2,7 @@
 
 The paper blames its larger real-robot tracking errors on "model
 inaccuracies". In simulation the real arm is a second :class:`Robot` built from
-perturbed DH rows (with :func:`powercube_snac.urdf.dh_urdf`) whose joints also
+perturbed DH rows (with :func:`powercube_snac.robots.urdf.dh_urdf`) whose joints also
 have zero offsets: the encoder reads theta while the joint sits at
 theta + delta. The controller keeps planning on the nominal ``powercube()``.
 
