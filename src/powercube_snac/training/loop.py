@@ -77,7 +77,7 @@ class _Batch:
 
 def _weighted_steps(cost: Cost, q: np.ndarray, u: np.ndarray, state: Any) -> tuple[np.ndarray, Any]:
     """Dtheta = R^-1 u for the unweighted steps u = J^T lambda_hat, and the cost's next state."""
-    R, new_state = cost.step_weights(q, state, u) if cost.needs_direction else cost.input_weights(q, state)
+    R, new_state = cost.step_weights(q, state, u)  # costs that ignore the direction: input_weights
     return u / np.broadcast_to(R, q.shape), new_state
 
 
