@@ -7,7 +7,7 @@
 
 from __future__ import annotations
 
-from . import baselines, comparison, controllers, costs, experiments, optimal, paper, training
+from . import baselines, comparison, controllers, costs, experiments, optimal, paper, tasks, training
 from . import robots as robots  # ps.robots: explicit re-export
 from .controllers.controller import Controller, LimitSafeguard
 from .controllers.snac import SNAC, pretrained
@@ -38,6 +38,7 @@ from .exceptions import (
 from .experiments import Setup, paper_setup
 from .robots.powercube import joint_limit_bounds, powercube, powercube_urdf
 from .robots.robot import Robot
+from .tasks import PoseTask, PositionTask, Task
 from .training.loop import train
 
 __version__ = "0.1.0"
@@ -58,6 +59,8 @@ __all__ = [
     "KernelNotBuiltError",
     "LimitSafeguard",
     "NotRedundantError",
+    "PoseTask",
+    "PositionTask",
     "PowercubeSnacError",
     "QuadraticCost",
     "Robot",
@@ -66,6 +69,7 @@ __all__ = [
     "SolverError",
     "SolverNotFound",
     "StepFailure",
+    "Task",
     "TipFrameError",
     "TrainingDivergedError",
     "URDFError",
@@ -88,6 +92,7 @@ __all__ = [
     "pretrained",
     "riccati_weights",
     "robots",
+    "tasks",
     "train",
     "training",
 ]

@@ -10,6 +10,7 @@ import numpy as np
 from ..exceptions import InvalidInputError
 from ..kernels import get_kernel
 from ..robots.robot import Robot
+from ..tasks import PositionTask, Task, as_task
 from ..validation import as_vector
 
 
@@ -33,13 +34,16 @@ class Controller(abc.ABC):
     #: Name of the controller in reports ("snac", "minimum-norm", ...).
     name: ClassVar[str]
 
-    def __init__(self, robot: Robot, *, kernel: str = "auto") -> None:
+    def __init__(self, robot: Robot, *, kernel: str = "auto", task: str | Task = "position") -> None:
         """Attach the controller to a robot model.
 
         Args:
             robot: Robot model.
             kernel: Backend name: ``"auto"`` (the compiled one if built),
                 ``"numpy"`` or ``"compiled"``.
+            task: ``"position"`` (the tip position, 3-D, the default), ``"pose"``
+                (position and orientation, 6-D, :class:`~powercube_snac.tasks.PoseTask`)
+                or a :class:`~powercube_snac.tasks.Task`.
 
         Raises:
             UnknownNameError: ``kernel`` is not a backend name.
@@ -48,6 +52,8 @@ class Controller(abc.ABC):
         if not isinstance(robot, Robot):
             raise InvalidInputError(f"robot must be a powercube_snac.Robot, got {type(robot).__name__}")
         self.robot = robot
+        self.task = as_task(task)
+        self._position_task = isinstance(self.task, PositionTask)
         self.kernel = get_kernel(kernel)
         self._check = self.kernel.check_vector
         self._nq = robot.nq
@@ -59,20 +65,26 @@ class Controller(abc.ABC):
     def control_law(self, q: np.ndarray, x: np.ndarray, J: np.ndarray, x_d: np.ndarray) -> np.ndarray:
         """dtheta(k) given the kinematics at theta(k).
 
+        The task error is ``e = x_d - x`` and ``J`` its Jacobian (see
+        :mod:`powercube_snac.tasks`); ``m`` is the task's dimension.
+
         Args:
             q: Configuration theta(k) [rad], shape ``(nq,)``.
-            x: Tip position x_c(k) in the world frame [m], shape ``(3,)``.
-            J: Positional Jacobian at ``q``, shape ``(3, nq)``.
-            x_d: Desired tip position [m], shape ``(3,)``.
+            x: Task value at ``q``: the tip position x_c(k) in the world frame [m]
+                (its first 3 entries for the pose task), shape ``(m,)``.
+            J: Task Jacobian at ``q``, shape ``(m, nq)``.
+            x_d: Task target [m], shape ``(m,)``.
 
         Returns:
             The joint increment dtheta(k) [rad], shape ``(nq,)``.
         """
 
     def step(self, q: object, x_d: object) -> np.ndarray:
-        """dtheta(k) at configuration ``q`` [rad] toward the tip target ``x_d`` [m].
+        """dtheta(k) at configuration ``q`` [rad] toward the target ``x_d``.
 
-        A target whose squared norm overflows (beyond about 1.3e154 m) is refused,
+        The target is a tip position [m] for the position task, a 4 x 4
+        homogeneous transform or a ``pinocchio.SE3`` for the pose task. A
+        position whose squared norm overflows (beyond about 1.3e154 m) is refused,
         as the kernels' check sends it to the validator: the laws' arithmetic on
         the error would overflow too.
         """
@@ -80,6 +92,9 @@ class Controller(abc.ABC):
         configuration = check(q, self._nq)
         if configuration is None:
             configuration = self.robot.check_configuration(q)
+        if not self._position_task:
+            x, J, task_target = self.task.kinematics(self.robot, configuration, self.task.check_target(x_d))
+            return self.control_law(configuration, x, J, task_target)
         target = check(x_d, 3)
         if target is None:
             target = as_vector(x_d, 3, "target x_d", finite_norm=True)
@@ -88,7 +103,8 @@ class Controller(abc.ABC):
 
     def __repr__(self) -> str:
         """Show the controller and its robot."""
-        return f"{type(self).__name__}(robot={self.robot.name!r})"
+        task = "" if self._position_task else f", task={self.task.name!r}"
+        return f"{type(self).__name__}(robot={self.robot.name!r}{task})"
 
 
 class LimitSafeguard:

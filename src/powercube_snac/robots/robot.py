@@ -257,6 +257,28 @@ class Robot:
         J = pin.getFrameJacobian(model, data, frame_id, pin.LOCAL_WORLD_ALIGNED)[:3]
         return x, J
 
+    def pose_kinematics(self, q: object, *, check: bool = True) -> tuple[pin.SE3, np.ndarray]:
+        """Tip placement and its 6 x nq world-aligned Jacobian in one Pinocchio pass.
+
+        Args:
+            q: Joint configuration, shape ``(nq,)`` [rad].
+            check: Validate ``q`` first (as in :meth:`kinematics`).
+
+        Returns:
+            ``(placement, J)``: the tip frame in the world (a ``pinocchio.SE3``
+            the caller owns) and the Jacobian whose rows are the linear [m/rad]
+            then angular [rad/rad] velocity of the tip frame in world axes
+            (``pin.LOCAL_WORLD_ALIGNED``), a new array.
+        """
+        if check:
+            q = self.check_configuration(q)
+        data = self.data
+        model, frame_id = self.model, self._frame_id
+        pin.computeJointJacobians(model, data, q)
+        placement = pin.SE3(pin.updateFramePlacement(model, data, frame_id))
+        J = pin.getFrameJacobian(model, data, frame_id, pin.LOCAL_WORLD_ALIGNED).copy()
+        return placement, J
+
     def position(self, q: object) -> np.ndarray:
         """Tip position in the world frame [m] at configuration ``q`` [rad]."""
         return self._position(self.check_configuration(q))

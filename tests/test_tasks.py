@@ -1,0 +1,88 @@
+"""The task layer: pose targets, the 6-D error and its Jacobian."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import powercube_snac as ps
+from powercube_snac.tasks import PoseTask, as_task, pose_targets
+
+
+@pytest.fixture(scope="module")
+def robot() -> ps.Robot:
+    return ps.powercube()
+
+
+def test_as_task_names_and_errors() -> None:
+    assert as_task().name == "position" and as_task("pose").dim == 6
+    assert as_task({"name": "pose", "length": 0.5}) == PoseTask(0.5)
+    assert as_task(PoseTask(2.0).params()).length == 2.0
+    with pytest.raises(ps.UnknownNameError, match="valid tasks: pose, position"):
+        as_task("orientation")
+    with pytest.raises(ps.InvalidInputError, match="positive number of metres"):
+        PoseTask(0.0)
+    with pytest.raises(ps.InvalidInputError, match="takes no parameters"):
+        as_task("position", length=1.0)
+
+
+@pytest.mark.parametrize(
+    ("target", "match"),
+    [
+        (np.zeros(3), r"4 x 4 .*task='position'"),
+        (np.eye(4) * np.nan, "finite"),
+        (np.diag([1.0, 1.0, 1.0, 2.0]), "last row"),
+        (np.diag([1.0, 1.0, -1.0, 1.0]), "not a rotation"),
+        (np.diag([1.1, 1.0, 1.0, 1.0]), "not a rotation"),
+        (np.eye(4) * 1j, "real"),
+        ("pose", "homogeneous transform"),
+    ],
+)
+def test_bad_pose_targets_are_refused(target: object, match: str) -> None:
+    with pytest.raises(ps.InvalidInputError, match=match):
+        PoseTask().check_target(target)
+
+
+def test_se3_and_matrix_targets_agree(robot: ps.Robot) -> None:
+    placement = pose_targets(robot, 1, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER, seed=3)[0]
+    task = PoseTask(0.5)
+    q = np.full(robot.nq, 0.2)
+    a = task.kinematics(robot, q, task.check_target(placement))
+    b = task.kinematics(robot, q, task.check_target(placement.homogeneous))
+    for u, v in zip(a, b):
+        np.testing.assert_array_equal(u, v)
+
+
+def test_error_is_target_minus_value_and_jacobian_is_first_order(robot: ps.Robot) -> None:
+    """e = x_d - x = [p_d - p, l log3(R_d R^T)]; ||e|| changes by -e^T J dq / ||e|| to first order."""
+    rng = np.random.default_rng(0)
+    task = PoseTask(0.7)
+    q = np.full(robot.nq, 0.3)
+    goal = task.check_target(robot.pose_kinematics(q + 0.05 * rng.normal(size=robot.nq))[0])
+    x, J, x_d = task.kinematics(robot, q, goal)
+    placement, J6 = robot.pose_kinematics(q)
+    np.testing.assert_array_equal(x[:3], placement.translation)
+    np.testing.assert_array_equal(x[3:], 0.0)
+    np.testing.assert_allclose(x_d[3:], 0.7 * pin.log3(goal.rotation @ placement.rotation.T))
+    np.testing.assert_allclose(J, np.vstack([J6[:3], 0.7 * J6[3:]]))
+    e = x_d - x
+    dq = 1e-6 * rng.normal(size=robot.nq)
+    x2, _, x_d2 = task.kinematics(robot, q + dq, goal)
+    change = np.linalg.norm(x_d2 - x2) - np.linalg.norm(e)
+    assert change == pytest.approx(-(e @ J @ dq) / np.linalg.norm(e), rel=1e-3)
+    # Small errors: the whole vector to first order (log3's Jacobian is the identity at 0).
+    assert np.abs((x_d2 - x2) - (e - J @ dq)).max() < 0.1 * np.abs(J @ dq).max()
+
+
+def test_errors_and_targets_are_reachable(robot: ps.Robot) -> None:
+    targets = pose_targets(robot, 4, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER, seed=1)
+    again = pose_targets(robot, 4, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER, seed=1)
+    assert all(a.isApprox(b, 0.0) for a, b in zip(targets, again))
+    for t in targets:
+        assert np.all(t.translation >= ps.paper.CUBE_LOWER) and np.all(t.translation <= ps.paper.CUBE_UPPER)
+    q = np.zeros(robot.nq)
+    placement = robot.pose_kinematics(q)[0]
+    assert PoseTask().errors(robot, q, placement) == (0.0, 0.0)
+    position, angle = PoseTask().errors(robot, q, targets[0])
+    assert position > 0.0 and 0.0 < angle <= np.pi
