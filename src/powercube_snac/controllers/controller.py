@@ -43,7 +43,8 @@ class Controller(abc.ABC):
                 ``"numpy"`` or ``"compiled"``.
             task: ``"position"`` (the tip position, 3-D, the default), ``"pose"``
                 (position and orientation, 6-D, :class:`~powercube_snac.tasks.PoseTask`)
-                or a :class:`~powercube_snac.tasks.Task`.
+                or a :class:`~powercube_snac.tasks.Task`. Other tasks than the position
+                run in the numpy kernel (``"auto"`` picks it).
 
         Raises:
             UnknownNameError: ``kernel`` is not a backend name.
@@ -54,6 +55,13 @@ class Controller(abc.ABC):
         self.robot = robot
         self.task = as_task(task)
         self._position_task = isinstance(self.task, PositionTask)
+        if not self._position_task and kernel != "numpy":
+            if kernel == "compiled":
+                raise InvalidInputError(
+                    f"the compiled kernel solves 3-D position tasks only; use kernel='numpy' (or "
+                    f"'auto') for the {self.task.name!r} task"
+                )
+            kernel = "numpy" if kernel == "auto" else kernel  # an unknown name is refused below
         self.kernel = get_kernel(kernel)
         self._check = self.kernel.check_vector
         self._nq = robot.nq
