@@ -169,21 +169,25 @@ def test_check_vector_agrees_with_numpy() -> None:
 @compiled_only
 def test_overshoot_guard_agrees_with_numpy(rng: np.random.Generator) -> None:
     compiled = kernels.get_kernel("compiled")
-    shortened = 0
+    shortened = refused = 0
     for _ in range(2000):
         J = rng.normal(size=(3, 7))
         dq = rng.normal(size=7) * rng.uniform(0.0, 2.0)
         x = rng.normal(size=3)
         x_d = x + rng.normal(size=3) * rng.uniform(0.0, 3.0)
         mine, theirs = compiled.overshoot_guard(x, x_d, J, dq), numpy_.overshoot_guard(x, x_d, J, dq)
-        assert (mine is dq) == (theirs is dq)  # the same decision: shorten or keep
+        assert (mine is dq) == (theirs is dq)  # the same decision: shorten, keep or refuse
+        assert (mine is None) == (theirs is None) == (float((x_d - x) @ (J @ dq)) <= 0.0)
+        if mine is None:
+            refused += 1
+            continue
         np.testing.assert_allclose(mine, theirs, rtol=1e-12, atol=0.0)
         if mine is not dq:
             shortened += 1
             e, moved = x_d - x, J @ mine
             # the shortened step is the minimiser of the linearised error along dq
             assert abs(float((e - moved) @ moved)) <= 1e-9 * float(np.abs(e) @ np.abs(moved))
-    assert 100 < shortened < 1900  # both branches are exercised
+    assert 100 < shortened < 1900 and 100 < refused < 1900  # every branch is exercised
 
 
 @compiled_only

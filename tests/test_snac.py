@@ -9,6 +9,7 @@ import pytest
 
 import powercube_snac as ps
 from powercube_snac.experiments import paper_setup
+from powercube_snac.kernels import available_kernels
 from powercube_snac.training.start import initial_critic
 
 
@@ -142,3 +143,22 @@ def test_refuses_a_critic_of_another_rule(robot: ps.Robot, snac_joint_limit: ps.
     direction = ps.JointLimitCost(*ps.joint_limit_bounds(robot), rule="direction")
     with pytest.raises(ps.RobotMismatchError, match="rule: trained previous, given direction"):
         ps.SNAC(robot, snac_joint_limit.critic, direction)
+
+
+@pytest.mark.parametrize("kernel", available_kernels)
+def test_guard_replaces_a_step_that_does_not_reduce_the_error(kernel: str) -> None:
+    """A critic whose costate points away from the target: the guard steps along R^-1 J^T e instead."""
+    robot = ps.powercube()
+    critic = ps.FuzzyCritic.uniform(-np.eye(3), (2, 2, 2), lower=[-1.0] * 3, upper=[1.0] * 3)
+    guarded = ps.SNAC(robot, critic, ps.QuadraticCost(robot.nq), kernel=kernel, overshoot_guard=True)
+    plain = ps.SNAC(robot, critic, ps.QuadraticCost(robot.nq), kernel=kernel)
+    q = np.full(robot.nq, 0.3)
+    x, J = robot.kinematics(q)
+    x_d = x + np.array([0.02, -0.01, 0.03])
+    e = x_d - x
+    assert e @ J @ plain.step(q, x_d) < 0.0  # the critic's step moves away
+    dq = guarded.step(q, x_d)
+    assert guarded.descent_fallbacks == 1 and guarded.guard_activations == 0
+    u = J.T @ e  # R = I
+    np.testing.assert_allclose(dq, u * (e @ J @ u) / np.linalg.norm(J @ u) ** 2, rtol=1e-12)
+    assert np.linalg.norm(e - J @ dq) < np.linalg.norm(e)  # the linearised error shrinks

@@ -141,28 +141,25 @@ def family_results(robot: ps.Robot) -> dict[str, ps.experiments.ExperimentResult
 def test_joint_limit_snac_tracks_the_family(family_results: dict) -> None:
     m = family_results["snac"].metrics
     assert m.paths == 50
-    assert m.paths_within_12mm >= 0.95  # measured 49 of 50 (the worst path: 22 mm)
+    assert m.paths_within_12mm >= 0.95  # measured 49 of 50
     assert m.limit_violations == 0 and -1.25 < m.joint_min_rad[3] and m.joint_max_rad[3] < 1.25
     # Iterations per instant beside the classic joint-limit methods, with the same bounds.
     for name in ("weighted-least-norm", "nullspace-gradient"):
         peer = family_results[name].metrics
         assert peer.paths == 50 and peer.iterations_per_instant_mean >= 1.0
         assert peer.limit_violations == 0
-    # Measured 2.69 (WLN and NSG: 1.00): more than the peers, whose pseudoinverse step lands
-    # on target at once. The bound 3.0 was set after seeing 2.69, to catch a regression.
+    # Measured 2.69 before the descent fallback, 2.71 with it (WLN and NSG: 1.00): more than
+    # the peers, whose pseudoinverse step lands on target at once. The bound 3.0 was set after
+    # seeing 2.69, to catch a regression.
     assert m.iterations_per_instant_mean < 3.0
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="measured 3 instants (of 4 607, on one path) whose predicted error grows, by 0.3-0.75 mm, "
-    "at the second iteration: the guard makes every step decrease the linearised error, but a "
-    "joint the eq. (16) switch just released takes a step long enough for the second-order term; "
-    "each of those instants then converges (11-13 iterations). The paper-faithful SNAC: 90 instants",
-)
 def test_joint_limit_snac_error_never_grows_within_an_instant(family_results: dict) -> None:
-    assert family_results["snac"].metrics.instants_error_grew == 0
+    # Before the guard's descent fallback: 3 instants (0.3-0.75 mm at the 2nd iteration), each
+    # a step whose e^T J dtheta <= 0. Now such steps go along R^-1 J^T e; measured 0 instants.
+    snac = family_results["snac"].metrics
+    assert snac.instants_error_grew == 0 and snac.paths_error_grew == 0
 
 
 @pytest.mark.slow

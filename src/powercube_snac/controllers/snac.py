@@ -42,6 +42,8 @@ class SNAC(Controller):
         overshoot_guard: Whether steps are shortened where the linearised model
             says they overshoot (see ``__init__``).
         guard_activations: Steps the overshoot guard shortened so far.
+        descent_fallbacks: Steps the guard took along R^-1 J^T e instead, as the
+            critic's did not reduce the linearised error (see ``_shorten``).
     """
 
     name = "snac"
@@ -74,6 +76,8 @@ class SNAC(Controller):
                 products, no inverse. The critic's gain suits the R it was
                 trained with; where R(theta) switches a joint to a far smaller
                 weight the full step overshoots, and iterating it oscillates.
+                A step that does not reduce the linearised error at all is
+                replaced by the shortest-error step along R^-1 J^T e.
 
         Raises:
             UnknownNameError: ``kernel`` is not a backend name.
@@ -109,6 +113,7 @@ class SNAC(Controller):
         self.cost = cost
         self.overshoot_guard = bool(overshoot_guard)
         self.guard_activations = 0
+        self.descent_fallbacks = 0
         self._guard = self.kernel.overshoot_guard
         self.safeguard = (
             LimitSafeguard(*cost.joint_bounds(robot), kernel=self.kernel.name)
@@ -144,6 +149,7 @@ class SNAC(Controller):
         """
         critic = self.critic
         params, cells = critic.kernel_inputs()
+        R = None
         if self._inv_R is not None:
             dq, clamped = self._law(params, cells, x, x_d, J, self._inv_R, True)
         elif self._needs_direction:
@@ -154,21 +160,31 @@ class SNAC(Controller):
             R, self._cost_state = self._weights(q, self._cost_state)
             dq, clamped = self._law(params, cells, x, x_d, J, R, False)
         if self.overshoot_guard:
-            dq = self._shorten(x, x_d, J, dq)
+            dq = self._shorten(x, x_d, J, dq, R)
         if self.safeguard is not None:
             dq = self.safeguard(q, dq)
         if clamped:
             critic.clamped_count += 1
         return dq
 
-    def _shorten(self, x: np.ndarray, x_d: np.ndarray, J: np.ndarray, dq: np.ndarray) -> np.ndarray:
+    def _shorten(
+        self, x: np.ndarray, x_d: np.ndarray, J: np.ndarray, dq: np.ndarray, R: np.ndarray | None
+    ) -> np.ndarray:
         """The overshoot guard: ``dq`` scaled to the minimiser of the linearised error, if that is shorter.
 
-        A step that does not reduce the linearised error at all (e^T J dq <= 0)
-        is left as it is: shortening it would only stall the iteration. One
-        kernel call (``Kernel.overshoot_guard``).
+        One kernel call (``Kernel.overshoot_guard``). Where ``dq`` does not
+        reduce the linearised error at all (e^T J dq <= 0: the critic's costate
+        is wrong for this configuration, see the README's "Tracking any path"),
+        no length of it helps; the step is then taken along R^-1 J^T e, which
+        always reduces it (e^T J R^-1 J^T e = sum (J^T e)_i^2 / R_i > 0), at
+        the length that minimises the linearised error: eq. (13) with the
+        costate alpha e in place of lambda_hat (Jacobian transpose).
         """
         out = self._guard(x, x_d, J, dq)
+        if out is None:
+            self.descent_fallbacks += 1
+            inverse_R = 1.0 / R if R is not None else self._inv_R
+            return dq if inverse_R is None else _descent_step(x_d - x, J, inverse_R, dq)
         if out is not dq:
             self.guard_activations += 1
         return out
@@ -196,6 +212,16 @@ class SNAC(Controller):
             RobotMismatchError: The critic belongs to another robot, or to another cost.
         """
         return cls(robot, FuzzyCritic.load(path, robot_identity=robot.identity), **kwargs)
+
+
+def _descent_step(e: np.ndarray, J: np.ndarray, inverse_R: np.ndarray, dq: np.ndarray) -> np.ndarray:
+    """The step alpha R^-1 J^T e, alpha = e^T J u / ||J u||^2 with u = R^-1 J^T e; ``dq`` if J^T e = 0."""
+    u = (e @ J) * inverse_R
+    moved = J @ u
+    length_sq = float(moved @ moved)
+    if not length_sq > 0.0:
+        return dq
+    return u * (float(e @ moved) / length_sq)
 
 
 def _differing_params(

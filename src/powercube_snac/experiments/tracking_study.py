@@ -6,7 +6,8 @@ Prints, for the shipped joint-limit critic (or ``--critic`` files):
 
 * on the tracking family (joint-limit cost), with and without the overshoot
   guard: the instants whose predicted error grows while iterating, how much,
-  and the instants that hit the iteration cap;
+  the instants that hit the iteration cap, and the steps the guard shortened
+  or turned along R^-1 J^T e (the critic's step not a descent);
 * what the critic file says of its training: episodes that reached epsilon_e,
   passes per target ball, the Riccati linearisation point and its R;
 * the representation limit: at the same tip position x, the one-iteration
@@ -45,10 +46,16 @@ def growth_report(snac: SNAC, cost: Cost, paths: int, seed: int) -> str:
     within = np.mean([r.tracking_error_mm.max() <= 12.0 for r in runs])
     paths_grown = sum(bool(r.grew.any()) for r in runs)
     capped = int((iterations >= 50).sum())
+    guard = (
+        f"; the guard shortened {snac.guard_activations} steps and turned {snac.descent_fallbacks} "
+        "(no descent) along R^-1 J^T e"
+        if snac.overshoot_guard
+        else ""
+    )
     return (
         f"{len(grew)} instants: {int(grew.sum())} grew while iterating (on {paths_grown} paths), largest "
         f"growth {increase.max():.2f} mm; {capped} hit the 50-iteration cap; {within:.0%} of paths within "
-        f"12 mm; {iterations.mean():.2f} iterations per instant"
+        f"12 mm; {iterations.mean():.2f} iterations per instant{guard}"
     )
 
 

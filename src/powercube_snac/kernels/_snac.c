@@ -846,11 +846,13 @@ check_vector(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 }
 
 /*
- * overshoot_guard(x, x_d, J, dq) -> dq itself, or a scaled copy
+ * overshoot_guard(x, x_d, J, dq) -> dq itself, a scaled copy, or None
  *
  * With m = J dq and e = x_d - x: a = (e . m) / (m . m) minimises the
  * linearised error |e - a m|; the step is scaled by a when 0 < a < 1 (the
- * caller counts an activation when a copy comes back), else returned as is.
+ * caller counts an activation when a copy comes back), returned as is when
+ * a >= 1, and None comes back when e . m <= 0: the step does not reduce the
+ * linearised error at all.
  * Sums run in index order, as numpy's 3-element dot products do.
  */
 static PyObject *
@@ -893,7 +895,12 @@ overshoot_guard(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     for (int i = 0; i < 3; ++i) {
         length_sq += moved[i] * moved[i];
     }
-    if (!(0.0 < along && along < length_sq)) {
+    if (!(0.0 < along)) { /* not a descent step of the linearised error (or NaN): the caller decides */
+        result = Py_None;
+        Py_INCREF(result);
+        goto done;
+    }
+    if (!(along < length_sq)) {
         result = args[3];
         Py_INCREF(result);
         goto done;
@@ -928,7 +935,7 @@ static PyMethodDef methods[] = {
     {"nullspace_step", (PyCFunction)(void (*)(void))nullspace_step, METH_FASTCALL,
      "nullspace_step(x, x_d, gain, J, table, q, k0, max_self_motion, rcond, cholesky) -> z + J^+ (v - J z)."},
     {"overshoot_guard", (PyCFunction)(void (*)(void))overshoot_guard, METH_FASTCALL,
-     "overshoot_guard(x, x_d, J, dq) -> dq or a copy scaled to the linearised error's minimiser"},
+     "overshoot_guard(x, x_d, J, dq) -> dq, a copy scaled to the linearised error's minimiser, or None"},
     {"check_vector", (PyCFunction)(void (*)(void))check_vector, METH_FASTCALL,
      "check_vector(value, size) -> value if a finite float64 vector of that length, else None."},
     {NULL, NULL, 0, NULL},

@@ -52,8 +52,9 @@ class Kernel:
         check_vector: ``(value, size) -> value`` if it is a float64 vector of
             that length with finite entries, else ``None`` (the fast path of
             ``Controller.step``'s input checks).
-        overshoot_guard: ``(x, x_d, J, dq) -> dq`` or a copy scaled to the
-            minimiser of the linearised error (the SNAC's overshoot guard).
+        overshoot_guard: ``(x, x_d, J, dq) -> dq``, a copy scaled to the
+            minimiser of the linearised error (the SNAC's overshoot guard), or
+            ``None`` where ``dq`` does not reduce the linearised error at all.
     """
 
     name: str
@@ -69,4 +70,4 @@ class Kernel:
         np.ndarray,
     ]
     check_vector: Callable[[object, int], np.ndarray | None]
-    overshoot_guard: Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray]
+    overshoot_guard: Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray | None]

@@ -166,17 +166,20 @@ def nullspace_step(
     return z + task_solve(J, gain * (x_d - x) - J @ z, None, 0.0, rcond, cholesky)
 
 
-def overshoot_guard(x: np.ndarray, x_d: np.ndarray, J: np.ndarray, dq: np.ndarray) -> np.ndarray:
-    """``dq``, or ``dq`` scaled to the minimiser of the linearised error ``|x_d - x - J a dq|``.
+def overshoot_guard(x: np.ndarray, x_d: np.ndarray, J: np.ndarray, dq: np.ndarray) -> np.ndarray | None:
+    """``dq``, ``dq`` scaled to the minimiser of the linearised error ``|x_d - x - J a dq|``, or ``None``.
 
     With m = J dq and e = x_d - x, the minimiser is a = e.m / m.m; the step is
-    shortened (a copy returned) only when 0 < a < 1. A step that does not
-    reduce the linearised error at all (e.m <= 0) is returned as it is.
+    shortened (a copy returned) when 0 < a < 1 and returned as it is when
+    a >= 1. ``None`` says the step does not reduce the linearised error at all
+    (e.m <= 0): no length of it helps, the caller picks another direction.
     """
     moved = J @ dq
     along = float((x_d - x) @ moved)
     length_sq = float(moved @ moved)
-    if 0.0 < along < length_sq:
+    if not along > 0.0:
+        return None
+    if along < length_sq:
         return dq * (along / length_sq)
     return dq
 
