@@ -8,6 +8,7 @@ from powercube_snac import paper
 from powercube_snac.controllers.controller import Controller
 from powercube_snac.exceptions import InvalidInputError
 from powercube_snac.robots.robot import Robot
+from powercube_snac.tasks import Task
 
 from .minimum_norm import check_gain
 
@@ -15,8 +16,9 @@ from .minimum_norm import check_gain
 class DampedLeastSquares(Controller):
     """Minimum of ||J dtheta - K e||^2 + d^2 ||dtheta||^2: robust near singularities.
 
-    The 3 x 3 damped normal equations are solved by Cholesky: LAPACK's
-    ``dposv`` in the numpy kernel, the compiled kernel's own 3 x 3 solve.
+    The m x m damped normal equations (m = 3 for the position task, 6 for the
+    pose task) are solved by Cholesky: LAPACK's ``dposv`` in the numpy kernel,
+    the compiled kernel's own 3 x 3 solve (position task only).
 
     Attributes:
         gain: K.
@@ -26,7 +28,13 @@ class DampedLeastSquares(Controller):
     name = "damped-least-squares"
 
     def __init__(
-        self, robot: Robot, *, gain: float = paper.K_QUADRATIC, damping: float = 0.05, kernel: str = "auto"
+        self,
+        robot: Robot,
+        *,
+        gain: float = paper.K_QUADRATIC,
+        damping: float = 0.05,
+        kernel: str = "auto",
+        task: str | Task = "position",
     ) -> None:
         """Create the controller.
 
@@ -35,8 +43,11 @@ class DampedLeastSquares(Controller):
             gain: K in (0, 1].
             damping: Damping factor d > 0 [m].
             kernel: Backend: ``"auto"`` (compiled if built), ``"numpy"`` or ``"compiled"``.
+            task: ``"position"`` (the tip position, the default), ``"pose"`` (position and
+                orientation, 6-D) or a :class:`~powercube_snac.tasks.Task`; the law runs on
+                its error ``x_d - x`` and Jacobian (other tasks than the position: numpy kernel).
         """
-        super().__init__(robot, kernel=kernel)
+        super().__init__(robot, kernel=kernel, task=task)
         self.gain = check_gain(gain)
         if not damping > 0.0:
             raise InvalidInputError(f"damping must be positive, got {damping}")

@@ -8,6 +8,7 @@ from powercube_snac import paper
 from powercube_snac.controllers.controller import Controller
 from powercube_snac.exceptions import InvalidInputError, UnknownNameError
 from powercube_snac.robots.robot import Robot
+from powercube_snac.tasks import Task
 
 #: How the pseudoinverse is applied: the SVD (the paper's) or the normal equations.
 METHODS: tuple[str, ...] = ("svd", "cholesky")
@@ -32,14 +33,14 @@ def check_method(method: str) -> bool:
 
 
 class MinimumNorm(Controller):
-    """The smallest joint step that moves the tip by K e.
+    """The smallest joint step that moves the task value (tip position, or pose) by K e.
 
     ``method="svd"`` applies the SVD pseudoinverse (singular values below
-    ``rcond * sigma_max`` dropped); ``"cholesky"`` solves the 3 x 3 normal
+    ``rcond * sigma_max`` dropped); ``"cholesky"`` solves the m x m normal
     equations ``J J^T y = K e`` and takes ``J^T y`` (the same step where J has
     full rank; where ``J J^T`` is not numerically positive definite the SVD
     answers). The numpy kernel calls LAPACK (``dgesdd``, ``dposv``), the
-    compiled one its own 3 x 3 solves (``powercube_snac.kernels``).
+    compiled one its own 3 x 3 solves (``powercube_snac.kernels``; position task only).
 
     Attributes:
         gain: K, the share of the error corrected per step.
@@ -57,6 +58,7 @@ class MinimumNorm(Controller):
         rcond: float = 1e-10,
         method: str = "svd",
         kernel: str = "auto",
+        task: str | Task = "position",
     ) -> None:
         """Create the controller.
 
@@ -66,12 +68,15 @@ class MinimumNorm(Controller):
             rcond: Singular values below ``rcond * sigma_max`` are ignored.
             method: ``"svd"`` (default) or ``"cholesky"``.
             kernel: Backend: ``"auto"`` (compiled if built), ``"numpy"`` or ``"compiled"``.
+            task: ``"position"`` (the tip position, the default), ``"pose"`` (position and
+                orientation, 6-D) or a :class:`~powercube_snac.tasks.Task`; the law runs on
+                its error ``x_d - x`` and Jacobian (other tasks than the position: numpy kernel).
 
         Raises:
             UnknownNameError: Unknown ``method`` or ``kernel``.
             KernelNotBuiltError: ``kernel="compiled"`` but the extension was not built.
         """
-        super().__init__(robot, kernel=kernel)
+        super().__init__(robot, kernel=kernel, task=task)
         self.gain = check_gain(gain)
         self.rcond = float(rcond)
         self.method = method

@@ -8,6 +8,7 @@ from powercube_snac import paper
 from powercube_snac.controllers.controller import Controller
 from powercube_snac.exceptions import InvalidInputError
 from powercube_snac.robots.robot import Robot
+from powercube_snac.tasks import Task
 
 from ._limits import limit_cost_and_safeguard
 from .minimum_norm import check_gain, check_method
@@ -47,6 +48,7 @@ class NullspaceGradient(Controller):
         rcond: float = 1e-10,
         method: str = "svd",
         kernel: str = "auto",
+        task: str | Task = "position",
     ) -> None:
         """Create the controller.
 
@@ -60,8 +62,11 @@ class NullspaceGradient(Controller):
             rcond: Singular-value cutoff of the pseudoinverse.
             method: ``"svd"`` (default) or ``"cholesky"``.
             kernel: Backend: ``"auto"`` (compiled if built), ``"numpy"`` or ``"compiled"``.
+            task: ``"position"`` (the tip position, the default), ``"pose"`` (position and
+                orientation, 6-D) or a :class:`~powercube_snac.tasks.Task`; the law runs on
+                its error ``x_d - x`` and Jacobian (other tasks than the position: numpy kernel).
         """
-        super().__init__(robot, kernel=kernel)
+        super().__init__(robot, kernel=kernel, task=task)
         self.gain = check_gain(gain)
         if not k0 > 0.0 or not max_self_motion > 0.0:
             raise InvalidInputError(f"k0 and max_self_motion must be positive, got {k0}, {max_self_motion}")

@@ -12,6 +12,7 @@ from powercube_snac import paper
 from powercube_snac.controllers.controller import Controller
 from powercube_snac.exceptions import InvalidInputError, SolverError, SolverNotFound
 from powercube_snac.robots.robot import Robot
+from powercube_snac.tasks import Task
 
 from .minimum_norm import check_gain
 
@@ -57,6 +58,7 @@ class QP(Controller):
         solver: str = "osqp",
         solver_options: dict[str, Any] | None = None,
         kernel: str = "auto",
+        task: str | Task = "position",
     ) -> None:
         """Create the controller.
 
@@ -71,11 +73,14 @@ class QP(Controller):
             solver: Any name in ``qpsolvers.available_solvers``.
             solver_options: Backend options; tight tolerances for OSQP by default.
             kernel: Backend of the input checks of ``step`` (the QP itself is qpsolvers').
+            task: ``"position"`` (the tip position, the default), ``"pose"`` (position and
+                orientation, 6-D) or a :class:`~powercube_snac.tasks.Task`; the law runs on
+                its error ``x_d - x`` and Jacobian (other tasks than the position: numpy kernel).
 
         Raises:
             SolverNotFound: ``solver`` is not installed.
         """
-        super().__init__(robot, kernel=kernel)
+        super().__init__(robot, kernel=kernel, task=task)
         self.gain = check_gain(gain)
         if solver not in qpsolvers.available_solvers:
             raise SolverNotFound(solver, qpsolvers.available_solvers)

@@ -9,6 +9,7 @@ import numpy as np
 from powercube_snac import paper
 from powercube_snac.controllers.controller import Controller
 from powercube_snac.robots.robot import Robot
+from powercube_snac.tasks import Task
 
 from ._limits import limit_cost_and_safeguard
 from .minimum_norm import check_gain, check_method
@@ -42,6 +43,7 @@ class WeightedLeastNorm(Controller):
         rcond: float = 1e-10,
         method: str = "svd",
         kernel: str = "auto",
+        task: str | Task = "position",
     ) -> None:
         """Create the controller.
 
@@ -53,8 +55,11 @@ class WeightedLeastNorm(Controller):
             rcond: Singular-value cutoff of the pseudoinverse.
             method: ``"svd"`` (default) or ``"cholesky"``.
             kernel: Backend: ``"auto"`` (compiled if built), ``"numpy"`` or ``"compiled"``.
+            task: ``"position"`` (the tip position, the default), ``"pose"`` (position and
+                orientation, 6-D) or a :class:`~powercube_snac.tasks.Task`; the law runs on
+                its error ``x_d - x`` and Jacobian (other tasks than the position: numpy kernel).
         """
-        super().__init__(robot, kernel=kernel)
+        super().__init__(robot, kernel=kernel, task=task)
         self.gain = check_gain(gain)
         self.rcond = float(rcond)
         self.method = method

@@ -5,7 +5,9 @@ The SNAC needs a critic trained for the robot and cost; the caller passes a
 training run for another arm). The baselines get the joint bounds of the
 joint-limit cost where they use bounds, and their gains from ``params``: the
 paper's setting (:data:`PAPER_PARAMS`, K = 0.5 as the quadratic SNAC) by default,
-or the tuned ones of :mod:`.tuning`.
+or the tuned ones of :mod:`.tuning`. Every controller steps on one task: the tip
+position (the default, the paper's) or the pose (:mod:`powercube_snac.tasks`);
+the baselines get it as their ``task`` argument, a SNAC has its critic's.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from ..controllers.snac import SNAC
 from ..costs import Cost
 from ..exceptions import InvalidInputError, UnknownNameError
 from ..robots.robot import Robot
+from ..tasks import Task, as_task
 
 #: Builds the SNAC for a cost.
 SnacFactory = Callable[[Cost], SNAC]
@@ -40,6 +43,7 @@ PAPER_PARAMS: dict[str, dict[str, float]] = {
     QP.name: {"gain": paper.K_QUADRATIC, "regularization": 1e-3},
 }
 
+#: Build a baseline from ``(robot, cost, task=..., **gains)``.
 _BUILDERS: dict[str, Callable[..., Controller]] = {
     MinimumNorm.name: lambda robot, cost, **params: MinimumNorm(robot, **params),
     DampedLeastSquares.name: lambda robot, cost, **params: DampedLeastSquares(robot, **params),
@@ -74,6 +78,7 @@ def build_controller(
     snac: SnacFactory | None = None,
     *,
     params: Mapping[str, float] | None = None,
+    task: str | Task = "position",
 ) -> Controller:
     """The controller ``name`` for ``robot`` under ``cost``.
 
@@ -84,17 +89,27 @@ def build_controller(
         snac: Builds the SNAC for a cost.
         params: A baseline's gains (``gain``, ``damping``, ``k0``, ``regularization``);
             :data:`PAPER_PARAMS` by default. The SNAC takes none.
+        task: The task the controller steps on: ``"position"`` (the default),
+            ``"pose"`` or a :class:`~powercube_snac.tasks.Task`. A baseline is built
+            for it; a SNAC must come out of ``snac`` with a critic of that task.
 
     Raises:
         UnknownNameError: ``name`` is not one of :data:`CONTROLLER_NAMES` (or a SNAC without ``snac``).
-        InvalidInputError: ``params`` names a gain the controller does not have.
+        InvalidInputError: ``params`` names a gain the controller does not have, or
+            ``snac`` built a SNAC for another task.
     """
+    wanted = as_task(task)
     if name in (SNAC.name, SNAC_PAPER, OnlineSNAC.name):
         if snac is None:
             raise UnknownNameError("controller", name, _BUILDERS)
         if params:
             raise InvalidInputError(f"{name} takes no params (its gains are its cost's), got {dict(params)}")
         shipped = snac(cost)
+        if shipped.task != wanted:
+            raise InvalidInputError(
+                f"the snac factory built a SNAC for the {shipped.task.name!r} task, but the "
+                f"{wanted.name!r} task was asked for; give a factory of critics trained for it"
+            )
         if name == SNAC_PAPER:
             return PaperSNAC(robot, shipped.critic, shipped.cost, safeguard=shipped.safeguard is not None)
         # snac-online learns on a copy of the critic: the factory's SNAC is never changed.
@@ -107,7 +122,7 @@ def build_controller(
         raise InvalidInputError(
             f"{name} has no gain(s) {sorted(unknown)}; it takes {sorted(PAPER_PARAMS[name])}"
         )
-    return _BUILDERS[name](robot, cost, **chosen)
+    return _BUILDERS[name](robot, cost, task=wanted, **chosen)
 
 
 def controller_params(name: str, cost: Cost, params: Mapping[str, float] | None = None) -> dict[str, Any]:

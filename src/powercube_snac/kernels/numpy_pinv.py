@@ -4,7 +4,8 @@ Here the solves are LAPACK's, through scipy: the SVD pseudoinverse is
 ``dgesdd`` (the numpy tier's SVD), the normal equations ``dposv`` (Cholesky).
 The compiled twins use their own 3 x 3 Cholesky and a one-sided Jacobi SVD
 written for 3 x N; both agree to rounding times the conditioning
-(``tests/test_kernel_laws.py``).
+(``tests/test_kernel_laws.py``). These numpy solves take a task Jacobian of any
+row count m <= n (3 for the position task, 6 for the pose task).
 """
 
 from __future__ import annotations
@@ -17,7 +18,6 @@ from scipy.linalg import lapack
 _gesdd = lapack.dgesdd
 _gesvd = lapack.dgesvd
 _posv = lapack.dposv
-_EYE3 = np.eye(3)
 
 
 def pinv_solve(J: np.ndarray, v: np.ndarray, rcond: float = 1e-10) -> np.ndarray:
@@ -68,6 +68,7 @@ def task_step(
     damped least-squares and weighted least-norm laws. With ``cholesky``
     (always when damped) the normal equations are solved by Cholesky; where
     they are not numerically positive definite, the SVD answers instead.
+    ``x``, ``x_d`` and the rows of ``J`` may have any length m <= n (the task's).
     """
     return task_solve(J, gain * (x_d - x), weights, damping_sq, rcond, cholesky)
 
@@ -79,8 +80,8 @@ def task_solve(
     if cholesky or damping_sq:
         JD = J if weights is None else J / weights
         A = JD @ J.T
-        if damping_sq:
-            A = A + _EYE3 * damping_sq
+        if damping_sq:  # d^2 on the diagonal of the fresh m x m product, in place
+            A.flat[:: A.shape[0] + 1] += damping_sq
         _, y, info = _posv(A, v)
         if info == 0:
             return y @ J if weights is None else (y @ J) / weights

@@ -1,0 +1,159 @@
+"""Every baseline on the pose task (6-D error), and the position path they keep.
+
+The convergence bars were set before measuring, from the laws' rates near the
+target: the exact solves (minimum norm, nullspace gradient, weighted least norm)
+remove K = 0.5 of the linearised error per step, so after 60 steps an episode
+that converges at all is at rounding (0.5^60 ~ 1e-18 of the start); 0.1 mm and
+0.1 mrad leave room for a slow start from far away. The damped least squares
+(d = 0.05) and the QP (R = 1e-3 I, about a damping of 0.03) slow the directions
+whose singular value is near the damping, to a rate of about
+1 - K sigma^2 / (sigma^2 + d^2); with sigma down to d this is 0.75 per step, or
+3e-8 of the start after 60 steps, so they get a bar ten times looser, 1 mm and
+1 mrad. The median over the episodes lets a start that a joint limit or a
+singularity traps not decide the result.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from scipy.linalg import lapack
+
+import powercube_snac as ps
+from powercube_snac.comparison.controllers import build_controller
+from powercube_snac.tasks import PoseTask, pose_targets
+
+EPISODES = 8
+STEPS = 60
+
+#: (position [m], orientation [rad]) bars on the median error after 60 steps (module docstring).
+EXACT = (1e-4, 1e-4)
+DAMPED = (1e-3, 1e-3)
+
+BASELINES = [
+    ("minimum-norm", {}, EXACT),
+    ("minimum-norm", {"method": "cholesky"}, EXACT),
+    ("nullspace-gradient", {}, EXACT),
+    ("weighted-least-norm", {}, EXACT),
+    ("damped-least-squares", {}, DAMPED),
+    ("qp", {}, DAMPED),
+]
+
+
+@pytest.fixture(scope="module")
+def robot() -> ps.Robot:
+    return ps.powercube()
+
+
+@pytest.fixture(scope="module")
+def episodes(robot: ps.Robot) -> list[tuple[np.ndarray, pin.SE3]]:
+    """Seeded random starts in the paper's cube, each with a seeded reachable pose target."""
+    starts = robot.sample_configurations(EPISODES, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER, seed=11)
+    targets = pose_targets(robot, EPISODES, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER, seed=12)
+    return list(zip(starts, targets))
+
+
+def _classes() -> dict[str, type[ps.Controller]]:
+    return {
+        cls.name: cls
+        for cls in (
+            ps.baselines.MinimumNorm,
+            ps.baselines.DampedLeastSquares,
+            ps.baselines.NullspaceGradient,
+            ps.baselines.WeightedLeastNorm,
+            ps.baselines.QP,
+        )
+    }
+
+
+def run(controller: ps.Controller, q0: np.ndarray, target: pin.SE3, steps: int = STEPS) -> np.ndarray:
+    controller.reset()
+    q = q0.copy()
+    for _ in range(steps):
+        q = q + controller.step(q, target.homogeneous)
+    return q
+
+
+@pytest.mark.parametrize(("name", "options", "bar"), BASELINES, ids=lambda v: str(v) if v else "")
+def test_every_baseline_reaches_pose_targets(robot, episodes, name, options, bar) -> None:
+    controller = _classes()[name](robot, task="pose", **options)
+    assert controller.task == PoseTask() and controller.kernel.name == "numpy"
+    errors = np.array([PoseTask().errors(robot, run(controller, q0, t), t) for q0, t in episodes])
+    starts = np.array([PoseTask().errors(robot, q0, t) for q0, t in episodes])
+    assert np.median(starts[:, 0]) > 0.05 and np.median(starts[:, 1]) > 0.3  # far away to begin with
+    median = np.median(errors, axis=0)
+    assert median[0] < bar[0] and median[1] < bar[1], (name, median)
+
+
+def test_the_registry_builds_pose_baselines_and_keeps_the_position_rows(robot, episodes) -> None:
+    cost = ps.QuadraticCost(robot.nq)
+    q0, target = episodes[0]
+    for name in _classes():
+        pose = build_controller(name, robot, cost, task="pose")
+        position = build_controller(name, robot, cost)
+        assert pose.task == PoseTask() and position.task.name == "position"
+        direct = _classes()[name](robot, task="pose", **_bounds_of(name, robot, cost))
+        np.testing.assert_array_equal(pose.step(q0, target), direct.step(q0, target))
+        x_d = target.translation
+        np.testing.assert_array_equal(
+            position.step(q0, x_d), _classes()[name](robot, **_bounds_of(name, robot, cost)).step(q0, x_d)
+        )
+    with pytest.raises(ps.InvalidInputError, match="snac factory built a SNAC for the 'position' task"):
+        build_controller("snac", robot, cost, lambda c: ps.pretrained(c.name, robot), task="pose")
+
+
+def _bounds_of(name: str, robot: ps.Robot, cost: ps.Cost) -> dict[str, object]:
+    if name in ("minimum-norm", "damped-least-squares"):
+        return {}
+    lower, upper = cost.joint_bounds(robot)
+    return {"lower": lower, "upper": upper}
+
+
+def test_pose_step_is_the_law_on_the_six_dimensional_error(robot, episodes) -> None:
+    """Minimum norm: J dq = K e exactly (6 rows, 7 joints); DLS: J^T (J J^T + d^2 I)^-1 K e."""
+    q0, target = episodes[1]
+    task = PoseTask(0.5)
+    x, J, x_d = task.kinematics(robot, q0, task.check_target(target))
+    e = 0.5 * (x_d - x)
+    dq = ps.baselines.MinimumNorm(robot, task=task).step(q0, target)
+    np.testing.assert_allclose(J @ dq, e, atol=1e-12)
+    dls = ps.baselines.DampedLeastSquares(robot, task=task, damping=0.05).step(q0, target)
+    np.testing.assert_allclose(dls, J.T @ np.linalg.solve(J @ J.T + 0.05**2 * np.eye(6), e), rtol=1e-10)
+    assert not np.allclose(dls, dq)  # the damping shows
+
+
+def test_position_dls_solves_the_same_normal_equations_as_before(robot, episodes) -> None:
+    """The numpy DLS adds d^2 on the diagonal in place: bit for bit the 3 x 3 solve of J J^T + d^2 I."""
+    controller = ps.baselines.DampedLeastSquares(robot, kernel="numpy")
+    for q0, target in episodes:
+        x, J = robot.kinematics(q0)
+        v = controller.gain * (target.translation - x)
+        _, y, info = lapack.dposv(J @ J.T + np.eye(3) * controller.damping**2, v)
+        assert info == 0
+        np.testing.assert_array_equal(controller.step(q0, target.translation), y @ J)
+
+
+@pytest.mark.parametrize("name", ["minimum-norm", "damped-least-squares", "qp"])
+@pytest.mark.parametrize(
+    ("target", "match"),
+    [
+        (np.zeros(3), r"4 x 4 .*task='position'"),
+        (np.eye(3), r"4 x 4"),
+        (np.diag([1.0, 1.0, -1.0, 1.0]), "not a rotation.*orthonormalise"),
+        (np.diag([1.0, 2.0, 1.0, 1.0]), "not a rotation"),
+    ],
+)
+def test_bad_pose_targets_are_refused(robot, name, target, match) -> None:
+    controller = _classes()[name](robot, task="pose")
+    with pytest.raises(ps.InvalidInputError, match=match):
+        controller.step(np.zeros(robot.nq), target)
+
+
+@pytest.mark.parametrize("name", list(_classes()))
+def test_the_compiled_kernel_is_refused_for_pose(robot, name) -> None:
+    with pytest.raises(
+        ps.InvalidInputError, match=r"compiled kernel solves 3-D position tasks only; use kernel='numpy'"
+    ):
+        _classes()[name](robot, task="pose", kernel="compiled")
+    assert _classes()[name](robot, task="pose").kernel.name == "numpy"
