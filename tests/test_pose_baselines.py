@@ -15,6 +15,8 @@ singularity traps not decide the result.
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -22,6 +24,7 @@ from scipy.linalg import lapack
 
 import powercube_snac as ps
 from powercube_snac.comparison.controllers import build_controller
+from powercube_snac.comparison.peers import PEERS, TOOL_SITE, mujoco_xml
 from powercube_snac.tasks import PoseTask, pose_targets
 
 EPISODES = 8
@@ -157,3 +160,84 @@ def test_the_compiled_kernel_is_refused_for_pose(robot, name) -> None:
     ):
         _classes()[name](robot, task="pose", kernel="compiled")
     assert _classes()[name](robot, task="pose").kernel.name == "numpy"
+
+
+# -- the peers: Pink and mink as controllers ----------------------------------------------------------
+
+PEER_MODULES = {"pink": ("pink",), "mink": ("mink", "mujoco")}
+
+
+def _peer(name: str, robot: ps.Robot, **kwargs: object) -> ps.Controller:
+    for module in PEER_MODULES[name]:
+        pytest.importorskip(module)
+    return PEERS[name](robot, **kwargs)
+
+
+def test_mink_plans_on_the_same_kinematics_as_pinocchio(robot) -> None:
+    mujoco = pytest.importorskip("mujoco")
+    mink = pytest.importorskip("mink")
+    configuration = mink.Configuration(mujoco.MjModel.from_xml_string(mujoco_xml(robot)))
+    for q in np.random.default_rng(5).uniform(robot.lower, robot.upper, size=(5, robot.nq)):
+        configuration.update(q)
+        transform = configuration.get_transform_frame_to_world(TOOL_SITE, "site").as_matrix()
+        np.testing.assert_allclose(transform, robot.pose_kinematics(q)[0].homogeneous, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", list(PEER_MODULES))
+@pytest.mark.parametrize(
+    "task", [PoseTask(), PoseTask(0.5), "position"], ids=["pose", "pose-l0.5", "position"]
+)
+def test_peer_steps_agree_with_minimum_norm_to_first_order(robot, name, task) -> None:
+    """Near the target, the peer's QP and the minimum-norm step solve the same problem.
+
+    Their errors (SE(3) log in the tool frame against world-frame position and
+    log3) differ at second order, and the light posture task adds a Tikhonov
+    term of 1e-6: the relative difference of the steps must be below
+    3 eps + 1e-4 for a target eps rad of joint motion away (measured: at most
+    1.9 eps + 2e-5).
+    """
+    peer = _peer(name, robot, task=task)
+    reference = ps.baselines.MinimumNorm(robot, task=task)
+    rng = np.random.default_rng(22)
+    for q in robot.sample_configurations(4, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER, seed=21):
+        direction = rng.normal(size=robot.nq)
+        direction /= np.linalg.norm(direction)
+        for eps in (1e-2, 1e-3, 1e-4):
+            placement = robot.pose_kinematics(q + eps * direction)[0]
+            target = placement.translation if task == "position" else placement
+            expected = reference.step(q, target)
+            difference = np.linalg.norm(peer.step(q, target) - expected) / np.linalg.norm(expected)
+            assert difference < 3 * eps + 1e-4, (eps, difference)
+
+
+@pytest.mark.parametrize("name", list(PEER_MODULES))
+def test_peers_reach_pose_targets(robot, episodes, name) -> None:
+    """The peers are QPs with joint and speed limits, as the QP baseline: its bar, 1 mm and 1 mrad."""
+    peer = _peer(name, robot, task="pose")
+    errors = np.array([PoseTask().errors(robot, run(peer, q0, t), t) for q0, t in episodes])
+    median = np.median(errors, axis=0)
+    assert median[0] < DAMPED[0] and median[1] < DAMPED[1], (name, median)
+    # The law on (x, J, x_d) rebuilds the same target: the same step as step().
+    q0, target = episodes[2]
+    x, J, x_d = peer.task.kinematics(robot, q0, peer.task.check_target(target))
+    np.testing.assert_allclose(peer.control_law(q0, x, J, x_d), peer.step(q0, target), atol=1e-12)
+
+
+@pytest.mark.parametrize(("name", "module"), [("pink", "pink"), ("mink", "mink"), ("mink", "mujoco")])
+def test_a_missing_peer_says_how_to_install_it(robot, monkeypatch, name, module) -> None:
+    monkeypatch.setitem(sys.modules, module, None)  # import of it now raises ImportError
+    with pytest.raises(ps.PeerDependencyError, match=r'pip install "powercube-snac\[bench\]"') as info:
+        PEERS[name](robot, task="pose")
+    assert isinstance(info.value, ImportError) and info.value.name == module
+
+
+def test_peers_refuse_bad_pose_targets_and_settings(robot) -> None:
+    peer = _peer("pink", robot, task="pose")
+    with pytest.raises(ps.InvalidInputError, match=r"4 x 4 .*task='position'"):
+        peer.step(np.zeros(robot.nq), np.zeros(3))
+    with pytest.raises(ps.InvalidInputError, match="not a rotation"):
+        peer.step(np.zeros(robot.nq), np.diag([1.0, 1.0, -1.0, 1.0]))
+    with pytest.raises(ps.SolverNotFound, match="not-a-solver"):
+        _peer("pink", robot, solver="not-a-solver")
+    with pytest.raises(ps.InvalidInputError, match="dt and posture_cost must be positive"):
+        _peer("pink", robot, dt=0.0)

@@ -229,3 +229,22 @@ class ViewerDependencyError(PowercubeSnacError, ImportError):
         # ImportError.__init__ resets ``name``, so set it afterwards.
         self.name = package
         self.install = install
+
+
+class PeerDependencyError(PowercubeSnacError, ImportError):
+    """A peer library the comparison runs beside the baselines (Pink, mink) is not installed."""
+
+    def __init__(self, package: str, needed_for: str) -> None:
+        """Create the exception.
+
+        Args:
+            package: The missing module (``"pink"``, ``"mink"``, ``"mujoco"``, ``"daqp"``).
+            needed_for: What it is needed for.
+        """
+        install = 'pip install "powercube-snac[bench]"'
+        super().__init__(
+            f"{package} is not installed, and {needed_for} needs it; `{install}` and run it again"
+        )
+        # ImportError.__init__ resets ``name``, so set it afterwards.
+        self.name = package
+        self.install = install
