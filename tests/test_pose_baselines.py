@@ -241,3 +241,15 @@ def test_peers_refuse_bad_pose_targets_and_settings(robot) -> None:
         _peer("pink", robot, solver="not-a-solver")
     with pytest.raises(ps.InvalidInputError, match="dt and posture_cost must be positive"):
         _peer("pink", robot, dt=0.0)
+
+
+@pytest.mark.parametrize("name", list(PEER_MODULES))
+def test_a_peer_outside_the_joint_limits_says_so(robot, name) -> None:
+    """2 rad beyond a bound, the share of the way back the limits ask for (Pink 0.5, mink 0.95)
+    exceeds one period's speed limit (0.52 rad): no feasible step."""
+    peer = _peer(name, robot, task="pose")
+    q = np.zeros(robot.nq)
+    q[3] = robot.upper[3] + 2.0
+    target = robot.pose_kinematics(np.full(robot.nq, 0.2))[0]
+    with pytest.raises(ps.SolverError, match=r"joints \['joint4'\] are outside their limits"):
+        peer.step(q, target)

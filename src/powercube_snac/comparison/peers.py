@@ -186,8 +186,21 @@ class PeerController(Controller):
         """
         solution = qpsolvers.solve_problem(problem, solver=self.solver)
         if not solution.found or solution.x is None:
+            outside = [
+                name
+                for name, value, low, high in zip(
+                    self.robot.joint_names, q, self.robot.lower, self.robot.upper
+                )
+                if not low <= value <= high
+            ]
+            hint = (
+                f"; joints {outside} are outside their limits, which the peer's limits cannot then hold: "
+                "start inside them"
+                if outside
+                else ""
+            )
             raise SolverError(
-                f"{self.name}'s QP ({self.solver}) found no solution at q = {np.round(q, 4).tolist()}"
+                f"{self.name}'s QP ({self.solver}) found no solution at q = {np.round(q, 4).tolist()}{hint}"
             )
         return np.asarray(solution.x)
 
