@@ -25,6 +25,7 @@ from scipy.linalg import lapack
 import powercube_snac as ps
 from powercube_snac.comparison.controllers import build_controller
 from powercube_snac.comparison.peers import PEERS, TOOL_SITE, mujoco_xml
+from powercube_snac.robots.examples import example_robot
 from powercube_snac.tasks import PoseTask, pose_targets
 
 EPISODES = 8
@@ -253,3 +254,27 @@ def test_a_peer_outside_the_joint_limits_says_so(robot, name) -> None:
     target = robot.pose_kinematics(np.full(robot.nq, 0.2))[0]
     with pytest.raises(ps.SolverError, match=r"joints \['joint4'\] are outside their limits"):
         peer.step(q, target)
+
+
+@pytest.mark.parametrize("arm", ["panda", "z1"])
+def test_peers_on_other_arms(arm) -> None:
+    """The MuJoCo model of any arm has Pinocchio's kinematics, and both peers plan the same step.
+
+    The Z1's tip name is a joint's and a body's (ambiguous for Pink's frame lookup):
+    the peers track the added tool frame instead.
+    """
+    mujoco = pytest.importorskip("mujoco")
+    mink = pytest.importorskip("mink")
+    other = example_robot(arm)
+    configuration = mink.Configuration(mujoco.MjModel.from_xml_string(mujoco_xml(other)))
+    rng = np.random.default_rng(6)
+    for q in rng.uniform(other.lower, other.upper, size=(3, other.nq)):
+        configuration.update(q)
+        transform = configuration.get_transform_frame_to_world(TOOL_SITE, "site").as_matrix()
+        np.testing.assert_allclose(transform, other.pose_kinematics(q)[0].homogeneous, atol=1e-12)
+    q = (other.lower + other.upper) / 2
+    target = other.pose_kinematics(q + 1e-3 * rng.normal(size=other.nq))[0]
+    steps = [_peer(name, other, task="pose").step(q, target) for name in PEER_MODULES]
+    reference = ps.baselines.MinimumNorm(other, task="pose").step(q, target)
+    np.testing.assert_allclose(steps[0], steps[1], atol=1e-9)
+    assert np.linalg.norm(steps[0] - reference) < 1e-2 * np.linalg.norm(reference)

@@ -19,7 +19,8 @@ to 0, and the steps with them; ``tests/test_pose_baselines.py`` checks it.) For
 the position task the orientation cost is 0 and the target keeps the current
 orientation, so that the SE(3) logarithm's translation is the position error.
 
-Pink plans on the robot's own Pinocchio model. mink plans on a MuJoCo model
+Pink plans on a copy of the robot's Pinocchio model with the tool frame added
+under a name of its own (:data:`TOOL_SITE`). mink plans on a MuJoCo model
 written from that same Pinocchio model (:func:`mujoco_xml`: one body per joint
 with the joint's placement, axis and limits, the tool frame as a site), rather
 than on MuJoCo's compile of the URDF: the robot may be a reduced model (joints
@@ -47,11 +48,13 @@ from .. import paper
 from ..baselines.minimum_norm import check_gain
 from ..controllers.controller import Controller
 from ..exceptions import InvalidInputError, PeerDependencyError, SolverError, SolverNotFound
-from ..robots.robot import Robot
+from ..robots.robot import Robot, tip_frame_id
 from ..tasks import PoseTask, Task
 
-#: Name of the tool-frame site in the MuJoCo model of :func:`mujoco_xml`.
-TOOL_SITE = "tool"
+#: Name of the tool frame the peers track: a site of the MuJoCo model of :func:`mujoco_xml`, and
+#: an operational frame added to Pink's copy of the Pinocchio model (the tip's own name may be
+#: ambiguous there, as in the Z1, where a joint and a body share it).
+TOOL_SITE = "powercube_snac_tool"
 
 #: Cost of the posture task: light next to the frame task's 1 (the external benchmark's).
 POSTURE_COST = 1e-3
@@ -84,7 +87,7 @@ def mujoco_xml(robot: Robot, *, site: str = TOOL_SITE) -> str:
     model = robot.model
     data = model.createData()
     pin.computeJointJacobians(model, data, pin.neutral(model))
-    frame = model.frames[model.getFrameId(robot.tip)]
+    frame = model.frames[tip_frame_id(model, robot.tip)]
     lines = [
         f'<mujoco model="{robot.name}">',
         '  <compiler angle="radian" autolimits="true"/>',
@@ -256,17 +259,21 @@ class PinkController(PeerController):
         tasks = _optional("pink.tasks", "the Pink controller")
         super().__init__(robot, **kwargs)
         self._pink = pink
-        model = pin.Model(robot.model)  # Pink keeps limits on the model it is given: a copy
+        model = pin.Model(robot.model)  # a copy: Pink keeps limits on it, and it gets the tool frame
+        tip = model.frames[tip_frame_id(model, robot.tip)]
+        model.addFrame(
+            pin.Frame(TOOL_SITE, tip.parentJoint, tip.parentFrame, tip.placement, pin.FrameType.OP_FRAME)
+        )
         self._configuration = pink.Configuration(model, model.createData(), pin.neutral(model))
         position_cost, orientation_cost = self.costs
         self._frame = tasks.FrameTask(
-            robot.tip, position_cost=position_cost, orientation_cost=orientation_cost, gain=self.gain
+            TOOL_SITE, position_cost=position_cost, orientation_cost=orientation_cost, gain=self.gain
         )
         self._posture = tasks.PostureTask(cost=self.posture_cost)
         self._tasks = [self._frame, self._posture]
 
     def _placement(self, q: np.ndarray) -> pin.SE3:
-        return self._configuration.get_transform_frame_to_world(self.robot.tip)
+        return self._configuration.get_transform_frame_to_world(TOOL_SITE)
 
     def _solve(self, q: np.ndarray, goal: pin.SE3 | None, position: np.ndarray | None) -> np.ndarray:
         configuration = self._configuration
