@@ -23,7 +23,12 @@ import pytest
 from scipy.linalg import lapack
 
 import powercube_snac as ps
-from powercube_snac.comparison.controllers import build_controller
+from powercube_snac.comparison.controllers import (
+    CONTROLLER_NAMES,
+    PEER_NAMES,
+    build_controller,
+    controller_params,
+)
 from powercube_snac.comparison.peers import PEERS, TOOL_SITE, mujoco_xml
 from powercube_snac.robots.examples import example_robot
 from powercube_snac.tasks import PoseTask, pose_targets
@@ -278,3 +283,16 @@ def test_peers_on_other_arms(arm) -> None:
     reference = ps.baselines.MinimumNorm(other, task="pose").step(q, target)
     np.testing.assert_allclose(steps[0], steps[1], atol=1e-9)
     assert np.linalg.norm(steps[0] - reference) < 1e-2 * np.linalg.norm(reference)
+
+
+@pytest.mark.parametrize("name", list(PEER_MODULES))
+def test_the_registry_builds_the_peers_outside_the_comparison_names(robot, name) -> None:
+    assert name in PEER_NAMES and name not in CONTROLLER_NAMES  # the position rows stay as they were
+    for module in PEER_MODULES[name]:
+        pytest.importorskip(module)
+    cost = ps.QuadraticCost(robot.nq)
+    peer = build_controller(name, robot, cost, task="pose", params={"gain": 0.3})
+    assert isinstance(peer, PEERS[name]) and peer.task == PoseTask() and peer.gain == 0.3
+    assert controller_params(name, cost) == {"gain": ps.paper.K_QUADRATIC, "posture_cost": 1e-3}
+    with pytest.raises(ps.InvalidInputError, match=r"has no gain\(s\) \['damping'\]"):
+        build_controller(name, robot, cost, params={"damping": 0.1})

@@ -24,6 +24,7 @@ from ..costs import Cost
 from ..exceptions import InvalidInputError, UnknownNameError
 from ..robots.robot import Robot
 from ..tasks import Task, as_task
+from .peers import PEERS, POSTURE_COST
 
 #: Builds the SNAC for a cost.
 SnacFactory = Callable[[Cost], SNAC]
@@ -42,6 +43,15 @@ PAPER_PARAMS: dict[str, dict[str, float]] = {
     WeightedLeastNorm.name: {"gain": paper.K_QUADRATIC},
     QP.name: {"gain": paper.K_QUADRATIC, "regularization": 1e-3},
 }
+
+#: The peers' setting (:mod:`.peers`, ``bench`` extra): K = 0.5 as the baselines, the light posture task.
+PEER_PARAMS: dict[str, dict[str, float]] = {
+    name: {"gain": paper.K_QUADRATIC, "posture_cost": POSTURE_COST} for name in PEERS
+}
+
+#: The peers :func:`build_controller` builds too; not in :data:`CONTROLLER_NAMES`, so a
+#: comparison runs them only where asked to.
+PEER_NAMES: tuple[str, ...] = tuple(PEERS)
 
 #: Build a baseline from ``(robot, cost, task=..., **gains)``.
 _BUILDERS: dict[str, Callable[..., Controller]] = {
@@ -83,12 +93,13 @@ def build_controller(
     """The controller ``name`` for ``robot`` under ``cost``.
 
     Args:
-        name: One of :data:`CONTROLLER_NAMES`.
+        name: One of :data:`CONTROLLER_NAMES` or :data:`PEER_NAMES` (Pink, mink: the
+            ``bench`` extra, else :class:`~powercube_snac.PeerDependencyError`).
         robot: The robot.
         cost: The cost (the SNAC's, and the bounds of the limit-aware baselines).
         snac: Builds the SNAC for a cost.
         params: A baseline's gains (``gain``, ``damping``, ``k0``, ``regularization``);
-            :data:`PAPER_PARAMS` by default. The SNAC takes none.
+            :data:`PAPER_PARAMS` by default (:data:`PEER_PARAMS` for a peer). The SNAC takes none.
         task: The task the controller steps on: ``"position"`` (the default),
             ``"pose"`` or a :class:`~powercube_snac.tasks.Task`. A baseline is built
             for it; a SNAC must come out of ``snac`` with a critic of that task.
@@ -114,15 +125,20 @@ def build_controller(
             return PaperSNAC(robot, shipped.critic, shipped.cost, safeguard=shipped.safeguard is not None)
         # snac-online learns on a copy of the critic: the factory's SNAC is never changed.
         return shipped if name == SNAC.name else OnlineSNAC.from_snac(shipped)
+    if name in PEERS:
+        gains = _chosen(name, PEER_PARAMS[name], params)
+        return PEERS[name](robot, task=wanted, gain=gains["gain"], posture_cost=gains["posture_cost"])
     if name not in _BUILDERS:
-        raise UnknownNameError("controller", name, CONTROLLER_NAMES)
-    chosen = {**PAPER_PARAMS[name], **(params or {})}
-    unknown = set(chosen) - set(PAPER_PARAMS[name])
+        raise UnknownNameError("controller", name, (*CONTROLLER_NAMES, *PEER_NAMES))
+    return _BUILDERS[name](robot, cost, task=wanted, **_chosen(name, PAPER_PARAMS[name], params))
+
+
+def _chosen(name: str, defaults: Mapping[str, float], params: Mapping[str, float] | None) -> dict[str, float]:
+    """``defaults`` updated by ``params``, or :class:`InvalidInputError` for a gain not in ``defaults``."""
+    unknown = set(params or {}) - set(defaults)
     if unknown:
-        raise InvalidInputError(
-            f"{name} has no gain(s) {sorted(unknown)}; it takes {sorted(PAPER_PARAMS[name])}"
-        )
-    return _BUILDERS[name](robot, cost, task=wanted, **chosen)
+        raise InvalidInputError(f"{name} has no gain(s) {sorted(unknown)}; it takes {sorted(defaults)}")
+    return {**defaults, **(params or {})}
 
 
 def controller_params(name: str, cost: Cost, params: Mapping[str, float] | None = None) -> dict[str, Any]:
@@ -130,7 +146,7 @@ def controller_params(name: str, cost: Cost, params: Mapping[str, float] | None 
     if name in (SNAC.name, SNAC_PAPER, OnlineSNAC.name):
         shape = {k: v for k, v in cost.params().items() if k not in ("lower", "upper", "feedback_gain")}
         return {"K": cost.feedback_gain, **shape}
-    return {**PAPER_PARAMS.get(name, {}), **(params or {})}
+    return {**PAPER_PARAMS.get(name, PEER_PARAMS.get(name, {})), **(params or {})}
 
 
 def repeats(name: str, cost: Cost, snac: SnacFactory | None) -> str | None:
