@@ -86,3 +86,42 @@ def test_errors_and_targets_are_reachable(robot: ps.Robot) -> None:
     assert PoseTask().errors(robot, q, placement) == (0.0, 0.0)
     position, angle = PoseTask().errors(robot, q, targets[0])
     assert position > 0.0 and 0.0 < angle <= np.pi
+
+
+@pytest.mark.parametrize("length", [1.0, 0.4])
+def test_pose_error_jacobian_is_the_exact_derivative(robot: ps.Robot, length: float) -> None:
+    """-de/dq = [J_v; l Jlog3(R_d R^T) J_w] at large errors, unlike the task's first-order J."""
+    rng = np.random.default_rng(7)
+    task = PoseTask(length)
+    Q = rng.uniform(-1.0, 1.0, size=(3, robot.nq))
+    goal = task.check_target(robot.pose_kinematics(rng.uniform(-1.0, 1.0, size=robot.nq))[0])
+    E, G = task.error_jacobian_batch(robot, Q, goal)
+    np.testing.assert_allclose(E, task.error_batch(robot, Q, goal))
+    h = 1e-6
+    for q, e, g in zip(Q, E, G):
+        x, J, x_d = task.kinematics(robot, q, goal)
+        np.testing.assert_allclose(e, x_d - x)
+        numeric = np.array(
+            [
+                -(
+                    task.error_batch(robot, (q + d)[None], goal)[0]
+                    - task.error_batch(robot, (q - d)[None], goal)[0]
+                )
+                / (2 * h)
+                for d in np.eye(robot.nq) * h
+            ]
+        ).T
+        np.testing.assert_allclose(g, numeric, atol=1e-7)
+        assert np.abs(J[3:] - numeric[3:]).max() > 1e-3  # the plain J_w is not the derivative here
+    assert task.target_position(goal).tolist() == goal.translation.tolist()
+
+
+def test_position_error_batch_is_the_tip_error(robot: ps.Robot) -> None:
+    task = as_task("position")
+    Q = np.random.default_rng(8).uniform(-1.0, 1.0, size=(4, robot.nq))
+    target = task.check_target(ps.paper.FIXED_TARGET)
+    np.testing.assert_array_equal(task.error_batch(robot, Q, target), target - robot.positions(Q))
+    E, J = task.error_jacobian_batch(robot, Q, target)
+    np.testing.assert_array_equal(E, target - robot.positions(Q))
+    np.testing.assert_array_equal(J, robot.kinematics_batch(Q)[1])
+    assert task.target_position(target).tolist() == ps.paper.FIXED_TARGET.tolist()

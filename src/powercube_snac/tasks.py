@@ -72,6 +72,34 @@ class Task(abc.ABC):
         """What rebuilds the task with :func:`as_task` (saved with critics and results)."""
         return {"name": self.name}
 
+    def target_position(self, target: object) -> np.ndarray:
+        """The tip position [m] the checked ``target`` asks for, ``(3,)``."""
+        return np.asarray(target, dtype=float)[:3]
+
+    def error_batch(self, robot: Robot, Q: np.ndarray, target: object) -> np.ndarray:
+        """The errors ``e = x_d - x`` at configurations ``Q`` ``(n, nq)``, ``(n, m)`` (the optimum's)."""
+        out = np.empty((len(Q), self.dim))
+        for i, q in enumerate(Q):
+            x, _, x_d = self.kinematics(robot, q, target)
+            out[i] = x_d - x
+        return out
+
+    def error_jacobian_batch(
+        self, robot: Robot, Q: np.ndarray, target: object
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The errors at ``Q`` and their exact Jacobians, negated: ``(n, m)`` and ``(n, m, nq)``.
+
+        ``G_k = -de/dtheta`` at theta_k, so that ``e`` shrinks by ``G dtheta`` to
+        first order. The default is the task's ``J``, exact where ``J`` is the
+        derivative of ``x - x_d``; tasks whose ``J`` is only first-order at zero
+        error (the pose task) override it.
+        """
+        E, G = np.empty((len(Q), self.dim)), np.empty((len(Q), self.dim, robot.nq))
+        for i, q in enumerate(Q):
+            x, G[i], x_d = self.kinematics(robot, q, target)
+            E[i] = x_d - x
+        return E, G
+
     def __eq__(self, other: object) -> bool:
         return isinstance(other, Task) and self.params() == other.params()
 
@@ -103,6 +131,17 @@ class PositionTask(Task):
     def errors(self, robot: Robot, q: object, target: object) -> tuple[float, float]:
         """``(||x_d - x||, 0)``."""
         return float(np.linalg.norm(self.check_target(target) - robot.position(q))), 0.0
+
+    def error_batch(self, robot: Robot, Q: np.ndarray, target: object) -> np.ndarray:
+        """``x_d - x`` at ``Q`` (one batched Pinocchio pass per configuration, no Jacobians)."""
+        return target - robot.positions(Q)  # type: ignore[operator,no-any-return,unused-ignore]
+
+    def error_jacobian_batch(
+        self, robot: Robot, Q: np.ndarray, target: object
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``x_d - x`` and the tip Jacobians at ``Q`` (the derivative of ``x``, exactly)."""
+        X, J = robot.kinematics_batch(Q)
+        return target - X, J  # type: ignore[operator,unused-ignore]
 
 
 class PoseTask(Task):
@@ -188,6 +227,31 @@ class PoseTask(Task):
         x_d[3:] = self.length * pin.log3(goal.rotation @ placement.rotation.T)
         J6[3:] *= self.length
         return x, J6, x_d
+
+    def target_position(self, target: object) -> np.ndarray:
+        """The checked target's translation [m]."""
+        goal: pin.SE3 = target  # type: ignore[assignment,unused-ignore]
+        return np.array(goal.translation)
+
+    def error_jacobian_batch(
+        self, robot: Robot, Q: np.ndarray, target: object
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The errors and ``-de/dtheta`` exactly: ``[J_v; l Jlog3(R_d R^T) J_w]``.
+
+        ``R`` moves by ``exp(J_w dtheta) R``, so ``R_d R^T`` moves by
+        ``exp(-J_w dtheta)`` on the right, where Pinocchio's ``Jlog3`` is the
+        derivative of ``log3`` (tested against finite differences).
+        """
+        goal: pin.SE3 = target  # type: ignore[assignment,unused-ignore]
+        E, G = np.empty((len(Q), 6)), np.empty((len(Q), 6, robot.nq))
+        for i, q in enumerate(Q):
+            placement, J6 = robot.pose_kinematics(q, check=False)
+            relative = goal.rotation @ placement.rotation.T
+            E[i, :3] = goal.translation - placement.translation
+            E[i, 3:] = self.length * pin.log3(relative)
+            G[i, :3] = J6[:3]
+            G[i, 3:] = self.length * (pin.Jlog3(relative) @ J6[3:])
+        return E, G
 
     def errors(self, robot: Robot, q: object, target: object) -> tuple[float, float]:
         """``(||p_d - p|| [m], ||log3(R_d R^T)|| [rad])``."""

@@ -6,7 +6,10 @@ controllers are scored with::
     J_c = 1/2 sum_{k<H} (e_k^T e_k + dtheta_k^T R_k dtheta_k),  e_k = x_d - x(theta_k),
     theta_{k+1} = theta_k + dtheta_k
 
-with the nonlinear kinematics of the robot (Pinocchio). The unknowns are the
+with the nonlinear kinematics of the robot (Pinocchio). ``e`` is the task's
+error (:mod:`powercube_snac.tasks`): the tip position error (3-D) or the pose
+error ``[p_d - p, l log3(R_d R^T)]`` (6-D), with its exact derivative
+(``Task.error_jacobian_batch``). The unknowns are the
 configurations theta_1..theta_H, so joint bounds are box bounds and every term
 touches at most three neighbouring configurations. J_c is written as a sum of
 squared residuals: the errors e_k and sqrt(R_k) * dtheta_k.
@@ -21,7 +24,8 @@ exact rule (:func:`true_cost`).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -29,7 +33,7 @@ from ..costs import Cost
 from ..costs.joint_limit import PESSIMISTIC
 from ..exceptions import InvalidInputError
 from ..robots.robot import Robot
-from ..validation import as_vector
+from ..tasks import PositionTask, Task, as_task
 
 #: Model of R_k for k >= 1 (a switching cost): a switch width [rad], ``PESSIMISTIC`` or ``RELAXED``.
 Switch = float | str
@@ -40,25 +44,28 @@ BOUND_MARGIN = 1e-6
 
 @dataclass(frozen=True)
 class PositioningProblem:
-    """One start, one target, one cost, one horizon.
+    """One start, one target, one cost, one horizon, one task.
 
     Attributes:
         robot: The robot.
         cost: Quadratic or joint-limit cost.
         q0: Start configuration theta_0 [rad].
-        x_d: Tip target [m].
+        x_d: The checked target: the tip position [m] (position task) or a
+            ``pinocchio.SE3`` (pose task).
         horizon: H, the number of steps (the cost sums k = 0..H-1).
         lower: Box of theta_1..theta_H, lower [rad], ``(nq,)``.
         upper: Box of theta_1..theta_H, upper [rad], ``(nq,)``.
+        task: The task whose error ``e`` the cost charges.
     """
 
     robot: Robot
     cost: Cost
     q0: np.ndarray
-    x_d: np.ndarray
+    x_d: Any
     horizon: int
     lower: np.ndarray
     upper: np.ndarray
+    task: Task = field(default_factory=PositionTask)
 
     def path(self, z: np.ndarray) -> np.ndarray:
         """theta_0..theta_H, ``(H+1, nq)``, from the unknowns ``z`` (theta_1..theta_H flattened)."""
@@ -66,22 +73,26 @@ class PositioningProblem:
 
 
 def positioning_problem(
-    robot: Robot, cost: Cost, q0: object, x_d: object, horizon: int
+    robot: Robot, cost: Cost, q0: object, x_d: object, horizon: int, *, task: object = "position"
 ) -> PositioningProblem:
     """Build and check the problem of one positioning run.
 
-    The box of the unknowns is the robot's limits (where the simulated arm
+    ``task`` (a name or a :class:`~powercube_snac.tasks.Task`) says what
+    ``x_d`` is: a tip position [m], or for ``"pose"`` a 4 x 4 transform or a
+    ``pinocchio.SE3``. The box of the unknowns is the robot's limits (where the simulated arm
     stops) and, for the joint-limit cost, its bounds moved
     :data:`BOUND_MARGIN` of the range inward (the cost is infinite at them).
 
     Raises:
-        InvalidInputError: A horizon below 2, or a start
-            outside the box.
+        InvalidInputError: A horizon below 2, a start outside the box, or a
+            target the task does not take.
+        UnknownNameError: An unknown task name.
     """
     if int(horizon) != horizon or horizon < 2:
         raise InvalidInputError(f"horizon must be an integer >= 2, got {horizon}")
     q_start = robot.check_configuration(q0)
-    target = as_vector(x_d, 3, "target x_d")
+    checked_task = as_task(task)
+    target = checked_task.check_target(x_d)
     lower, upper = np.array(robot.lower), np.array(robot.upper)
     if cost.bounded:
         cost_lower, cost_upper = cost.joint_bounds(robot)
@@ -92,7 +103,7 @@ def positioning_problem(
             f"start {q_start.tolist()} is outside the joint box {lower.tolist()} .. {upper.tolist()} "
             "of the cost; start inside the bounds"
         )
-    return PositioningProblem(robot, cost, q_start, target, int(horizon), lower, upper)
+    return PositioningProblem(robot, cost, q_start, target, int(horizon), lower, upper, checked_task)
 
 
 def switching_pattern(problem: PositioningProblem, Q: np.ndarray) -> np.ndarray | None:
@@ -124,7 +135,8 @@ class Evaluation:
     Attributes:
         value: J_c of the model (with the constant 1/2 e_0^T e_0).
         gradient: dJ_c/dz, ``(H * nq,)``.
-        J: Tip Jacobians at theta_1..theta_{H-1}, ``(H-1, 3, nq)``.
+        J: Error Jacobians, negated (-de/dtheta; the tip Jacobians for the position task)
+            at theta_1..theta_{H-1}, ``(H-1, m, nq)``.
         d_next: dr_k/dtheta_{k+1}, ``(H, nq)``.
         d_this: dr_k/dtheta_k, ``(H, nq)`` (row 0 unused: theta_0 is fixed).
         d_prev: dr_k/dtheta_{k-1}, ``(H, nq)`` (rows 0 and 1 unused).
@@ -144,7 +156,7 @@ def residuals(problem: PositioningProblem, z: np.ndarray, switch: Switch = PESSI
     e_1..e_{H-1} [m] (flattened), then sqrt(R_k) dtheta_k for k = 0..H-1 (flattened).
     """
     Q = problem.path(z)
-    e = problem.x_d - problem.robot.positions(Q[1 : problem.horizon])
+    e = problem.task.error_batch(problem.robot, Q[1 : problem.horizon], problem.x_d)
     sqrt_R, _, _ = _sqrt_weights(problem, Q, switch)
     return np.concatenate([e.ravel(), (sqrt_R * np.diff(Q, axis=0)).ravel()])
 
@@ -152,7 +164,7 @@ def residuals(problem: PositioningProblem, z: np.ndarray, switch: Switch = PESSI
 def value(problem: PositioningProblem, z: np.ndarray, switch: Switch = PESSIMISTIC) -> float:
     """J_c of the model at the unknowns ``z`` (no derivatives)."""
     r = residuals(problem, z, switch)
-    e0 = problem.x_d - problem.robot.position(problem.q0)
+    e0 = _start_error(problem)
     return 0.5 * float(e0 @ e0 + r @ r)
 
 
@@ -160,7 +172,8 @@ def evaluate(problem: PositioningProblem, z: np.ndarray, switch: Switch = PESSIM
     """J_c of the model, its exact gradient and Gauss-Newton pieces.
 
     The gradient is the sum over residuals of (residual Jacobian)^T residual;
-    the error terms need only the tip Jacobians J(theta_k) from Pinocchio.
+    the error terms need only the error Jacobians (the tip Jacobians J(theta_k)
+    for the position task) from Pinocchio.
 
     Args:
         problem: The problem.
@@ -170,9 +183,8 @@ def evaluate(problem: PositioningProblem, z: np.ndarray, switch: Switch = PESSIM
     """
     H = problem.horizon
     Q = problem.path(z)
-    X, J = problem.robot.kinematics_batch(Q[1:H])
-    e = problem.x_d - X
-    e0 = problem.x_d - problem.robot.position(problem.q0)
+    e, J = problem.task.error_jacobian_batch(problem.robot, Q[1:H], problem.x_d)
+    e0 = _start_error(problem)
     sqrt_R, d_this_R, d_prev_R = _sqrt_weights(problem, Q, switch)
     dq = np.diff(Q, axis=0)
     step = sqrt_R * dq
@@ -194,5 +206,10 @@ def true_cost(problem: PositioningProblem, Q: np.ndarray) -> float:
     """
     Q = np.asarray(Q, dtype=float)
     H = problem.horizon
-    X = problem.robot.positions(Q[:H])
-    return problem.cost.trajectory_cost(Q[:H], problem.x_d - X, np.diff(Q, axis=0))
+    e = problem.task.error_batch(problem.robot, Q[:H], problem.x_d)
+    return problem.cost.trajectory_cost(Q[:H], e, np.diff(Q, axis=0))
+
+
+def _start_error(problem: PositioningProblem) -> np.ndarray:
+    """e_0, the constant term's error at the fixed theta_0."""
+    return problem.task.error_batch(problem.robot, problem.q0[None], problem.x_d)[0]

@@ -98,15 +98,15 @@ def riccati_rollout(problem: PositioningProblem, *, linear_below: float = 1e-6) 
     Q = np.empty((H + 1, robot.nq))
     Q[0] = q = problem.q0
     state = cost.initial_state()
-    P = np.eye(3)
+    m = problem.task.dim
+    P = np.eye(m)
     for k in range(H):
-        x, J = robot.kinematics(q)
-        e = problem.x_d - x
+        e, J = _linearisation(problem, q)
         R, state = cost.input_weights(q, state)
         R = np.asarray(R, dtype=float)
         error = float(np.linalg.norm(e))
         if error >= linear_below or k == 0:
-            P = scipy.linalg.solve_discrete_are(np.eye(3), -J, np.eye(3), np.diag(R))
+            P = scipy.linalg.solve_discrete_are(np.eye(m), -J, np.eye(m), np.diag(R))
         if error > 1e-13:
             step = np.linalg.solve(np.diag(R) + J.T @ P @ J, J.T @ P @ e)
             q = np.clip(q + step, problem.lower, problem.upper)
@@ -114,12 +114,18 @@ def riccati_rollout(problem: PositioningProblem, *, linear_below: float = 1e-6) 
     return Q
 
 
+def _linearisation(problem: PositioningProblem, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The task error ``e`` at ``q`` and the task's Jacobian ``J`` (e shrinks by ``J dtheta``)."""
+    x, J, x_d = problem.task.kinematics(problem.robot, q, problem.x_d)
+    return x_d - x, J
+
+
 def _tail(problem: PositioningProblem, q_end: np.ndarray) -> float:
     """1/2 e_H^T P e_H with P of the Riccati equation at theta_H (R pessimistic)."""
-    x, J = problem.robot.kinematics(q_end)
-    e = problem.x_d - x
+    e, J = _linearisation(problem, q_end)
+    m = problem.task.dim
     R = problem.cost.input_weights(q_end, None).R
-    P = scipy.linalg.solve_discrete_are(np.eye(3), -J, np.eye(3), np.diag(np.asarray(R, dtype=float)))
+    P = scipy.linalg.solve_discrete_are(np.eye(m), -J, np.eye(m), np.diag(np.asarray(R, dtype=float)))
     return 0.5 * float(e @ P @ e)
 
 
@@ -207,6 +213,7 @@ def optimal_run(
     horizon: int,
     guesses: Mapping[str, np.ndarray] | None = None,
     cold: bool = True,
+    task: object = "position",
 ) -> OptimalRun:
     """The lowest-cost path found for one positioning run.
 
@@ -218,12 +225,15 @@ def optimal_run(
         robot: The robot.
         cost: Quadratic or joint-limit cost.
         q0: Start [rad].
-        x_d: Target [m].
+        x_d: Target: a tip position [m], or for the pose task a 4 x 4 transform or a
+            ``pinocchio.SE3``.
         horizon: Steps H (150 like the controllers' runs).
         guesses: Named warm starts theta_0..theta_H (e.g. the best controller's path;
             shorter paths are held at their last configuration).
         cold: Also start from paths no controller gives: the local LQR policy and, for the
             joint-limit cost, the optimum of the relaxed cost (the lower bound's path).
+        task: ``"position"`` (default), ``"pose"`` or a :class:`~powercube_snac.tasks.Task`:
+            the error the cost charges.
 
     Returns:
         The best path and how it was found. Deterministic: no random numbers.
@@ -231,7 +241,7 @@ def optimal_run(
     Raises:
         InvalidInputError: No start at all (``cold=False`` and no guesses), or a bad problem.
     """
-    problem = positioning_problem(robot, cost, q0, x_d, horizon)
+    problem = positioning_problem(robot, cost, q0, x_d, horizon, task=task)
     if not cold and not guesses:
         raise InvalidInputError("optimal_run needs a start: pass guesses or cold=True")
     starts: dict[str, np.ndarray] = {}
