@@ -4,12 +4,16 @@ Runs every experiment (fixed target, random targets, ellipse) under both costs
 with every controller on the PowerCube, prints one table per experiment with
 the paper's figure beside ours, and optionally writes the JSON of SPEC
 section 8 (``--json``) and figures (``--plots``). ``--urdf PATH --tip FRAME``
-runs the same comparison on another arm.
+runs the same comparison on another arm. ``--task pose`` runs the pose
+experiments instead (position and orientation of the tool, issue 15) with every
+controller built for the pose task, and reports orientation errors [mrad]
+beside position errors [mm].
 """
 
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
 import sys
 from collections.abc import Sequence
@@ -33,12 +37,19 @@ from .cli import (
 from .comparison.controllers import CONTROLLER_NAMES, SnacFactory
 from .comparison.plots import write_plots
 from .comparison.report import render
-from .comparison.run import EXPERIMENTS, Comparison, Settings, run_comparison
+from .comparison.run import (
+    EXPERIMENTS,
+    POSE_EXPERIMENTS,
+    TASK_EXPERIMENTS,
+    Comparison,
+    Settings,
+    run_comparison,
+)
 from .comparison.tuning import load_tuned
 from .controllers.snac import SNAC, pretrained
 from .costs import COSTS, Cost
 from .critic import FuzzyCritic
-from .exceptions import InvalidInputError, NotRedundantError, PowercubeSnacError
+from .exceptions import ExperimentNotApplicable, InvalidInputError, NotRedundantError, PowercubeSnacError
 from .experiments import Setup, paper_setup
 from .files import write_text_atomically
 from .optimal import POSITIONING
@@ -54,7 +65,19 @@ def build_parser() -> argparse.ArgumentParser:
         description="SNAC against Moore-Penrose, damped least squares, nullspace gradient, "
         "weighted least norm and QP: accuracy, integral cost, joint limits, speed.",
     )
-    parser.add_argument("--experiments", nargs="+", default=list(EXPERIMENTS), choices=list(EXPERIMENTS))
+    parser.add_argument(
+        "--task",
+        default="position",
+        choices=list(TASK_EXPERIMENTS),
+        help="what the tool must do: reach a tip position (the paper's, the default) or a pose "
+        "(position and orientation; the pose experiments, orientation errors in mrad)",
+    )
+    parser.add_argument(
+        "--experiments",
+        nargs="+",
+        choices=[*EXPERIMENTS, *POSE_EXPERIMENTS],
+        help="experiments of the task [all of them]",
+    )
     parser.add_argument("--costs", nargs="+", default=list(COSTS), choices=list(COSTS))
     parser.add_argument("--controllers", nargs="+", default=list(CONTROLLER_NAMES), choices=CONTROLLER_NAMES)
     parser.add_argument("--seed", type=non_negative_int, default=0, help="seed of starts and targets [0]")
@@ -146,8 +169,11 @@ def snac_factory(robot: Robot, args: argparse.Namespace) -> tuple[SnacFactory, S
     if box is not None and (args.urdf is not None or not all(map(np.array_equal, box, setup.box))):
         setup = Setup.fitted(*box)
     trained: dict[str, SNAC] = {}
+    task = getattr(args, "task", "position")
 
     def factory(cost: Cost) -> SNAC:
+        if task != "position":
+            return _task_snac(robot, cost, args, task, loaded, trained, box or setup.box)
         if cost.name in loaded:
             # The critic's own cost: a joint-limit critic trained with another --rule keeps it.
             return SNAC(robot, _fresh(loaded[cost.name].critic), overshoot_guard=args.overshoot_guard)
@@ -167,11 +193,70 @@ def snac_factory(robot: Robot, args: argparse.Namespace) -> tuple[SnacFactory, S
     return factory, setup
 
 
+def _task_snac(
+    robot: Robot,
+    cost: Cost,
+    args: argparse.Namespace,
+    task: str,
+    loaded: dict[str, SNAC],
+    trained: dict[str, SNAC],
+    box: tuple[np.ndarray, np.ndarray],
+) -> SNAC:
+    """The SNAC of another task than the position: a ``--critic`` file, else trained here in ``box``.
+
+    Raises:
+        ExperimentNotApplicable: ``train`` takes no ``task`` yet (the SNAC for pose of issue 15).
+    """
+    if cost.name in loaded:
+        return _fresh_snac(loaded[cost.name])
+    if cost.name not in trained:
+        if "task" not in inspect.signature(train).parameters:
+            raise ExperimentNotApplicable(
+                f"ps.train takes no task= yet, so no SNAC is trained for the {task!r} task (the SNAC "
+                "for pose of issue 15); pass a pose --critic file"
+            )
+        trained[cost.name] = train(
+            robot,
+            cost,
+            task=task,
+            cube=box,
+            targets=args.train_targets,
+            seed=args.seed,
+            progress=not args.no_progress,
+        )
+    return _fresh_snac(trained[cost.name])
+
+
+def _fresh_snac(snac: SNAC) -> SNAC:
+    """A copy of ``snac`` (its task, cost and guard kept) with its critic's clamp counter at zero."""
+    copy = deepcopy(snac)
+    copy.critic.clamped_count = 0
+    return copy
+
+
 def _fresh(critic: FuzzyCritic) -> FuzzyCritic:
     """A copy of ``critic`` with its clamp counter at zero."""
     copy = deepcopy(critic)
     copy.clamped_count = 0
     return copy
+
+
+def _experiments(args: argparse.Namespace) -> list[str]:
+    """The ``--experiments`` of the ``--task`` (all of its experiments by default).
+
+    Raises:
+        InvalidInputError: An experiment of another task.
+    """
+    own = TASK_EXPERIMENTS[args.task]
+    if args.experiments is None:
+        return list(own)
+    other = [name for name in args.experiments if name not in own]
+    if other:
+        raise InvalidInputError(
+            f"--experiments {' '.join(other)} belong to another task than --task {args.task}; "
+            f"the {args.task} task runs {', '.join(own)}"
+        )
+    return list(args.experiments)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -184,9 +269,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         if not args.no_tuned:
             settings = replace(settings, tuned=load_tuned(robot, args.tuned))
         costs = [setup.cost(robot, name) for name in args.costs]
-        total = len(args.experiments) * len(costs) * len(args.controllers)
+        experiments = _experiments(args)
+        total = len(experiments) * len(costs) * len(args.controllers)
         if settings.optimal:
-            total += sum(e in POSITIONING for e in args.experiments) * len(costs)
+            total += sum(e in POSITIONING for e in experiments) * len(costs)
         bar = tqdm(total=total, disable=args.no_progress, unit="run", desc="compare")
 
         def step(label: str) -> None:
@@ -197,10 +283,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             robot,
             costs,
             snac=factory,
-            experiments=args.experiments,
+            experiments=experiments,
             controllers=args.controllers,
             settings=settings,
             progress=step,
+            task=args.task,
         )
         bar.close()
     except PowercubeSnacError as exc:

@@ -135,10 +135,47 @@ _FAMILY: list[Column] = [
     ("step [us]", lambda r: _number(r.metrics.step_us_median, 1)),
 ]
 
+
+def _both(name: str, digits: int = 3) -> Callable[[ExperimentResult], str]:
+    """``median / max`` over the runs of a pose error."""
+    return lambda r: f"{_metric(r, name + '_median', digits)} / {_metric(r, name + '_max', digits)}"
+
+
+#: Pose positioning: position [mm] beside orientation [mrad] errors, median / max over the runs.
+_POSE_POSITIONING: list[Column] = [
+    ("steps to 0.1 mm+0.1 mrad med/max", _both("steps_to_pose_tolerance", 0)),
+    ("success", lambda r: _number(r.metrics.success_rate, 2)),
+    ("pos @30 [mm] med/max", _both("position_error_after_30_steps_mm")),
+    ("rot @30 [mrad] med/max", _both("orientation_error_after_30_steps_mrad")),
+    ("pos @60 [mm] med/max", _both("position_error_after_60_steps_mm")),
+    ("rot @60 [mrad] med/max", _both("orientation_error_after_60_steps_mrad")),
+    ("integral cost", lambda r: _number(r.metrics.integral_cost, 4)),
+    ("cost/best-found mean (max)", lambda r: _ratio(r)),
+    ("violations", lambda r: str(r.metrics.limit_violations)),
+    ("step [us]", lambda r: _number(r.metrics.step_us_median, 1)),
+]
+
+#: Pose ellipse: position [mm] beside orientation [mrad] tracking errors.
+_POSE_TRACKING: list[Column] = [
+    ("tracking max [mm]", lambda r: _number(r.metrics.tracking_error_mm_max, 2)),
+    ("rms [mm]", lambda r: _number(r.metrics.tracking_error_mm_rms, 2)),
+    ("max [mrad]", lambda r: _metric(r, "tracking_orientation_error_mrad_max")),
+    ("rms [mrad]", lambda r: _metric(r, "tracking_orientation_error_mrad_rms")),
+    ("iterations/instant", lambda r: _number(r.metrics.iterations_per_instant_mean, 3)),
+    ("converged", lambda r: _number(r.metrics.success_rate, 2)),
+    ("violations", lambda r: str(r.metrics.limit_violations)),
+    ("integral cost", lambda r: _number(r.metrics.integral_cost, 4)),
+    ("step [us]", lambda r: _number(r.metrics.step_us_median, 1)),
+]
+
 #: Columns of each experiment's table; experiments not listed use the tracking columns.
 COLUMNS: dict[str, list[Column]] = {
     "fixed-target": _POSITIONING,
     "random-targets": _POSITIONING,
+    "pose-fixed-target": _POSE_POSITIONING,
+    "pose-random-targets": _POSE_POSITIONING,
+    "pose-ellipse": _POSE_TRACKING,
+    "pose-ellipse-turning": _POSE_TRACKING,
     "ellipse-starts": _STARTS,
     "stereo-ellipse": _STEREO,
     "tracking": _FAMILY,
@@ -153,6 +190,15 @@ CAPTIONS: dict[str, str] = {
     "ground; see ellipse-starts for seeded starts)",
     "ellipse-starts": "seeded starts on x_d(t_0) inside the experiment's bounds, chosen without "
     "running any controller; median / worst over the starts",
+    "pose-fixed-target": "one reachable pose (the tool placement of the IK solution at the fixed "
+    "target from mid-range) from seeded starts; errors median / max over the runs; integral cost of "
+    "the 6-D pose error (orientation weighted by the task's length); cost/best-found as fixed-target",
+    "pose-random-targets": "reachable poses (tool placements of seeded configurations, tip in the box) "
+    "from seeded starts; as pose-fixed-target",
+    "pose-ellipse": "the ellipse with the tool's orientation held at the start's; each instant "
+    "iterated until the predicted errors are below 10 mm and 10 mrad",
+    "pose-ellipse-turning": "as pose-ellipse, the orientation turning about the vertical by a quarter "
+    "turn over the cycle",
 }
 
 
@@ -213,8 +259,10 @@ def render(comparison: Comparison) -> str:
     """All tables of a comparison."""
     experiments = list(dict.fromkeys(r.experiment for r in comparison.results))
     meta = comparison.meta
+    task = "" if comparison.task == "position" else f"; task {comparison.task}"
     head = (
-        f"robot {comparison.robot}; seed {comparison.settings.seed}; {comparison.settings.runs} runs of "
+        f"robot {comparison.robot}{task}; seed {comparison.settings.seed}; "
+        f"{comparison.settings.runs} runs of "
         f"{comparison.settings.steps} steps; machine: {meta.get('cpu', '?')} ({meta.get('cores', '?')} cores)"
     )
     skipped = "".join(f"\n  {line}" for line in comparison.skipped)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -16,12 +17,21 @@ from ..exceptions import ExperimentNotApplicable, UnknownNameError
 from ..experiments import EllipsePath, ExperimentResult, ellipse, fixed_target, random_targets
 from ..experiments.ellipse_starts import STARTS as ELLIPSE_STARTS
 from ..experiments.ellipse_starts import ellipse_from_starts
+from ..experiments.pose import pose_ellipse, pose_fixed_target, pose_random_targets
 from ..experiments.setup import Setup
 from ..experiments.stereo import StereoSetup, stereo_ellipse
 from ..experiments.tracking import tracking_family
 from ..optimal import add_optimal_reference
 from ..robots.robot import Robot
-from .controllers import CONTROLLER_NAMES, SnacFactory, build_controller, controller_params, repeats
+from ..tasks import Task, as_task
+from .controllers import (
+    CONTROLLER_NAMES,
+    SNAC_NAMES,
+    SnacFactory,
+    build_controller,
+    controller_params,
+    repeats,
+)
 
 
 @dataclass(frozen=True)
@@ -110,6 +120,39 @@ EXPERIMENTS: dict[str, Experiment] = {
     "tracking": _tracking,
 }
 
+#: Turn of the turning pose ellipse about the vertical over one cycle [rad] (a quarter turn).
+POSE_ELLIPSE_TURN = 0.5 * np.pi
+
+
+def _pose_fixed(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult:
+    return pose_fixed_target(controller, cost, starts=s.runs, steps=s.steps, seed=s.seed, box=s.box)
+
+
+def _pose_random(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult:
+    return pose_random_targets(controller, cost, runs=s.runs, steps=s.steps, seed=s.seed, box=s.box)
+
+
+def _pose_ellipse(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult:
+    return pose_ellipse(controller, cost, path=s.ellipse, start=s.ellipse_start, cycles=s.cycles)
+
+
+def _pose_ellipse_turning(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult:
+    return pose_ellipse(
+        controller, cost, path=s.ellipse, start=s.ellipse_start, cycles=s.cycles, turn=POSE_ELLIPSE_TURN
+    )
+
+
+#: Experiments of the pose task by name, in report order (``compare --task pose``).
+POSE_EXPERIMENTS: dict[str, Experiment] = {
+    "pose-fixed-target": _pose_fixed,
+    "pose-random-targets": _pose_random,
+    "pose-ellipse": _pose_ellipse,
+    "pose-ellipse-turning": _pose_ellipse_turning,
+}
+
+#: The experiments of each task.
+TASK_EXPERIMENTS: dict[str, dict[str, Experiment]] = {"position": EXPERIMENTS, "pose": POSE_EXPERIMENTS}
+
 #: Controllers only some experiments can drive (name -> those experiments); skipped elsewhere.
 #: snac-online learns from measured transitions, which only stereo-ellipse provides; elsewhere
 #: it would be the frozen snac under another name.
@@ -126,6 +169,7 @@ class Comparison:
         results: One result per experiment x cost x controller.
         meta: Machine, versions and the like.
         skipped: Experiment x cost x controller runs not made, each with the reason.
+        task: Name of the task every controller solved (each row carries it too).
     """
 
     robot: str
@@ -133,6 +177,7 @@ class Comparison:
     results: list[ExperimentResult] = field(default_factory=list)
     meta: dict[str, Any] = field(default_factory=dict)
     skipped: list[str] = field(default_factory=list)
+    task: str = "position"
 
     def find(
         self, experiment: str, cost: str, controller: str, settings: str | None = "paper"
@@ -188,36 +233,92 @@ def machine() -> dict[str, Any]:
     return dict(describe_environment())
 
 
+def task_experiments(task: str | Task = "position") -> dict[str, Experiment]:
+    """The experiments of a task (:data:`TASK_EXPERIMENTS`), by name in report order.
+
+    Raises:
+        UnknownNameError: A task without experiments.
+    """
+    name = as_task(task).name
+    if name not in TASK_EXPERIMENTS:
+        raise UnknownNameError("task", name, TASK_EXPERIMENTS)
+    return TASK_EXPERIMENTS[name]
+
+
+def build_task_controller(
+    name: str,
+    robot: Robot,
+    cost: Cost,
+    snac: SnacFactory | None,
+    task: Task,
+    params: Mapping[str, float] | None = None,
+) -> Controller:
+    """:func:`.controllers.build_controller` for ``task``.
+
+    The position task builds exactly as before, and so do the SNAC rows of any
+    task: their ``snac`` factory gives SNACs of the task. A baseline of another
+    task needs a ``build_controller`` that takes ``task=`` (the baselines' task
+    argument, issue 15).
+
+    Raises:
+        ExperimentNotApplicable: ``build_controller`` takes no ``task`` yet.
+    """
+    if task.name == "position" or name in SNAC_NAMES:
+        return build_controller(name, robot, cost, snac, params=params)
+    if "task" not in inspect.signature(build_controller).parameters:
+        raise ExperimentNotApplicable(
+            f"build_controller takes no task= yet, so {name} cannot be built for the {task.name!r} "
+            "task (the baselines' task argument of issue 15)"
+        )
+    build: Callable[..., Controller] = build_controller
+    return build(name, robot, cost, snac, params=params, task=task)
+
+
 def run_comparison(
     robot: Robot,
     costs: Sequence[Cost],
     *,
     snac: SnacFactory | None,
-    experiments: Sequence[str] = tuple(EXPERIMENTS),
+    experiments: Sequence[str] | None = None,
     controllers: Sequence[str] = CONTROLLER_NAMES,
     settings: Settings = Settings(),
     progress: Callable[[str], None] | None = None,
+    task: str | Task = "position",
 ) -> Comparison:
     """Run ``experiments`` x ``costs`` x ``controllers``.
 
     Args:
         robot: The robot.
         costs: The costs (each gives its own SNAC and the baselines' bounds).
-        snac: Builds the SNAC for a cost (``None`` to run baselines only).
-        experiments: Names in :data:`EXPERIMENTS`.
+        snac: Builds the SNAC for a cost (``None`` to run baselines only); for the pose
+            task, SNACs of the pose task.
+        experiments: Names in the task's experiments (:func:`task_experiments`); all of
+            them by default.
         controllers: Names in :data:`CONTROLLER_NAMES`.
         settings: Runs, seed, box, ellipse, and whether to add the optimal reference.
         progress: Called with a label after each run.
+        task: ``"position"`` (:data:`EXPERIMENTS`) or ``"pose"`` (:data:`POSE_EXPERIMENTS`):
+            every controller is built for it. A controller that cannot be is skipped with
+            the reason.
     """
-    check_names("experiment", experiments, tuple(EXPERIMENTS))
+    checked_task = as_task(task)
+    registry = task_experiments(checked_task)
+    experiments = list(registry) if experiments is None else experiments
+    check_names("experiment", experiments, tuple(registry))
     check_names("controller", controllers, CONTROLLER_NAMES)
-    comparison = Comparison(robot.name, settings, meta=machine())
+    comparison = Comparison(robot.name, settings, meta=machine(), task=checked_task.name)
     for experiment in experiments:
         for cost in costs:
             for name in controllers:
                 label = f"{experiment} / {cost.name} / {name}"
                 only = CONTROLLER_EXPERIMENTS.get(name)
-                repeated = repeats(name, cost, snac)
+                try:
+                    repeated = repeats(name, cost, snac)
+                except ExperimentNotApplicable as exc:
+                    comparison.skipped.append(f"{label}: {exc}")
+                    if progress is not None:
+                        progress(label)
+                    continue
                 if only is not None and experiment not in only:
                     comparison.skipped.append(f"{label}: {name} runs only in {', '.join(only)}")
                 elif repeated is not None:
@@ -226,9 +327,9 @@ def run_comparison(
                     tuned = (settings.tuned or {}).get((experiment, cost.name, name))
                     rows = [("paper", None)] + ([("tuned", tuned)] if tuned is not None else [])
                     for kind, params in rows:
-                        controller = build_controller(name, robot, cost, snac, params=params)
                         try:
-                            result = EXPERIMENTS[experiment](controller, cost, settings)
+                            controller = build_task_controller(name, robot, cost, snac, checked_task, params)
+                            result = registry[experiment](controller, cost, settings)
                         except ExperimentNotApplicable as exc:
                             where = label if kind == "paper" else f"{label} [tuned]"
                             comparison.skipped.append(f"{where}: {exc}")

@@ -115,7 +115,7 @@ def fixed_target(
         box: Box the starting tips lie in [m].
     """
     x_d = as_vector(target, 3, "target")
-    starts_q = _starts(controller, cost, starts, seed, box)
+    starts_q = starts_in_box(controller, cost, starts, seed, box)
     runs = [run_positioning(controller, cost, q0, x_d, steps=steps) for q0 in starts_q]
     return positioning_metrics("fixed-target", controller, cost, runs, steps)
 
@@ -131,7 +131,7 @@ def random_targets(
 ) -> ExperimentResult:
     """Targets uniform in ``box``, each from its own random start (Figs. 5 and 13)."""
     lower, upper = as_box(*box)
-    starts_q = _starts(controller, cost, runs, seed, box)
+    starts_q = starts_in_box(controller, cost, runs, seed, box)
     targets = np.random.default_rng([seed, 1]).uniform(lower, upper, size=(runs, 3))
     trajectories = [
         run_positioning(controller, cost, q0, x_d, steps=steps) for q0, x_d in zip(starts_q, targets)
@@ -139,7 +139,9 @@ def random_targets(
     return positioning_metrics("random-targets", controller, cost, trajectories, steps)
 
 
-def _starts(controller: Controller, cost: Cost, n: int, seed: int, box: tuple[object, object]) -> np.ndarray:
+def starts_in_box(
+    controller: Controller, cost: Cost, n: int, seed: int, box: tuple[object, object]
+) -> np.ndarray:
     """Seeded starts inside the experiment's joint bounds whose tip lies in ``box``."""
     lower, upper = cost.joint_bounds(controller.robot)
     return controller.robot.sample_configurations(

@@ -8,6 +8,8 @@ from typing import Any
 
 import numpy as np
 
+from ..tasks import PositionTask, Task
+
 
 @dataclass(frozen=True)
 class Trajectory:
@@ -28,6 +30,11 @@ class Trajectory:
             (positioning runs), else ``None``.
         commanded_cost: The integral cost charged for ``dq_commanded`` instead (reported
             beside ``cost``, labelled), else ``None``.
+        orientation_error: ||log3(R_d R^T)|| [rad] at every instant, ``(T+1,)``, for runs of
+            the pose task; ``None`` for the position task (``x``, ``x_d`` and ``e`` are the
+            tip position's in both).
+        target: The task target of a positioning run where it is more than ``x_d[0]``
+            (the 4 x 4 transform of a pose run), else ``None``.
     """
 
     q: np.ndarray
@@ -40,6 +47,13 @@ class Trajectory:
     failure: str | None = None
     dq_commanded: np.ndarray | None = None
     commanded_cost: float | None = None
+    orientation_error: np.ndarray | None = None
+    target: Any = None
+
+    @property
+    def task_target(self) -> Any:
+        """The target the run steered to: ``target``, or the tip target ``x_d[0]`` [m]."""
+        return self.x_d[0] if self.target is None else self.target
 
     @property
     def e(self) -> np.ndarray:
@@ -56,12 +70,43 @@ class Trajectory:
         below = np.flatnonzero(self.error_norm < tolerance)
         return int(below[0]) if below.size else None
 
+    def first_step_within(self, tolerance: float, orientation_tolerance: float) -> int | None:
+        """Steps taken until ||e|| < ``tolerance`` [m] and the orientation error < ``orientation_tolerance``.
+
+        [rad]; without orientation errors (position runs) as :meth:`first_step_below`.
+        """
+        inside = self.error_norm < tolerance
+        if self.orientation_error is not None:
+            inside &= self.orientation_error < orientation_tolerance
+        below = np.flatnonzero(inside)
+        return int(below[0]) if below.size else None
+
 
 #: JSON names of :class:`Metrics` fields where they are not valid identifiers.
 _JSON_NAMES = {
     "steps_to_accuracy_median": "steps_to_0.1mm_median",
     "steps_to_accuracy_max": "steps_to_0.1mm_max",
+    "steps_to_pose_tolerance_median": "steps_to_0.1mm_0.1mrad_median",
+    "steps_to_pose_tolerance_max": "steps_to_0.1mm_0.1mrad_max",
 }
+
+#: Fields of the pose experiments, in the JSON of rows that set any (position rows stay as they were).
+_POSE_FIELDS = frozenset(
+    {
+        "steps_to_pose_tolerance_median",
+        "steps_to_pose_tolerance_max",
+        "position_error_after_30_steps_mm_median",
+        "position_error_after_30_steps_mm_max",
+        "position_error_after_60_steps_mm_median",
+        "position_error_after_60_steps_mm_max",
+        "orientation_error_after_30_steps_mrad_median",
+        "orientation_error_after_30_steps_mrad_max",
+        "orientation_error_after_60_steps_mrad_median",
+        "orientation_error_after_60_steps_mrad_max",
+        "tracking_orientation_error_mrad_max",
+        "tracking_orientation_error_mrad_rms",
+    }
+)
 
 
 @dataclass(frozen=True)
@@ -87,6 +132,11 @@ class Metrics:
     seeded starts, the median and the worst (largest) of each start's max and
     rms tracking error [mm], mean iterations per instant, violating instants and
     integral cost; ``starts_with_violations`` counts starts that left the bounds.
+
+    Pose experiments (:mod:`.pose`) add the median and max over the runs of the
+    position [mm] and orientation [mrad] errors after 30 and 60 steps, the steps
+    until both are below 0.1 mm and 0.1 mrad (``success_rate`` is then the share
+    of runs that got there), and the max and rms orientation tracking error [mrad].
     """
 
     steps_to_accuracy_median: float | None = None
@@ -135,14 +185,29 @@ class Metrics:
     notes: list[str] = field(default_factory=list)
     #: Positioning runs per status ("reached", "out of reach", ...; see ``experiments.status``).
     run_statuses: dict[str, int] = field(default_factory=dict)
+    steps_to_pose_tolerance_median: float | None = None
+    steps_to_pose_tolerance_max: float | None = None
+    position_error_after_30_steps_mm_median: float | None = None
+    position_error_after_30_steps_mm_max: float | None = None
+    position_error_after_60_steps_mm_median: float | None = None
+    position_error_after_60_steps_mm_max: float | None = None
+    orientation_error_after_30_steps_mrad_median: float | None = None
+    orientation_error_after_30_steps_mrad_max: float | None = None
+    orientation_error_after_60_steps_mrad_median: float | None = None
+    orientation_error_after_60_steps_mrad_max: float | None = None
+    tracking_orientation_error_mrad_max: float | None = None
+    tracking_orientation_error_mrad_rms: float | None = None
 
     def to_json(self) -> dict[str, Any]:
         """The metrics as SPEC section 8 names them (finite numbers or null)."""
         out: dict[str, Any] = {}
+        pose = any(getattr(self, name) is not None for name in _POSE_FIELDS)
         for f in fields(self):
             value = getattr(self, f.name)
             if isinstance(value, float) and not math.isfinite(value):
                 value = None
+            if f.name in _POSE_FIELDS and not pose:
+                continue
             out[_JSON_NAMES.get(f.name, f.name)] = value
         return out
 
@@ -161,6 +226,7 @@ class ExperimentResult:
             search of :mod:`powercube_snac.comparison.tuning`), or ``None`` (the
             optimal reference, which has no gains).
         params: The gains the controller ran with.
+        task: The task the controller solved (:mod:`powercube_snac.tasks`).
     """
 
     experiment: str
@@ -170,6 +236,7 @@ class ExperimentResult:
     metrics: Metrics
     settings: str | None = "paper"
     params: dict[str, Any] = field(default_factory=dict)
+    task: Task = field(default_factory=PositionTask)
 
     @property
     def label(self) -> str:
@@ -182,8 +249,12 @@ class ExperimentResult:
             "experiment": self.experiment,
             "cost": self.cost,
             "controller": self.controller,
+            "task": self.task.name,
             "metrics": self.metrics.to_json(),
         }
+        task_params = {k: v for k, v in self.task.params().items() if k != "name"}
+        if task_params:
+            row["task_params"] = task_params
         if self.settings is not None:
             row["settings"] = self.settings
             row["params"] = dict(self.params)

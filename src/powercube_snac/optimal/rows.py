@@ -20,6 +20,7 @@ import numpy as np
 from .. import paper
 from ..costs import Cost
 from ..exceptions import InvalidInputError
+from ..experiments.pose import pose_metric_values
 from ..experiments.records import ExperimentResult, Metrics, Trajectory, finite_or_none
 from ..robots.robot import Robot
 from .reference import OptimalRun, optimal_run
@@ -37,7 +38,7 @@ class Comparison(Protocol):
 #: Name of the reference row.
 NAME = "optimal"
 #: Experiments that get a reference row.
-POSITIONING = ("fixed-target", "random-targets")
+POSITIONING = ("fixed-target", "random-targets", "pose-fixed-target", "pose-random-targets")
 #: Relative slack of "a controller beats the reference" (solver and round-off tolerance).
 TOLERANCE = 1e-9
 
@@ -73,7 +74,7 @@ def _shared_runs(results: Sequence[ExperimentResult]) -> int:
     first = results[0].trajectories
     for result in results[1:]:
         same = len(result.trajectories) == len(first) and all(
-            np.array_equal(a.q[0], b.q[0]) and np.array_equal(a.x_d[0], b.x_d[0])
+            np.array_equal(a.q[0], b.q[0]) and np.array_equal(a.task_target, b.task_target)
             for a, b in zip(result.trajectories, first)
         )
         if not same:
@@ -105,7 +106,8 @@ def reference_runs(
         if warm and finite:
             name = min(finite, key=lambda n: finite[n].cost)
             guesses[name] = finite[name].q
-        runs.append(optimal_run(robot, cost, first.q[0], first.x_d[0], horizon=horizon, guesses=guesses))
+        target, task = first.task_target, results[0].task
+        runs.append(optimal_run(robot, cost, first.q[0], target, horizon=horizon, guesses=guesses, task=task))
     return runs
 
 
@@ -121,17 +123,22 @@ def optimal_result(
         runs: The reference of every run.
         results: The controllers' results it was computed for (targets, notes).
     """
-    x_d = [t.x_d[0] for t in results[0].trajectories]
+    task = results[0].task
     trajectories = [
         Trajectory(
             q=run.q,
             x=robot.positions(run.q),
-            x_d=np.broadcast_to(target, (len(run.q), 3)).copy(),
+            x_d=np.broadcast_to(source.x_d[0], (len(run.q), 3)).copy(),
             dq=np.diff(run.q, axis=0),
             step_us=np.array([]),
             cost=run.cost,
+            # The reference carries what the controllers' runs carry.
+            orientation_error=None
+            if source.orientation_error is None
+            else np.array([task.errors(robot, q, source.target)[1] for q in run.q]),
+            target=source.target,
         )
-        for run, target in zip(runs, x_d)
+        for run, source in zip(runs, results[0].trajectories)
     ]
     horizon = len(runs[0].q) - 1
     reached = [t.first_step_below(paper.ACCURACY) for t in trajectories]
@@ -166,7 +173,10 @@ def optimal_result(
         integral_cost_lower_bound=float(np.mean(bounds)) if bounds else None,
         notes=_notes(cost, runs, results),
     )
-    return ExperimentResult(experiment, cost.name, NAME, tuple(trajectories), metrics, settings=None)
+    metrics = replace(metrics, **pose_metric_values(trajectories))
+    return ExperimentResult(
+        experiment, cost.name, NAME, tuple(trajectories), metrics, settings=None, task=task
+    )
 
 
 def _notes(cost: Cost, runs: Sequence[OptimalRun], results: Sequence[ExperimentResult]) -> list[str]:

@@ -1,0 +1,216 @@
+"""Pose experiments: fixed and random reachable poses, the pose ellipse, ``compare --task pose``."""
+
+from __future__ import annotations
+
+import inspect
+import json
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import powercube_snac as ps
+from powercube_snac import paper
+from powercube_snac.compare import main
+from powercube_snac.comparison.controllers import build_controller
+from powercube_snac.comparison.report import render
+from powercube_snac.comparison.run import POSE_EXPERIMENTS, Comparison, Settings, run_comparison
+from powercube_snac.controllers.controller import Controller
+from powercube_snac.experiments import (
+    EllipsePath,
+    pose_ellipse,
+    pose_fixed_target,
+    pose_random_targets,
+    random_targets,
+)
+from powercube_snac.experiments.pose import ORIENTATION_ACCURACY, ellipse_poses, fixed_pose
+from powercube_snac.tasks import PoseTask
+
+
+class PoseMinimumNorm(Controller):
+    """J^+ K e on the 6-D pose error (until the baselines take task=)."""
+
+    name = "minimum-norm"
+
+    def __init__(self, robot: ps.Robot, gain: float = 0.5) -> None:
+        super().__init__(robot, task="pose")
+        self.gain = gain
+
+    def control_law(self, q: np.ndarray, x: np.ndarray, J: np.ndarray, x_d: np.ndarray) -> np.ndarray:
+        return np.linalg.pinv(J) @ (self.gain * (x_d - x))
+
+
+@pytest.fixture(scope="module")
+def controller(robot: ps.Robot) -> PoseMinimumNorm:
+    return PoseMinimumNorm(robot)
+
+
+def test_random_pose_targets_are_reached_and_measured(
+    controller: PoseMinimumNorm, quadratic: ps.QuadraticCost
+) -> None:
+    result = pose_random_targets(controller, quadratic, runs=4, steps=60, seed=3)
+    again = pose_random_targets(controller, quadratic, runs=4, steps=60, seed=3)
+    assert [t.cost for t in result.trajectories] == [t.cost for t in again.trajectories]
+    assert result.experiment == "pose-random-targets" and result.task == PoseTask()
+    m = result.metrics
+    for t in result.trajectories:
+        assert t.orientation_error is not None and t.orientation_error.shape == (61,)
+        goal = pin.SE3(t.target[:3, :3], t.target[:3, 3])
+        # The recorded errors are the task's, instant by instant.
+        assert PoseTask().errors(controller.robot, t.q[30], goal) == pytest.approx(
+            (t.error_norm[30], t.orientation_error[30]), rel=1e-12
+        )
+        assert np.all(t.target[:3, 3] >= paper.CUBE_LOWER) and np.all(t.target[:3, 3] <= paper.CUBE_UPPER)
+    reached = [t.first_step_within(paper.ACCURACY, ORIENTATION_ACCURACY) for t in result.trajectories]
+    assert m.success_rate == np.mean([r is not None for r in reached]) and m.success_rate > 0
+    assert m.steps_to_pose_tolerance_median == np.median([np.inf if r is None else r for r in reached])
+    rotation30 = [t.orientation_error[30] * 1e3 for t in result.trajectories]  # type: ignore[index]
+    assert m.orientation_error_after_30_steps_mrad_max == pytest.approx(max(rotation30))
+    assert m.orientation_error_after_60_steps_mrad_median < m.orientation_error_after_30_steps_mrad_median  # type: ignore[operator]
+    row = result.to_json()
+    assert (
+        row["task"] == "pose"
+        and row["metrics"]["steps_to_0.1mm_0.1mrad_max"] == m.steps_to_pose_tolerance_max
+    )
+    # The integral cost charges the 6-D error of every step taken.
+    t = result.trajectories[0]
+    goal = PoseTask().check_target(t.target)
+    task = PoseTask()
+    e = []
+    for q in t.q[:-1]:
+        x, _, x_d = task.kinematics(controller.robot, q, task.check_target(t.target))
+        e.append(x_d - x)
+    assert t.cost == pytest.approx(quadratic.trajectory_cost(t.q[:-1], np.array(e), t.dq), rel=1e-12)
+
+
+def test_fixed_pose_is_reachable_and_shared(
+    controller: PoseMinimumNorm, joint_limit: ps.JointLimitCost
+) -> None:
+    target = fixed_pose(controller, joint_limit, paper.FIXED_TARGET)
+    np.testing.assert_allclose(target[:3, 3], paper.FIXED_TARGET, atol=1e-9)
+    result = pose_fixed_target(controller, joint_limit, starts=3, steps=30, seed=1)
+    assert {t.target.tobytes() for t in result.trajectories} == {target.tobytes()}
+    lower, upper = joint_limit.joint_bounds(controller.robot)
+    assert all(np.all((lower < t.q[0]) & (t.q[0] < upper)) for t in result.trajectories)
+    assert result.metrics.position_error_after_30_steps_mm_median is not None
+
+
+def test_position_controllers_are_refused_with_a_hint(robot: ps.Robot, quadratic: ps.QuadraticCost) -> None:
+    position = build_controller("minimum-norm", robot, quadratic)
+    for experiment in (pose_random_targets, pose_fixed_target, pose_ellipse):
+        with pytest.raises(ps.ExperimentNotApplicable, match="built with task='pose'"):
+            experiment(position, quadratic)
+
+
+def test_position_rows_carry_their_task_and_no_pose_fields(
+    robot: ps.Robot, quadratic: ps.QuadraticCost
+) -> None:
+    result = random_targets(build_controller("minimum-norm", robot, quadratic), quadratic, runs=2, steps=20)
+    row = result.to_json()
+    assert row["task"] == "position" and "task_params" not in row
+    assert not any("mrad" in key or "after_30" in key for key in row["metrics"])
+
+
+def test_pose_ellipse_holds_or_turns_the_orientation(
+    controller: PoseMinimumNorm, quadratic: ps.QuadraticCost
+) -> None:
+    path = EllipsePath()
+    start = pin.SE3(pin.exp3(np.array([0.1, -0.2, 0.3])), np.zeros(3))
+    poses = ellipse_poses(path, start, path.instants_per_cycle, turn=np.pi / 2)
+    relative = poses[-1].rotation @ start.rotation.T
+    np.testing.assert_allclose(pin.log3(relative), [0.0, 0.0, np.pi / 2], atol=1e-12)
+    np.testing.assert_allclose([p.translation for p in poses], path.point(np.arange(len(poses))))
+    # The first 12 instants of the paper's ellipse (the arm leaves theta_4's range later on).
+    short = EllipsePath(instants_per_cycle=12)
+    held = pose_ellipse(controller, quadratic, path=short)
+    turning = pose_ellipse(controller, quadratic, path=short, turn=0.5)
+    assert (held.experiment, turning.experiment) == ("pose-ellipse", "pose-ellipse-turning")
+    for result in (held, turning):
+        t = result.trajectories[0]
+        assert t.orientation_error[0] < 1e-12 and len(t.q) == 13  # type: ignore[index]
+        m = result.metrics
+        assert m.success_rate == 1.0 and m.tracking_error_mm_max < 10.0  # type: ignore[operator]
+        assert m.tracking_orientation_error_mrad_max == pytest.approx(1e3 * t.orientation_error[1:].max())  # type: ignore[index]
+        assert m.tracking_error_mm_max == pytest.approx(1e3 * t.error_norm[1:].max())
+        assert result.to_json()["task"] == "pose"
+    # Turning, the tool's orientation lags behind its target by more than when held.
+    assert (
+        turning.metrics.tracking_orientation_error_mrad_max > held.metrics.tracking_orientation_error_mrad_max
+    )  # type: ignore[operator]
+    with pytest.raises(ps.InvalidInputError, match="turn must be finite"):
+        pose_ellipse(controller, quadratic, turn=np.nan)
+
+
+def test_report_puts_mrad_beside_mm(controller: PoseMinimumNorm, quadratic: ps.QuadraticCost) -> None:
+    comparison = Comparison(controller.robot.name, Settings(runs=2, steps=30), task="pose")
+    comparison.results.append(pose_random_targets(controller, quadratic, runs=2, steps=30))
+    text = render(comparison)
+    assert "task pose" in text.splitlines()[0]
+    assert "pos @30 [mm] med/max" in text and "rot @30 [mrad] med/max" in text
+    m = comparison.results[0].metrics
+    median, worst = (
+        m.orientation_error_after_30_steps_mrad_median,
+        m.orientation_error_after_30_steps_mrad_max,
+    )
+    assert f"{median:.3f} / {worst:.3f}" in text
+
+
+def test_pose_comparison_builds_pose_controllers_or_says_why(
+    robot: ps.Robot, quadratic: ps.QuadraticCost
+) -> None:
+    comparison = run_comparison(
+        robot,
+        [quadratic],
+        snac=None,
+        controllers=["minimum-norm"],
+        settings=Settings(runs=2, steps=30, optimal=False),
+        task="pose",
+    )
+    assert comparison.task == "pose"
+    if "task" in inspect.signature(build_controller).parameters:  # the baselines' task argument landed
+        assert [r.experiment for r in comparison.results] == list(POSE_EXPERIMENTS)
+        assert all(r.task.name == "pose" for r in comparison.results)
+    else:
+        assert comparison.results == [] and len(comparison.skipped) == len(POSE_EXPERIMENTS)
+        assert all("build_controller takes no task= yet" in line for line in comparison.skipped)
+    with pytest.raises(ps.UnknownNameError, match="fixed-target"):
+        run_comparison(robot, [quadratic], snac=None, experiments=["ellipse"], task="pose")
+
+
+def test_compare_task_pose_command(tmp_path, capsys: pytest.CaptureFixture[str]) -> None:  # type: ignore[no-untyped-def]
+    out = tmp_path / "pose.json"
+    argv = [
+        "--task",
+        "pose",
+        "--quick",
+        "--runs",
+        "2",
+        "--steps",
+        "20",
+        "--no-progress",
+        "--costs",
+        "quadratic",
+    ]
+    assert (
+        main(
+            [
+                *argv,
+                "--experiments",
+                "pose-fixed-target",
+                "--controllers",
+                "snac",
+                "minimum-norm",
+                "--json",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    document = json.loads(out.read_text())
+    assert all(row["task"] == "pose" for row in document["results"])
+    text = capsys.readouterr().out
+    assert "task pose" in text
+    if "task" not in inspect.signature(ps.train).parameters:  # the SNAC for pose has not landed
+        assert "ps.train takes no task= yet" in text
+    assert main([*argv, "--experiments", "fixed-target"]) != 0
+    assert "belong to another task than --task pose" in capsys.readouterr().err
