@@ -63,10 +63,8 @@ class PaperSNAC(SNAC):
     name = SNAC_PAPER
 
 
-#: Names of the controllers built from the SNAC factory.
-SNAC_NAMES: tuple[str, ...] = (SNAC.name, SNAC_PAPER, OnlineSNAC.name)
 #: Names of the controllers, in report order.
-CONTROLLER_NAMES: tuple[str, ...] = (*SNAC_NAMES, *_BUILDERS)
+CONTROLLER_NAMES: tuple[str, ...] = (SNAC.name, SNAC_PAPER, OnlineSNAC.name, *_BUILDERS)
 
 
 def build_controller(

@@ -11,6 +11,8 @@ import numpy as np
 
 from .. import paper
 from ..controllers.controller import Controller
+from ..controllers.online import OnlineSNAC
+from ..controllers.snac import SNAC
 from ..costs import Cost
 from ..environment import describe_environment
 from ..exceptions import ExperimentNotApplicable, UnknownNameError
@@ -26,7 +28,7 @@ from ..robots.robot import Robot
 from ..tasks import Task, as_task
 from .controllers import (
     CONTROLLER_NAMES,
-    SNAC_NAMES,
+    SNAC_PAPER,
     SnacFactory,
     build_controller,
     controller_params,
@@ -255,23 +257,25 @@ def build_task_controller(
 ) -> Controller:
     """:func:`.controllers.build_controller` for ``task``.
 
-    The position task builds exactly as before, and so do the SNAC rows of any
-    task: their ``snac`` factory gives SNACs of the task. A baseline of another
-    task needs a ``build_controller`` that takes ``task=`` (the baselines' task
-    argument, issue 15).
+    The position task builds exactly as before. Another task is passed on as
+    ``build_controller(task=)`` (the baselines' task argument of issue 15);
+    where ``build_controller`` takes no task yet, only the SNAC rows are built
+    (their ``snac`` factory gives SNACs of the task).
 
     Raises:
         ExperimentNotApplicable: ``build_controller`` takes no ``task`` yet.
     """
-    if task.name == "position" or name in SNAC_NAMES:
+    if task.name == "position":
         return build_controller(name, robot, cost, snac, params=params)
-    if "task" not in inspect.signature(build_controller).parameters:
-        raise ExperimentNotApplicable(
-            f"build_controller takes no task= yet, so {name} cannot be built for the {task.name!r} "
-            "task (the baselines' task argument of issue 15)"
-        )
-    build: Callable[..., Controller] = build_controller
-    return build(name, robot, cost, snac, params=params, task=task)
+    if "task" in inspect.signature(build_controller).parameters:
+        build: Callable[..., Controller] = build_controller
+        return build(name, robot, cost, snac, params=params, task=task)
+    if name in (SNAC.name, SNAC_PAPER, OnlineSNAC.name):
+        return build_controller(name, robot, cost, snac, params=params)
+    raise ExperimentNotApplicable(
+        f"build_controller takes no task= yet, so {name} cannot be built for the {task.name!r} "
+        "task (the baselines' task argument of issue 15)"
+    )
 
 
 def run_comparison(
