@@ -214,3 +214,30 @@ def test_compare_task_pose_command(tmp_path, capsys: pytest.CaptureFixture[str])
         assert "ps.train takes no task= yet" in text
     assert main([*argv, "--experiments", "fixed-target"]) != 0
     assert "belong to another task than --task pose" in capsys.readouterr().err
+
+
+def test_the_pose_task_never_moves_the_powercube_elbow(robot: ps.Robot) -> None:
+    """Why the held-orientation ellipse is out of reach: theta_4 is a function of the pose alone."""
+    rng = np.random.default_rng(11)
+    for q in rng.uniform(robot.lower * 0.8, robot.upper * 0.8, size=(5, robot.nq)):
+        J6 = robot.pose_kinematics(q)[1]
+        null = np.linalg.svd(J6)[2][-1]
+        assert abs(null[3]) < 1e-9 and np.abs(J6 @ null).max() < 1e-9
+        assert np.abs(null).max() > 0.1
+    start = ps.experiments.ellipse_start(robot)
+    goals = ellipse_poses(EllipsePath(), robot.pose_kinematics(start)[0], 126, turn=0.0)
+    # The pose IK along the path (limits ignored) needs theta_4 beyond its hardware limit.
+    task, q, theta4 = PoseTask(), start.copy(), []
+    for goal in goals[1:]:
+        for _ in range(30):
+            x, J, x_d = task.kinematics(robot, q, goal)
+            q = q + np.linalg.lstsq(J, x_d - x, rcond=None)[0]
+        theta4.append(q[3])
+    assert max(theta4) > robot.upper[3] + 0.5
+
+
+def test_fixed_pose_outside_reach_is_explained(
+    controller: PoseMinimumNorm, quadratic: ps.QuadraticCost
+) -> None:
+    with pytest.raises(ps.WorkspaceError, match=r"tip at \[3.0, 0.0, 0.0\] .* pass a reachable pose"):
+        fixed_pose(controller, quadratic, [3.0, 0.0, 0.0])

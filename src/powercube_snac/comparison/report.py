@@ -196,7 +196,8 @@ CAPTIONS: dict[str, str] = {
     "pose-random-targets": "reachable poses (tool placements of seeded configurations, tip in the box) "
     "from seeded starts; as pose-fixed-target",
     "pose-ellipse": "the ellipse with the tool's orientation held at the start's; each instant "
-    "iterated until the predicted errors are below 10 mm and 10 mrad",
+    "iterated until the predicted errors are below 10 mm and 10 mrad; on the PowerCube the pose "
+    "fixes theta_4, which this path drives past its hardware limit (experiments.pose.pose_ellipse)",
     "pose-ellipse-turning": "as pose-ellipse, the orientation turning about the vertical by a quarter "
     "turn over the cycle",
 }

@@ -27,8 +27,9 @@ import pinocchio as pin
 from .. import paper
 from ..controllers.controller import Controller
 from ..costs import Cost
-from ..exceptions import ExperimentNotApplicable, InvalidInputError, StepFailure
+from ..exceptions import ExperimentNotApplicable, InvalidInputError, StepFailure, WorkspaceError
 from ..tasks import Task, pose_targets
+from ..validation import as_vector
 from .common import common_metrics, make_metrics, move, timed_step
 from .ellipse import EllipsePath, check_tracking, ellipse_start, max_or_none, rms_or_none
 from .positioning import STEPS, starts_in_box
@@ -42,6 +43,12 @@ ORIENTATION_ACCURACY = 0.1e-3
 ORIENTATION_EPSILON_MAX = 0.01
 #: Steps after which the errors are reported.
 REPORTED_STEPS = (30, 60)
+#: Pose targets come from configurations this share of each joint's range inside the cost's
+#: bounds: with one degree of redundancy a pose pins the arm down, and a target whose only
+#: solutions graze a bound is one the joint-limit cost makes (rightly) not worth reaching.
+TARGET_MARGIN = 0.05
+#: Seeded configurations the inverse kinematics of the fixed pose starts from.
+FIXED_POSE_SEEDS = 32
 
 
 def _pose_task(controller: Controller) -> Task:
@@ -164,15 +171,52 @@ def pose_positioning_metrics(
     )
 
 
-def fixed_pose(controller: Controller, cost: Cost, position: object) -> np.ndarray:
-    """A reachable pose at ``position`` [m]: the tool placement of the IK solution from mid-range.
-
-    The inverse kinematics of the position starts from the middle of the cost's
-    joint bounds, so the pose is one the arm takes there; deterministic.
-    """
+def target_bounds(controller: Controller, cost: Cost) -> tuple[np.ndarray, np.ndarray]:
+    """The joint box pose targets are taken from: the cost's bounds, :data:`TARGET_MARGIN` inside."""
     lower, upper = cost.joint_bounds(controller.robot)
-    q = controller.robot.solve_position(position, (lower + upper) / 2.0)
-    return np.array(controller.robot.pose_kinematics(q)[0].homogeneous)
+    margin = TARGET_MARGIN * (upper - lower)
+    return lower + margin, upper - margin
+
+
+def fixed_pose(
+    controller: Controller,
+    cost: Cost,
+    position: object,
+    box: tuple[object, object] = (paper.CUBE_LOWER, paper.CUBE_UPPER),
+) -> np.ndarray:
+    """A reachable pose at ``position`` [m]: the tool placement of the IK solution with the most clearance.
+
+    The inverse kinematics of the position starts from the :data:`FIXED_POSE_SEEDS`
+    seeded configurations inside the cost's bounds whose tips (in ``box`` [m]) lie
+    nearest; of the solutions inside the bounds, the one whose closest joint is
+    farthest (as a share of its range) from a bound gives the pose. Deterministic
+    (no seed to choose).
+
+    Raises:
+        WorkspaceError: No solution inside the bounds.
+    """
+    robot = controller.robot
+    lower, upper = cost.joint_bounds(robot)
+    point = as_vector(position, 3, "position")
+    seeds = robot.sample_configurations(
+        4 * FIXED_POSE_SEEDS, *box, seed=0, joint_lower=lower, joint_upper=upper
+    )
+    nearest = np.argsort(np.linalg.norm(robot.positions(seeds) - point, axis=1), kind="stable")
+    best, clearance = None, 0.0
+    for seed in seeds[nearest[:FIXED_POSE_SEEDS]]:
+        try:
+            q = robot.solve_position(point, seed)
+        except WorkspaceError:
+            continue
+        margin = float(np.min(np.minimum(q - lower, upper - q) / (upper - lower)))
+        if margin > clearance:
+            best, clearance = q, margin
+    if best is None:
+        raise WorkspaceError(
+            f"no configuration of {robot.name} puts the tip at {np.round(point, 4).tolist()} [m] inside the "
+            f"{cost.name} cost's joint bounds; pass a reachable pose as target"
+        )
+    return np.array(robot.pose_kinematics(best)[0].homogeneous)
 
 
 def pose_fixed_target(
@@ -191,14 +235,14 @@ def pose_fixed_target(
         controller: Any controller of the pose task.
         cost: Cost of the run (integral cost, joint bounds of the starts).
         target: The pose (4 x 4 or SE3); by default :func:`fixed_pose` at the paper's
-            fixed target (0.4, 0.1, 0.2) m.
+            fixed target (0.4, 0.1, 0.2) m (one per cost: inside its bounds).
         starts: Number of random starts.
         steps: Steps per run.
         seed: Seed of the starts (the same as the position experiment's for a seed).
         box: Box the starting tips lie in [m].
     """
     _pose_task(controller)
-    goal = fixed_pose(controller, cost, paper.FIXED_TARGET) if target is None else target
+    goal = fixed_pose(controller, cost, paper.FIXED_TARGET, box) if target is None else target
     starts_q = starts_in_box(controller, cost, starts, seed, box)
     runs = [run_pose_positioning(controller, cost, q0, goal, steps=steps) for q0 in starts_q]
     return pose_positioning_metrics("pose-fixed-target", controller, cost, runs, steps)
@@ -215,11 +259,11 @@ def pose_random_targets(
 ) -> ExperimentResult:
     """Reachable poses (the tool placement of seeded configurations, tip in ``box``), each from its own start.
 
-    The target configurations are drawn inside the cost's joint bounds, so each
-    target has a solution the joint-limit cost can pay for.
+    The target configurations are drawn inside :func:`target_bounds`, so each
+    target has a solution well inside the cost's joint bounds.
     """
     _pose_task(controller)
-    lower, upper = cost.joint_bounds(controller.robot)
+    lower, upper = target_bounds(controller, cost)
     starts_q = starts_in_box(controller, cost, runs, seed, box)
     targets = pose_targets(
         controller.robot,
@@ -265,6 +309,14 @@ def pose_ellipse(
     ``orientation_epsilon_max`` [rad] (Section VI-A's iteration, both errors), and
     the arm ends where the model predicted. The integral cost charges each
     instant's step with the pose error it corrects.
+
+    On the PowerCube no controller can track the paper's ellipse with the
+    orientation held: the pose task's one degree of redundancy never moves
+    theta_4 (the elbow angle is set by the shoulder-wrist distance, so the
+    self-motion direction has a zero 4th entry, tested), and from the paper's
+    start the held-orientation path needs theta_4 up to about 2.2 rad, past
+    the 1.57 rad hardware limit, from instant 25 on. The rows measure what each
+    controller does there; pass a smaller ``path`` to track one within reach.
 
     Args:
         controller: Any controller of the pose task.
