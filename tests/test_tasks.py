@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 
 import powercube_snac as ps
-from powercube_snac.tasks import PoseTask, as_task, pose_targets
+from powercube_snac.tasks import PoseTask, Task, as_task, pose_targets
 
 
 @pytest.fixture(scope="module")
@@ -125,3 +125,30 @@ def test_position_error_batch_is_the_tip_error(robot: ps.Robot) -> None:
     np.testing.assert_array_equal(E, target - robot.positions(Q))
     np.testing.assert_array_equal(J, robot.kinematics_batch(Q)[1])
     assert task.target_position(target).tolist() == ps.paper.FIXED_TARGET.tolist()
+
+
+def test_a_new_task_gets_the_optimums_errors_from_its_kinematics(robot: ps.Robot) -> None:
+    """A task that defines only the abstract methods: the defaults loop over its kinematics."""
+
+    class Tip(Task):
+        name = "tip"
+        dim = 3
+
+        def check_target(self, target: object) -> np.ndarray:
+            return np.asarray(target, dtype=float)
+
+        def kinematics(self, robot: ps.Robot, q: np.ndarray, target: object):  # type: ignore[no-untyped-def]
+            x, J = robot.kinematics(q)
+            return x, J, target
+
+        def errors(self, robot: ps.Robot, q: object, target: object) -> tuple[float, float]:
+            return float(np.linalg.norm(np.asarray(target) - robot.position(q))), 0.0
+
+    Q = np.random.default_rng(9).uniform(-1.0, 1.0, size=(3, robot.nq))
+    target = ps.paper.FIXED_TARGET
+    E, G = Tip().error_jacobian_batch(robot, Q, target)
+    E_position, G_position = as_task("position").error_jacobian_batch(robot, Q, target)
+    np.testing.assert_allclose(E, E_position, atol=1e-15)
+    np.testing.assert_allclose(G, G_position, atol=1e-15)
+    np.testing.assert_allclose(Tip().error_batch(robot, Q, target), E_position, atol=1e-15)
+    assert Tip().target_position(target).tolist() == target.tolist()

@@ -190,11 +190,12 @@ CAPTIONS: dict[str, str] = {
     "ground; see ellipse-starts for seeded starts)",
     "ellipse-starts": "seeded starts on x_d(t_0) inside the experiment's bounds, chosen without "
     "running any controller; median / worst over the starts",
-    "pose-fixed-target": "one reachable pose (the tool placement of the IK solution at the fixed "
-    "target from mid-range) from seeded starts; errors median / max over the runs; integral cost of "
-    "the 6-D pose error (orientation weighted by the task's length); cost/best-found as fixed-target",
-    "pose-random-targets": "reachable poses (tool placements of seeded configurations, tip in the box) "
-    "from seeded starts; as pose-fixed-target",
+    "pose-fixed-target": "one reachable pose per cost (the tool placement of the IK solution at the "
+    "fixed target with the most clearance inside the cost's bounds) from seeded starts; errors "
+    "median / max over the runs; integral cost of the 6-D pose error (orientation weighted by the "
+    "task's length); cost/best-found as fixed-target",
+    "pose-random-targets": "reachable poses (tool placements of seeded configurations 5 % of each "
+    "range inside the cost's bounds, tip in the box) from seeded starts; as pose-fixed-target",
     "pose-ellipse": "the ellipse with the tool's orientation held at the start's; each instant "
     "iterated until the predicted errors are below 10 mm and 10 mrad; on the PowerCube the pose "
     "fixes theta_4, which this path drives past its hardware limit (experiments.pose.pose_ellipse)",
