@@ -93,6 +93,8 @@ def test_fixed_pose_is_reachable_and_shared(
     lower, upper = joint_limit.joint_bounds(controller.robot)
     assert all(np.all((lower < t.q[0]) & (t.q[0] < upper)) for t in result.trajectories)
     assert result.metrics.position_error_after_30_steps_mm_median is not None
+    shifted = pose_fixed_target(controller, joint_limit, position=[0.4, 0.15, 0.2], starts=1, steps=2)
+    np.testing.assert_allclose(shifted.trajectories[0].target[:3, 3], [0.4, 0.15, 0.2], atol=1e-9)
 
 
 def test_position_controllers_are_refused_with_a_hint(robot: ps.Robot, quadratic: ps.QuadraticCost) -> None:

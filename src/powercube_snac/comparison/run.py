@@ -127,7 +127,9 @@ POSE_ELLIPSE_TURN = 0.5 * np.pi
 
 
 def _pose_fixed(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult:
-    return pose_fixed_target(controller, cost, starts=s.runs, steps=s.steps, seed=s.seed, box=s.box)
+    return pose_fixed_target(
+        controller, cost, position=s.fixed_target, starts=s.runs, steps=s.steps, seed=s.seed, box=s.box
+    )
 
 
 def _pose_random(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult:

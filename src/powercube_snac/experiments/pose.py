@@ -224,6 +224,7 @@ def pose_fixed_target(
     cost: Cost,
     *,
     target: object = None,
+    position: object = paper.FIXED_TARGET,
     starts: int = 50,
     steps: int = STEPS,
     seed: int = 0,
@@ -234,15 +235,17 @@ def pose_fixed_target(
     Args:
         controller: Any controller of the pose task.
         cost: Cost of the run (integral cost, joint bounds of the starts).
-        target: The pose (4 x 4 or SE3); by default :func:`fixed_pose` at the paper's
-            fixed target (0.4, 0.1, 0.2) m (one per cost: inside its bounds).
+        target: The pose (4 x 4 or SE3); by default :func:`fixed_pose` at ``position``
+            (one per cost: inside its bounds).
+        position: Tip position of the default pose [m]; the paper's fixed target
+            (0.4, 0.1, 0.2) m by default.
         starts: Number of random starts.
         steps: Steps per run.
         seed: Seed of the starts (the same as the position experiment's for a seed).
         box: Box the starting tips lie in [m].
     """
     _pose_task(controller)
-    goal = fixed_pose(controller, cost, paper.FIXED_TARGET, box) if target is None else target
+    goal = fixed_pose(controller, cost, position, box) if target is None else target
     starts_q = starts_in_box(controller, cost, starts, seed, box)
     runs = [run_pose_positioning(controller, cost, q0, goal, steps=steps) for q0 in starts_q]
     return pose_positioning_metrics("pose-fixed-target", controller, cost, runs, steps)
