@@ -165,7 +165,7 @@ def test_pose_comparison_builds_pose_controllers_or_says_why(
         [quadratic],
         snac=None,
         controllers=["minimum-norm"],
-        settings=Settings(runs=2, steps=30, optimal=False),
+        settings=Settings(runs=2, steps=30, optimal=False, ellipse=EllipsePath(instants_per_cycle=5)),
         task="pose",
     )
     assert comparison.task == "pose"
