@@ -34,7 +34,7 @@ from .cli import (
     positive_int,
     report_error,
 )
-from .comparison.controllers import CONTROLLER_NAMES, SnacFactory
+from .comparison.controllers import CONTROLLER_NAMES, PEER_NAMES, SnacFactory
 from .comparison.plots import write_plots
 from .comparison.report import render
 from .comparison.run import (
@@ -58,6 +58,14 @@ from .robots.workspace import workspace_box
 from .training.loop import train
 
 
+def chosen_controllers(args: argparse.Namespace) -> list[str]:
+    """``--controllers``, or every controller (with the peers for another task than the position)."""
+    if getattr(args, "controllers", None):
+        return list(args.controllers)
+    task = getattr(args, "task", "position")
+    return [*CONTROLLER_NAMES, *(PEER_NAMES if task != "position" else ())]
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The command-line interface."""
     parser = CommandParser(
@@ -79,7 +87,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="experiments of the task [all of them]",
     )
     parser.add_argument("--costs", nargs="+", default=list(COSTS), choices=list(COSTS))
-    parser.add_argument("--controllers", nargs="+", default=list(CONTROLLER_NAMES), choices=CONTROLLER_NAMES)
+    parser.add_argument(
+        "--controllers",
+        nargs="+",
+        choices=[*CONTROLLER_NAMES, *PEER_NAMES],
+        help="controllers [all; the pose task adds the peers pink and mink (bench extra)]",
+    )
     parser.add_argument("--seed", type=non_negative_int, default=0, help="seed of starts and targets [0]")
     parser.add_argument(
         "--runs", type=positive_int, help="runs per positioning experiment [50; 5 with --quick]"
@@ -143,7 +156,7 @@ def snac_factory(robot: Robot, args: argparse.Namespace) -> tuple[SnacFactory, S
     it (:meth:`Setup.fitted`). Every call returns a
     fresh copy of the critic, so that its counters belong to one run.
     """
-    if SNAC.name in args.controllers and robot.nq < 4:
+    if SNAC.name in chosen_controllers(args) and robot.nq < 4:
         raise NotRedundantError(robot.nq)
     if args.train_targets < 1:
         raise InvalidInputError(f"--train-targets must be a positive integer, got {args.train_targets}")
@@ -262,6 +275,7 @@ def _experiments(args: argparse.Namespace) -> list[str]:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command; returns the exit status."""
     args = build_parser().parse_args(argv)
+    args.controllers = chosen_controllers(args)
     try:
         robot = load_robot(args.urdf, args.tip)
         factory, setup = snac_factory(robot, args)

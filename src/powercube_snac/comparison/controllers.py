@@ -127,7 +127,15 @@ def build_controller(
         return shipped if name == SNAC.name else OnlineSNAC.from_snac(shipped)
     if name in PEERS:
         gains = _chosen(name, PEER_PARAMS[name], params)
-        return PEERS[name](robot, task=wanted, gain=gains["gain"], posture_cost=gains["posture_cost"])
+        lower, upper = cost.joint_bounds(robot)
+        return PEERS[name](
+            robot,
+            task=wanted,
+            gain=gains["gain"],
+            posture_cost=gains["posture_cost"],
+            lower=lower,
+            upper=upper,
+        )
     if name not in _BUILDERS:
         raise UnknownNameError("controller", name, (*CONTROLLER_NAMES, *PEER_NAMES))
     return _BUILDERS[name](robot, cost, task=wanted, **_chosen(name, PAPER_PARAMS[name], params))

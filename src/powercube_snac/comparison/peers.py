@@ -50,6 +50,7 @@ from ..controllers.controller import Controller
 from ..exceptions import InvalidInputError, PeerDependencyError, SolverError, SolverNotFound
 from ..robots.robot import Robot, tip_frame_id
 from ..tasks import PoseTask, Task
+from ..validation import as_vector
 
 #: Name of the tool frame the peers track: a site of the MuJoCo model of :func:`mujoco_xml`, and
 #: an operational frame added to Pink's copy of the Pinocchio model (the tip's own name may be
@@ -72,19 +73,23 @@ def _vector(values: np.ndarray) -> str:
     return " ".join(repr(float(v)) for v in values)
 
 
-def mujoco_xml(robot: Robot, *, site: str = TOOL_SITE) -> str:
+def mujoco_xml(
+    robot: Robot, *, site: str = TOOL_SITE, lower: np.ndarray | None = None, upper: np.ndarray | None = None
+) -> str:
     """MJCF text of the robot's chain, from its Pinocchio model, with the tool frame as a site.
 
     One body per joint, placed as Pinocchio places the joint in its parent's
     frame, with a hinge (revolute) or slide (prismatic) joint on the joint's
-    axis and the robot's limits; the tool frame is the site ``site`` on the
-    body of its joint. Each body has a small inertial (MuJoCo needs one on
+    axis and the robot's limits (or ``lower``/``upper`` [rad]); the tool frame
+    is the site ``site`` on the body of its joint. Each body has a small inertial (MuJoCo needs one on
     moving bodies; the kinematics never read it).
 
     Raises:
         InvalidInputError: A joint is neither revolute nor prismatic about one axis.
     """
     model = robot.model
+    low = robot.lower if lower is None else lower
+    high = robot.upper if upper is None else upper
     data = model.createData()
     pin.computeJointJacobians(model, data, pin.neutral(model))
     frame = model.frames[tip_frame_id(model, robot.tip)]
@@ -115,7 +120,7 @@ def mujoco_xml(robot: Robot, *, site: str = TOOL_SITE) -> str:
             f'quat="{_vector(np.array([w, x, y, z]))}">',
             f'{indent}  <inertial pos="0 0 0" mass="0.001" diaginertia="1e-6 1e-6 1e-6"/>',
             f'{indent}  <joint name="{model.names[j]}" type="{kind}" axis="{_vector(axis)}" '
-            f'range="{_vector(np.array([robot.lower[j - 1], robot.upper[j - 1]]))}" limited="true"/>',
+            f'range="{_vector(np.array([low[j - 1], high[j - 1]]))}" limited="true"/>',
         ]
         if j == frame.parentJoint:
             x, y, z, w = pin.Quaternion(frame.placement.rotation).coeffs()
@@ -149,6 +154,8 @@ class PeerController(Controller):
         solver: str = "daqp",
         kernel: str = "auto",
         task: str | Task = "position",
+        lower: object | None = None,
+        upper: object | None = None,
     ) -> None:
         """Create the controller.
 
@@ -160,12 +167,20 @@ class PeerController(Controller):
             solver: Any name in ``qpsolvers.available_solvers`` (DAQP by default).
             kernel: Backend of the input checks of ``step``.
             task: ``"position"``, ``"pose"`` or a :class:`~powercube_snac.tasks.Task`.
+            lower: Joint bounds the peer's configuration limit keeps [rad] (the
+                robot's limits by default; the joint-limit cost's bounds in a comparison,
+                as the limit-aware baselines get them).
+            upper: Upper joint bounds [rad].
 
         Raises:
             PeerDependencyError: The peer library is not installed.
             SolverNotFound: ``solver`` is not installed.
         """
         super().__init__(robot, kernel=kernel, task=task)
+        self.lower = robot.lower.copy() if lower is None else as_vector(lower, robot.nq, "lower bounds")
+        self.upper = robot.upper.copy() if upper is None else as_vector(upper, robot.nq, "upper bounds")
+        if not np.all(self.lower < self.upper):
+            raise InvalidInputError("every lower joint bound must be below its upper bound")
         self.gain = check_gain(gain)
         if not dt > 0.0 or not posture_cost > 0.0:
             raise InvalidInputError(f"dt and posture_cost must be positive, got {dt}, {posture_cost}")
@@ -191,9 +206,7 @@ class PeerController(Controller):
         if not solution.found or solution.x is None:
             outside = [
                 name
-                for name, value, low, high in zip(
-                    self.robot.joint_names, q, self.robot.lower, self.robot.upper
-                )
+                for name, value, low, high in zip(self.robot.joint_names, q, self.lower, self.upper)
                 if not low <= value <= high
             ]
             hint = (
@@ -259,7 +272,9 @@ class PinkController(PeerController):
         tasks = _optional("pink.tasks", "the Pink controller")
         super().__init__(robot, **kwargs)
         self._pink = pink
-        model = pin.Model(robot.model)  # a copy: Pink keeps limits on it, and it gets the tool frame
+        model = pin.Model(robot.model)  # a copy: Pink reads its limits from it, and it gets the tool frame
+        model.lowerPositionLimit = self.lower.copy()
+        model.upperPositionLimit = self.upper.copy()
         tip = model.frames[tip_frame_id(model, robot.tip)]
         model.addFrame(
             pin.Frame(TOOL_SITE, tip.parentJoint, tip.parentFrame, tip.placement, pin.FrameType.OP_FRAME)
@@ -303,7 +318,7 @@ class MinkController(PeerController):
         mink = _optional("mink", "the mink controller")
         super().__init__(robot, **kwargs)
         self._mink = mink
-        self.mj_model = mujoco.MjModel.from_xml_string(mujoco_xml(robot))
+        self.mj_model = mujoco.MjModel.from_xml_string(mujoco_xml(robot, lower=self.lower, upper=self.upper))
         self._configuration = mink.Configuration(self.mj_model)
         position_cost, orientation_cost = self.costs
         self._frame = mink.FrameTask(

@@ -15,7 +15,7 @@ from ..controllers.online import OnlineSNAC
 from ..controllers.snac import SNAC
 from ..costs import Cost
 from ..environment import describe_environment
-from ..exceptions import ExperimentNotApplicable, UnknownNameError
+from ..exceptions import ExperimentNotApplicable, PeerDependencyError, UnknownNameError
 from ..experiments import EllipsePath, ExperimentResult, ellipse, fixed_target, random_targets
 from ..experiments.ellipse_starts import STARTS as ELLIPSE_STARTS
 from ..experiments.ellipse_starts import ellipse_from_starts
@@ -28,6 +28,7 @@ from ..robots.robot import Robot
 from ..tasks import Task, as_task
 from .controllers import (
     CONTROLLER_NAMES,
+    PEER_NAMES,
     SNAC_PAPER,
     SnacFactory,
     build_controller,
@@ -300,7 +301,8 @@ def run_comparison(
             task, SNACs of the pose task.
         experiments: Names in the task's experiments (:func:`task_experiments`); all of
             them by default.
-        controllers: Names in :data:`CONTROLLER_NAMES`.
+        controllers: Names in :data:`CONTROLLER_NAMES` or :data:`PEER_NAMES` (a peer
+            that is not installed is skipped with the reason).
         settings: Runs, seed, box, ellipse, and whether to add the optimal reference.
         progress: Called with a label after each run.
         task: ``"position"`` (:data:`EXPERIMENTS`) or ``"pose"`` (:data:`POSE_EXPERIMENTS`):
@@ -311,7 +313,7 @@ def run_comparison(
     registry = task_experiments(checked_task)
     experiments = list(registry) if experiments is None else experiments
     check_names("experiment", experiments, tuple(registry))
-    check_names("controller", controllers, CONTROLLER_NAMES)
+    check_names("controller", controllers, (*CONTROLLER_NAMES, *PEER_NAMES))
     comparison = Comparison(robot.name, settings, meta=machine(), task=checked_task.name)
     for experiment in experiments:
         for cost in costs:
@@ -336,7 +338,7 @@ def run_comparison(
                         try:
                             controller = build_task_controller(name, robot, cost, snac, checked_task, params)
                             result = registry[experiment](controller, cost, settings)
-                        except ExperimentNotApplicable as exc:
+                        except (ExperimentNotApplicable, PeerDependencyError) as exc:
                             where = label if kind == "paper" else f"{label} [tuned]"
                             comparison.skipped.append(f"{where}: {exc}")
                             continue
