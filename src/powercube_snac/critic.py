@@ -5,6 +5,11 @@ Gaussians centred on a regular grid over a box; only the two nearest centres
 per axis fire (8 rules in 3-D), found by arithmetic, so an evaluation costs the
 same whatever the grid size. Positions outside the box are clamped to it.
 
+Each zone holds an m x m matrix W_i, m the dimension of the critic's task
+(:mod:`powercube_snac.tasks`): 3 for the tip position (the paper), 6 for the
+pose, whose error ``e = [p_d - p, l log3(R_d R^T)]`` the zones weigh while they
+stay over the tip position (the first three entries of the task value x).
+
 Saved critics carry a SHA-256 checksum of every field (:func:`file_checksum`),
 verified on load together with shapes, dtypes, finiteness and identity.
 """
@@ -23,9 +28,16 @@ import numpy as np
 import scipy.linalg
 
 from . import paper
-from .exceptions import CriticFileError, InvalidInputError, RobotMismatchError
+from .exceptions import (
+    CriticFileError,
+    InvalidInputError,
+    RobotMismatchError,
+    TaskMismatchError,
+    UnknownNameError,
+)
 from .files import write_atomically
 from .kernels import numpy_ as numpy_kernel
+from .tasks import Task, as_task
 from .validation import as_box
 
 FORMAT = "powercube-snac-critic/1"
@@ -33,12 +45,13 @@ FORMAT = "powercube-snac-critic/1"
 WIDTH_DIVISOR = 2.45
 #: Corner offsets of the 8 firing rules, in the order weights are laid out.
 CORNERS = np.array([[a, b, c] for a in (0, 1) for b in (0, 1) for c in (0, 1)])
-#: Fields every critic file holds, besides the optional ``robot_name`` and ``info``.
+#: Fields every critic file holds, besides the optional ``robot_name``, ``info`` and
+#: ``task`` (files written before pose tasks have none: they are position critics).
 REQUIRED_FIELDS = frozenset(
     {"format", "weights", "lower", "upper", "width", "feedback_gain", "cost", "robot_identity"}
 )
 _FLOAT_FIELDS = ("weights", "lower", "upper", "width", "feedback_gain")
-_TEXT_FIELDS = ("format", "cost", "robot_identity", "robot_name", "info")
+_TEXT_FIELDS = ("format", "cost", "robot_identity", "robot_name", "info", "task")
 
 
 @dataclass(frozen=True)
@@ -60,7 +73,9 @@ class FuzzyCritic:
     """The SNAC critic network of Section V-A.
 
     Attributes:
-        weights: Local costate matrices W_i, shape ``(gx, gy, gz, 3, 3)``.
+        weights: Local costate matrices W_i, shape ``(gx, gy, gz, m, m)``.
+        task: The task whose error the critic weighs (:mod:`powercube_snac.tasks`).
+        dim: m, the task's dimension (3 for the position, 6 for the pose).
         lower: Lower corner of the zone box [m].
         upper: Upper corner of the zone box [m].
         grid: Centres per axis, shape ``(3,)``.
@@ -87,11 +102,13 @@ class FuzzyCritic:
         robot_identity: str = "",
         robot_name: str = "",
         info: dict[str, Any] | None = None,
+        task: str | Task | dict[str, Any] = "position",
     ) -> None:
         """Create a critic from its weights.
 
         Args:
-            weights: Shape ``(gx, gy, gz, 3, 3)``, at least 2 centres per axis.
+            weights: Shape ``(gx, gy, gz, m, m)``, at least 2 centres per axis,
+                m the dimension of ``task``.
             lower: Lower box corner [m], default the paper's cube.
             upper: Upper box corner [m].
             width: Gaussian sigma per axis [m]; default ``spacing / 2.45``.
@@ -100,11 +117,21 @@ class FuzzyCritic:
             robot_identity: ``Robot.identity`` of the robot they belong to.
             robot_name: Its name, for messages.
             info: Metadata kept in the saved file.
+            task: The task (a :class:`~powercube_snac.tasks.Task`, its name or its
+                ``params()``): ``"position"`` (the default) or ``"pose"``.
+
+        Raises:
+            InvalidInputError: Weights of another shape than the task's, not
+                finite, K outside (0, 1], or a bad box or width.
+            UnknownNameError: An unknown task name.
         """
+        self.task = as_task(task)
+        m = self.dim = self.task.dim
         weights = np.array(weights, dtype=float)
-        if weights.ndim != 5 or weights.shape[3:] != (3, 3) or min(weights.shape[:3]) < 2:
+        if weights.ndim != 5 or weights.shape[3:] != (m, m) or min(weights.shape[:3]) < 2:
             raise InvalidInputError(
-                f"weights must have shape (gx, gy, gz, 3, 3) with g >= 2, got {weights.shape}"
+                f"weights of a {self.task.name} critic must have shape (gx, gy, gz, {m}, {m}) with "
+                f"g >= 2, got {weights.shape}"
             )
         if not np.isfinite(weights).all():
             raise InvalidInputError("critic weights must be finite")
@@ -138,20 +165,23 @@ class FuzzyCritic:
         self._kernel_params = np.concatenate([self.lower, self._inv_spacing, self._top, self._exponent])
         self._kernel_params.setflags(write=False)
         self.version = 0
+        # The 3-D kernel function for the position task, as it always was; the m-D one otherwise.
+        self._point_costate = numpy_kernel.costate if m == 3 else numpy_kernel.task_costate
         self._cells_version = -1
-        self._cells: np.ndarray = np.empty((0, 8, 9))
+        self._cells: np.ndarray = np.empty((0, 8, m * m))
 
     # -- construction ---------------------------------------------------------------
     @classmethod
     def uniform(
         cls, W: np.ndarray, grid: int | tuple[int, int, int] = paper.GRID, **kwargs: Any
     ) -> FuzzyCritic:
-        """A critic whose zones all hold the same 3 x 3 matrix ``W``."""
+        """A critic whose zones all hold the same m x m matrix ``W`` (m of ``kwargs["task"]``)."""
         shape = (grid, grid, grid) if isinstance(grid, int) else tuple(grid)
         W = np.asarray(W, dtype=float)
-        if W.shape != (3, 3):
-            raise InvalidInputError(f"W must be 3 x 3, got {W.shape}")
-        return cls(np.broadcast_to(W, (*shape, 3, 3)).copy(), **kwargs)
+        m = as_task(kwargs.get("task", "position")).dim
+        if W.shape != (m, m):
+            raise InvalidInputError(f"W must be {m} x {m} for this task, got {W.shape}")
+        return cls(np.broadcast_to(W, (*shape, m, m)).copy(), **kwargs)
 
     @property
     def zone_count(self) -> int:
@@ -160,8 +190,8 @@ class FuzzyCritic:
 
     @property
     def flat_weights(self) -> np.ndarray:
-        """Writable view of the weights as ``(zones, 3, 3)``."""
-        return self.weights.reshape(-1, 3, 3)
+        """Writable view of the weights as ``(zones, m, m)``."""
+        return self.weights.reshape(-1, self.dim, self.dim)
 
     def centres(self) -> np.ndarray:
         """Zone centres [m], shape ``(zones, 3)``, in flat-index order."""
@@ -170,8 +200,12 @@ class FuzzyCritic:
 
     # -- evaluation -----------------------------------------------------------------
     def firing(self, x: np.ndarray) -> Firing:
-        """Zones and normalised memberships of the 8 rules firing at ``x`` of shape ``(..., 3)``."""
-        t = (np.asarray(x, dtype=float) - self.lower) * self._inv_spacing
+        """Zones and normalised memberships of the 8 rules firing at the tip position(s) ``x``.
+
+        ``x`` has shape ``(..., 3)``, or ``(..., m)``: a task value whose first
+        three entries are the tip position.
+        """
+        t = (np.asarray(x, dtype=float)[..., :3] - self.lower) * self._inv_spacing
         clamped = np.any((t < 0.0) | (t > self._top), axis=-1)
         t = np.clip(t, 0.0, self._top)
         cell = np.minimum(t.astype(np.int64), self._last_cell)
@@ -188,23 +222,27 @@ class FuzzyCritic:
     def costate(self, x: np.ndarray, e: np.ndarray) -> np.ndarray:
         """lambda_hat(k+1) at tip position(s) ``x`` and error(s) ``e`` [m], eq. (12).
 
-        Works on one point (shape ``(3,)``) or a batch (``(..., 3)``). Counts
-        clamped positions in :attr:`clamped_count`.
+        Works on one point (``e`` of shape ``(m,)``, ``x`` of ``(3,)`` or
+        ``(m,)``) or a batch (``(..., m)``). Counts clamped positions in
+        :attr:`clamped_count`.
         """
         firing = self.firing(x)
         self.clamped_count += int(np.count_nonzero(firing.clamped))
         return self.costate_from_firing(firing, e)
 
     def costate_point(self, x: np.ndarray, e: np.ndarray) -> np.ndarray:
-        """lambda_hat(k+1) at one tip position ``x`` and error ``e`` [m], without batch machinery.
+        """lambda_hat(k+1) at one tip position ``x`` (or task value) and error ``e``, without batch machinery.
 
         Same value as :meth:`costate` (to rounding): per-axis arithmetic on
         Python floats finds the cell and the two memberships, and one product
         with the cell's 8 regrouped matrices (K folded in) gives lambda_hat
-        (``powercube_snac.kernels.numpy_.costate``). Counts clamping.
+        (``powercube_snac.kernels.numpy_.costate``, or ``task_costate`` for
+        m != 3). Counts clamping.
         """
         params, cells = self.kernel_inputs()
-        lam, clamped = numpy_kernel.costate(params, cells, np.asarray(x, dtype=float), e)
+        lam, clamped = self._point_costate(
+            params, cells, np.asarray(x, dtype=float), np.asarray(e, dtype=float)
+        )
         if clamped:
             self.clamped_count += 1
         return lam
@@ -213,7 +251,7 @@ class FuzzyCritic:
         """What a hot-path kernel needs: ``(params, cells)`` for the current weights.
 
         ``params`` is ``[lower, 1 / spacing, cells per axis, exponent]`` (3 each),
-        ``cells[c, r]`` the flattened ``K W`` of corner r of cell c, rebuilt
+        ``cells[c, r]`` the flattened ``K W`` (m * m) of corner r of cell c, rebuilt
         whenever :attr:`version` changed since the last call (so training and
         online updates through :meth:`update` are always seen).
         """
@@ -224,11 +262,12 @@ class FuzzyCritic:
     def _rebuild_cells(self) -> None:
         """Regroup K W_i by cell: ``cells[c, r]`` is corner r of cell c, flattened."""
         gx, gy, gz = (int(g) - 1 for g in self.grid)
+        size = self.dim * self.dim
         W = self.feedback_gain * self.weights
-        cells = np.empty((gx, gy, gz, 8, 9))
+        cells = np.empty((gx, gy, gz, 8, size))
         for r, (a, b, c) in enumerate(CORNERS):
-            cells[:, :, :, r, :] = W[a : a + gx, b : b + gy, c : c + gz].reshape(gx, gy, gz, 9)
-        self._cells = cells.reshape(gx * gy * gz, 8, 9)
+            cells[:, :, :, r, :] = W[a : a + gx, b : b + gy, c : c + gz].reshape(gx, gy, gz, size)
+        self._cells = cells.reshape(gx * gy * gz, 8, size)
         self._cells_version = self.version
 
     def costate_from_firing(self, firing: Firing, e: np.ndarray) -> np.ndarray:
@@ -245,18 +284,19 @@ class FuzzyCritic:
 
         Args:
             firing: Firing rules at the samples' positions, ``(B, 8)``.
-            e: Errors e(k), ``(B, 3)``.
-            residual: lambda_d(k+1) - lambda_hat(k+1), ``(B, 3)``.
+            e: Errors e(k), ``(B, m)``.
+            residual: lambda_d(k+1) - lambda_hat(k+1), ``(B, m)``.
             step: Step size per sample, ``(B,)`` (learning rate, maybe normalised).
         """
+        size = self.dim * self.dim
         s = self.feedback_gain * np.asarray(e, dtype=float)
-        outer = (step[:, None, None] * residual[:, :, None]) * s[:, None, :]  # (B, 3, 3)
-        gradient = firing.weights[:, :, None] * outer.reshape(-1, 1, 9)  # (B, 8, 9)
+        outer = (step[:, None, None] * residual[:, :, None]) * s[:, None, :]  # (B, m, m)
+        gradient = firing.weights[:, :, None] * outer.reshape(-1, 1, size)  # (B, 8, m * m)
         zones = firing.zones.ravel()
-        flat = self.weights.reshape(-1, 9)
+        flat = self.weights.reshape(-1, size)
         counts = np.bincount(zones, minlength=self.zone_count)
         touched = np.flatnonzero(counts)
-        for c in range(9):
+        for c in range(size):
             sums = np.bincount(zones, weights=gradient[:, :, c].ravel(), minlength=self.zone_count)
             flat[touched, c] += sums[touched]
         self.version += 1
@@ -279,24 +319,32 @@ class FuzzyCritic:
             "robot_identity": np.array(self.robot_identity),
             "robot_name": np.array(self.robot_name),
             "info": np.array(json.dumps(self.info, sort_keys=True)),
+            "task": np.array(json.dumps(self.task.params(), sort_keys=True)),
         }
         payload["checksum"] = np.array(file_checksum(payload))
         return write_atomically(path, lambda stream: np.savez(stream, **payload))
 
     @classmethod
     def load(
-        cls, path: str | Path, *, robot_identity: str | None = None, require_checksum: bool = True
+        cls,
+        path: str | Path,
+        *,
+        robot_identity: str | None = None,
+        task: str | Task | dict[str, Any] | None = None,
+        require_checksum: bool = True,
     ) -> FuzzyCritic:
         """Read a critic written by :meth:`save`, validating every field.
 
         Checks, in order: a readable ``.npz``, the fields and the format, each
         field's dtype and shape, the contents (finite weights, a box, K in
-        (0, 1], cost and info as JSON objects), the SHA-256 checksum, and the
-        robot identity.
+        (0, 1], cost, info and task as JSON objects, weights of the task's
+        shape), the SHA-256 checksum, the robot identity and the task. A file
+        without a ``task`` field (written before pose tasks) is a position critic.
 
         Args:
             path: The ``.npz`` file.
             robot_identity: If given, the ``Robot.identity`` the critic must belong to.
+            task: If given, the task (or its name or ``params()``) the critic must be for.
             require_checksum: Refuse a file without a checksum (written before
                 checksums were added). Pass ``False`` once for such a file you
                 trust, and :meth:`save` it again.
@@ -304,6 +352,7 @@ class FuzzyCritic:
         Raises:
             CriticFileError: Missing, corrupt (checksum mismatch) or foreign file.
             RobotMismatchError: Trained for another kinematic chain.
+            TaskMismatchError: Trained for another task than ``task``.
         """
         path = Path(path)
         if not path.is_file():
@@ -331,7 +380,20 @@ class FuzzyCritic:
                 f"not for this robot (chain {robot_identity}); train one for it with "
                 "ps.train or `python -m powercube_snac.training --urdf ...`"
             )
+        if task is not None:
+            critic.check_task(task, source=f"critic {path}")
         return critic
+
+    def check_task(self, task: str | Task | dict[str, Any], *, source: str = "the critic") -> None:
+        """Refuse a task other than the critic's own.
+
+        Raises:
+            TaskMismatchError: ``task`` (or its parameters) differs from :attr:`task`.
+            UnknownNameError: An unknown task name.
+        """
+        wanted = as_task(task)
+        if wanted != self.task:
+            raise TaskMismatchError(repr(self.task), repr(wanted), source)
 
 
 def file_checksum(fields: Mapping[str, np.ndarray]) -> str:
@@ -365,8 +427,9 @@ def _critic_from_fields(cls: type[FuzzyCritic], path: Path, fields: Mapping[str,
     try:
         cost = json.loads(str(fields["cost"]))
         info = json.loads(str(fields.get("info", "{}")))
-        if not isinstance(cost, dict) or not isinstance(info, dict):
-            raise ValueError("cost and info must be JSON objects")
+        task = json.loads(str(fields.get("task", '{"name": "position"}')))
+        if not isinstance(cost, dict) or not isinstance(info, dict) or not isinstance(task, dict):
+            raise ValueError("cost, info and task must be JSON objects")
         if cost and not (isinstance(cost.get("name"), str) and isinstance(cost.get("params"), dict)):
             raise ValueError('cost must be {"name": str, "params": {...}}')
         return cls(
@@ -379,8 +442,9 @@ def _critic_from_fields(cls: type[FuzzyCritic], path: Path, fields: Mapping[str,
             robot_identity=str(fields["robot_identity"]),
             robot_name=str(fields.get("robot_name", "")),
             info=info,
+            task=task,
         )
-    except (InvalidInputError, ValueError, TypeError) as exc:
+    except (InvalidInputError, UnknownNameError, ValueError, TypeError) as exc:
         raise CriticFileError(str(path), f"invalid contents ({exc}); retrain it") from exc
 
 
@@ -406,19 +470,21 @@ def riccati_weights(J: np.ndarray, R: np.ndarray, Q: np.ndarray | None = None) -
     equation (``scipy.linalg.solve_discrete_are``).
 
     Args:
-        J: Positional Jacobian, shape ``(3, nq)``.
+        J: Task Jacobian, shape ``(m, nq)``: the positional one ``(3, nq)``, or
+            the pose task's ``[J_v; l J_w]`` ``(6, nq)``.
         R: Diagonal of the input weight, shape ``(nq,)``.
-        Q: State weight, identity by default.
+        Q: State weight, the m x m identity by default.
 
     Returns:
-        W, shape ``(3, 3)``.
+        W, shape ``(m, m)``.
     """
     J = np.asarray(J, dtype=float)
     R = np.asarray(R, dtype=float)
-    Q = np.eye(3) if Q is None else np.asarray(Q, dtype=float)
-    A, B = np.eye(3), -J
+    m = J.shape[0]
+    Q = np.eye(m) if Q is None else np.asarray(Q, dtype=float)
+    A, B = np.eye(m), -J
     P = scipy.linalg.solve_discrete_are(A, B, Q, np.diag(R))
-    return np.linalg.solve(np.eye(3) + P @ B @ np.diag(1.0 / R) @ B.T, P @ A)
+    return np.linalg.solve(np.eye(m) + P @ B @ np.diag(1.0 / R) @ B.T, P @ A)
 
 
 def membership_at_neighbour(critic: FuzzyCritic) -> np.ndarray:

@@ -120,6 +120,30 @@ class RobotMismatchError(PowercubeSnacError, ValueError):
     """A critic was trained for another robot (kinematic chain) or cost."""
 
 
+class TaskMismatchError(RobotMismatchError):
+    """A critic was trained for another task (position or pose) than the one asked for.
+
+    Attributes:
+        trained: The critic's task, as its ``repr`` (``PoseTask(length=1.0)``, ...).
+        wanted: The task asked for.
+    """
+
+    def __init__(self, trained: str, wanted: str, source: str = "the critic") -> None:
+        """Create the exception.
+
+        Args:
+            trained: The critic's task.
+            wanted: The task asked for.
+            source: What holds the critic (a file path, ...), for the message.
+        """
+        self.trained, self.wanted = trained, wanted
+        super().__init__(
+            f"{source} was trained for the task {trained}, not {wanted}; load or train a critic for "
+            f"{wanted} (ps.train(robot, cost, task=...), `python -m powercube_snac.training --task ...`), "
+            "or leave task= out to use the critic's own task"
+        )
+
+
 class TrainingDivergedError(PowercubeSnacError, ArithmeticError):
     """Critic training produced non-finite weights (learning rate too large)."""
 

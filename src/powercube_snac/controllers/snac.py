@@ -1,6 +1,9 @@
 """The SNAC controller: dtheta(k) = R^-1 J^T lambda_hat(k+1), eq. (13).
 
 No pseudoinverse and no matrix inverse: R is diagonal, so R^-1 is a division.
+The task (position or pose, :mod:`powercube_snac.tasks`) is the critic's: a pose
+critic (6 x 6 zone weights) makes a controller whose ``step(q, T_d)`` takes a
+4 x 4 homogeneous transform or a ``pinocchio.SE3``.
 """
 
 from __future__ import annotations
@@ -13,9 +16,10 @@ import numpy as np
 
 from ..costs import Cost, cost_from_params
 from ..critic import FuzzyCritic
-from ..exceptions import RobotMismatchError, UnknownNameError
+from ..exceptions import InvalidInputError, RobotMismatchError, UnknownNameError
 from ..robots.powercube import powercube
 from ..robots.robot import Robot
+from ..tasks import Task
 from .controller import Controller, LimitSafeguard
 
 #: Critics shipped with the package, trained with the paper's budget (name -> file).
@@ -57,12 +61,13 @@ class SNAC(Controller):
         safeguard: bool = True,
         kernel: str = "auto",
         overshoot_guard: bool = False,
+        task: str | Task | dict[str, Any] | None = None,
     ) -> None:
         """Create the controller.
 
         Args:
             robot: Robot model to plan on; must be the one the critic was trained for.
-            critic: Trained (or Riccati-initialised) critic.
+            critic: Trained (or Riccati-initialised) critic; its task is the controller's.
             cost: Cost to weigh the step with; by default the critic's own.
             safeguard: With a joint-limit cost, shorten the rare step that would
                 cover more than half the way to a bound (see ``LimitSafeguard``).
@@ -78,12 +83,19 @@ class SNAC(Controller):
                 weight the full step overshoots, and iterating it oscillates.
                 A step that does not reduce the linearised error at all is
                 replaced by the shortest-error step along R^-1 J^T e.
+                On the pose task it acts on the 6-D error alike.
+            task: If given, the task the critic must be for (a check: the task
+                always comes from the critic); ``None`` accepts the critic's.
 
         Raises:
             UnknownNameError: ``kernel`` is not a backend name.
             KernelNotBuiltError: ``kernel="compiled"`` but the extension was not built.
+            InvalidInputError: ``kernel="compiled"`` for a pose critic (3-D only).
+            TaskMismatchError: ``task`` is not the critic's task.
         """
-        super().__init__(robot, kernel=kernel)
+        if task is not None:
+            critic.check_task(task)
+        super().__init__(robot, kernel=kernel, task=critic.task)
         if critic.robot_identity and critic.robot_identity != robot.identity:
             raise RobotMismatchError(
                 f"critic was trained for robot {critic.robot_name!r} (chain {critic.robot_identity}), "
@@ -120,7 +132,11 @@ class SNAC(Controller):
             if safeguard and cost.bounded
             else None
         )
-        self._law = self.kernel.snac_law
+        # Chosen once: the position task keeps the 3-D law; other tasks take the m-D one.
+        law = self.kernel.snac_law if self._position_task else self.kernel.task_snac_law
+        if law is None:  # Controller already routes other tasks to a kernel that has it
+            raise InvalidInputError(f"the {self.kernel.name} kernel has no {critic.task.name} task law")
+        self._law = law
         constant = cost.constant_R
         # A constant R is inverted once (eq. 13's R^-1); R(theta) is divided by, every step.
         self._inv_R = None if constant is None else 1.0 / np.asarray(constant, dtype=float)
@@ -205,13 +221,17 @@ class SNAC(Controller):
             path: The ``.npz`` file.
             robot: The robot to attach; its ``identity`` must be the critic's.
             **kwargs: ``cost`` (by default the critic's own; must match it), ``safeguard``,
-                ``kernel`` and ``overshoot_guard``.
+                ``kernel``, ``overshoot_guard`` and ``task`` (if given, the task the
+                critic must be for).
 
         Raises:
             CriticFileError: Missing or corrupt file.
             RobotMismatchError: The critic belongs to another robot, or to another cost.
+            TaskMismatchError: The critic is for another task than ``task``.
         """
-        return cls(robot, FuzzyCritic.load(path, robot_identity=robot.identity), **kwargs)
+        task = kwargs.pop("task", None)
+        critic = FuzzyCritic.load(path, robot_identity=robot.identity, task=task)
+        return cls(robot, critic, **kwargs)
 
 
 def _descent_step(e: np.ndarray, J: np.ndarray, inverse_R: np.ndarray, dq: np.ndarray) -> np.ndarray:

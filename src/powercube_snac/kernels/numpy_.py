@@ -2,7 +2,11 @@
 
 Single points use Python floats per axis (cheaper than numpy calls on
 3-vectors); the joint-limit helpers are numpy expressions that also take
-batches of configurations ``(..., nq)``.
+batches of configurations ``(..., nq)``. :func:`costate` and :func:`snac_law`
+serve the 3-D position task; :func:`task_costate` and :func:`task_snac_law`
+any task dimension m (the pose task's 6), with the tip position in the first
+three entries of the task value x. A controller picks one of the two once, at
+construction, so the position path runs the code it always ran.
 """
 
 from __future__ import annotations
@@ -39,7 +43,10 @@ def normalised_pair(a: float, u: float) -> tuple[float, float]:
 
 
 def costate(params: np.ndarray, cells: np.ndarray, x: np.ndarray, e: np.ndarray) -> tuple[np.ndarray, bool]:
-    """lambda_hat(k+1) of eq. (12) at one tip position ``x`` [m] for the error ``e`` [m].
+    """lambda_hat(k+1) of eq. (12) at one tip position ``x`` [m] for the error ``e`` [m] (3-D task).
+
+    The position task's specialisation of :func:`task_costate` (same numbers,
+    bit for bit: tests/test_kernels.py), written out for speed.
 
     Args:
         params: ``[lower (3), 1 / spacing (3), cells per axis (3), exponent (3)]``
@@ -83,6 +90,85 @@ def costate(params: np.ndarray, cells: np.ndarray, x: np.ndarray, e: np.ndarray)
     return (w @ cells[cell]).reshape(3, 3) @ e, clamped
 
 
+def firing_point(params: np.ndarray, x: np.ndarray) -> tuple[int, np.ndarray, bool]:
+    """The cell and the 8 normalised rule weights firing at the tip position ``x[:3]`` [m].
+
+    Args:
+        params: The critic's per-axis numbers (see :func:`costate`).
+        x: A task value whose first three entries are the tip position.
+
+    Returns:
+        ``(cell, weights, clamped)``: the flat cell index, the weights of its 8
+        corners (``powercube_snac.critic.CORNERS`` order) and whether the tip
+        was outside the box.
+    """
+    p = params.tolist()
+    cell, clamped = 0, False
+    pairs = []
+    for j, value in enumerate(x[:3].tolist()):
+        top = p[6 + j]
+        t = (value - p[j]) * p[3 + j]
+        if t < 0.0:
+            t, clamped = 0.0, True
+        elif t > top:
+            t, clamped = top, True
+        count = int(top)
+        i = int(t)
+        if i > count - 1:
+            i = count - 1
+        pairs.append(normalised_pair(p[9 + j], t - i))
+        cell = cell * count + i
+    (x0, x1), (y0, y1), (z0, z1) = pairs
+    w = np.array(
+        [
+            x0 * y0 * z0,
+            x0 * y0 * z1,
+            x0 * y1 * z0,
+            x0 * y1 * z1,
+            x1 * y0 * z0,
+            x1 * y0 * z1,
+            x1 * y1 * z0,
+            x1 * y1 * z1,
+        ]
+    )
+    return cell, w, clamped
+
+
+def task_costate(
+    params: np.ndarray, cells: np.ndarray, x: np.ndarray, e: np.ndarray
+) -> tuple[np.ndarray, bool]:
+    """lambda_hat(k+1) of eq. (12) for a task of dimension m, at the tip position ``x[:3]``.
+
+    Args:
+        params: The critic's per-axis numbers (see :func:`costate`).
+        cells: ``K W`` regrouped by cell, ``(cells, 8, m * m)``.
+        x: Task value, shape ``(m,)``; its first three entries are the tip position [m].
+        e: Task error e(k), shape ``(m,)``.
+
+    Returns:
+        ``(lambda_hat, clamped)``, lambda_hat of shape ``(m,)``.
+    """
+    cell, w, clamped = firing_point(params, x)
+    m = e.shape[0]
+    return (w @ cells[cell]).reshape(m, m) @ e, clamped
+
+
+def task_snac_law(
+    params: np.ndarray,
+    cells: np.ndarray,
+    x: np.ndarray,
+    x_d: np.ndarray,
+    J: np.ndarray | None,
+    R: np.ndarray | None,
+    inverse: bool,
+) -> tuple[np.ndarray, bool]:
+    """:func:`snac_law` for a task of any dimension m: ``J`` is ``(m, nq)``, ``x`` and ``x_d`` ``(m,)``."""
+    lam, clamped = task_costate(params, cells, x, x_d - x)
+    if J is None and R is None:
+        return lam, clamped
+    return ((lam @ J) * R if inverse else (lam @ J) / R), clamped
+
+
 def snac_law(
     params: np.ndarray,
     cells: np.ndarray,
@@ -92,7 +178,7 @@ def snac_law(
     R: np.ndarray | None,
     inverse: bool,
 ) -> tuple[np.ndarray, bool]:
-    """Dtheta = R^-1 J^T lambda_hat(x_c, K e), eq. (13) (see :class:`Kernel`)."""
+    """Dtheta = R^-1 J^T lambda_hat(x_c, K e), eq. (13) (see :class:`Kernel`), for the 3-D task."""
     lam, clamped = costate(params, cells, x, x_d - x)
     if J is None and R is None:
         return lam, clamped
@@ -194,4 +280,5 @@ KERNEL = Kernel(
     nullspace_step,
     check_vector,
     overshoot_guard,
+    task_snac_law,
 )

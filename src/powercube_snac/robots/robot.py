@@ -320,6 +320,24 @@ class Robot:
             X[i] = pin.updateFramePlacement(model, data, frame_id).translation
             J[i] = pin.getFrameJacobian(model, data, frame_id, world)[:3]
 
+    def pose_kinematics_into(self, Q: np.ndarray, P: np.ndarray, Rot: np.ndarray, J: np.ndarray) -> None:
+        """:meth:`pose_kinematics` for ``(n, nq)`` configurations into given arrays (hot path, unchecked).
+
+        Args:
+            Q: Checked configurations, shape ``(n, nq)`` [rad].
+            P: Output tip positions, shape ``(n, 3)`` [m].
+            Rot: Output tip rotations (tip frame to world), shape ``(n, 3, 3)``.
+            J: Output 6 x nq world-aligned Jacobians (linear rows, then
+                angular), shape ``(n, 6, nq)``.
+        """
+        model, data, frame_id = self.model, self.data, self._frame_id
+        world = pin.LOCAL_WORLD_ALIGNED
+        for i, q in enumerate(Q):
+            pin.computeJointJacobians(model, data, q)
+            placement = pin.updateFramePlacement(model, data, frame_id)
+            P[i], Rot[i] = placement.translation, placement.rotation
+            J[i] = pin.getFrameJacobian(model, data, frame_id, world)
+
     def _check_batch(self, configurations: object) -> np.ndarray:
         Q = np.asarray(configurations, dtype=float)
         if Q.ndim != 2 or Q.shape[1] != self.nq:

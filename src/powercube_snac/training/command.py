@@ -1,7 +1,8 @@
 """Train a SNAC critic: ``python -m powercube_snac.training --cost quadratic --out critic.npz``.
 
 The PowerCube is the default robot; ``--urdf PATH --tip FRAME`` trains for any
-serial arm. The shipped critics are regenerated, bit for bit, by::
+serial arm; ``--task pose`` (``--length L``) trains a pose critic (6-D error,
+see :mod:`powercube_snac.tasks`). The shipped critics are regenerated, bit for bit, by::
 
     python -m powercube_snac.training --cost quadratic --out src/powercube_snac/data/quadratic.npz
     python -m powercube_snac.training --cost joint-limit --out src/powercube_snac/data/joint-limit.npz
@@ -29,6 +30,7 @@ from ..costs.joint_limit import RULES
 from ..exceptions import InvalidInputError, PowercubeSnacError
 from ..experiments.setup import paper_setup
 from ..files import write_text_atomically
+from ..tasks import TASKS, as_task
 from .config import LINEARISATIONS
 from .loop import TrainingConfig, train
 
@@ -43,6 +45,15 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--urdf", type=Path, help="URDF of the robot (default: the PowerCube)")
     parser.add_argument("--tip", help="tip frame of the URDF robot")
     parser.add_argument("--cost", default="quadratic", choices=list(COSTS))
+    parser.add_argument(
+        "--task", default="position", choices=list(TASKS), help="position (3-D, default) or pose (6-D)"
+    )
+    parser.add_argument(
+        "--length",
+        type=positive_float,
+        default=None,
+        help="pose task: characteristic length l [m] weighing orientation errors [rad] [1.0]",
+    )
     parser.add_argument(
         "--rule",
         default=None,
@@ -104,9 +115,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             params["rule"] = args.rule
         if args.K is not None:
             params["feedback_gain"] = args.K
+        if args.length is not None and args.task != "pose":
+            raise InvalidInputError("--length applies to --task pose only")
+        task = as_task(args.task, **({} if args.length is None else {"length": args.length}))
         snac = train(
             robot,
             make_cost(robot, args.cost, **params),
+            task=task,
             cube=cube,
             targets=args.targets,
             seed=args.seed,
@@ -126,11 +141,16 @@ def main(argv: Sequence[str] | None = None) -> int:
             write_text_atomically(args.report, json.dumps(report, indent=2) + "\n")
     except PowercubeSnacError as exc:
         return report_error(exc)
+    # The position task's line is the one it always printed.
+    label, tolerance = (
+        (args.cost, "mm") if task.dim == 3 else (f"{args.cost} {task!r}", "mm (6-D error norm)")
+    )
     print(
-        f"{robot.name} {args.cost}: {report['episodes']} targets, {report['steps']} steps in "
+        f"{robot.name} {label}: {report['episodes']} targets, {report['steps']} steps in "
         f"{report['seconds']:.1f} s ({report['episodes'] / report['seconds']:.0f} targets/s); "
         f"held-out costate residual {report['residual_before']:.4f} -> {report['residual_after']:.4f}; "
-        f"{100 * report['reached']:.1f} % of episodes reached {1e3 * report['config']['epsilon_e']:.1f} mm; "
+        f"{100 * report['reached']:.1f} % of episodes reached "
+        f"{1e3 * report['config']['epsilon_e']:.1f} {tolerance}; "
         f"{100 * report['outside_bounds']:.2f} % of steps ended at or past the cost's joint bounds"
         + (f"; wrote {args.out}" if args.out else "")
     )

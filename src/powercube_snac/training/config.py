@@ -27,12 +27,14 @@ class TrainingConfig:
         learning_rate: Gradient step on W; ``None`` (default) takes
             ``GAIN_LEARNING_RATE / K^2``, so the effective costate gain K W learns
             at the same rate whatever K (0.8 for the quadratic cost, 20 for the
-            joint-limit cost). The paper's 0.01 moves the weights little in
-            metres (see the README).
+            joint-limit cost), times the task's ``learning_rate_scale`` (1/8 for
+            the pose task, :mod:`powercube_snac.training.spaces`). The paper's
+            0.01 moves the weights little in metres (see the README).
         normalized: Divide each sample's step by ||d lambda_hat / d W||^2
             (normalised LMS), which makes the step independent of the error's
             size in metres. ``False`` is the plain gradient of the paper.
-        epsilon_e: Episode accuracy [m].
+        epsilon_e: Episode accuracy [m]: a bound on ||e||, the 6-D error's norm
+            for the pose task (orientation counted as l * theta).
         n_max: Step cap of an episode.
         zones: Number of target balls S_i (the last covers the whole box).
         targets_per_pass: N_D, targets per pass over a ball.

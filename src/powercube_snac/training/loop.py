@@ -10,6 +10,12 @@ An episode ends at ||e|| < epsilon_e = 0.5 mm or after N_max = 50 steps; targets
 come from growing balls S_i around x_f0, and training moves to S_{i+1} when the
 relative costate residual of a pass of N_D targets is below epsilon_lambda.
 
+The same loop trains a pose critic (``task="pose"``): e is then the 6-D error
+``[p_d - p, l log3(R_d R^T)]`` of :mod:`powercube_snac.tasks`, so epsilon_e
+bounds its norm, sqrt(||p_d - p||^2 + l^2 theta^2) [m] (0.5 mm and 0.5 mrad
+together at l = 1 m); the targets are reachable placements whose tip lies in
+the ball (:mod:`.spaces`), the starts the same random configurations.
+
 Batching: ``batch`` episodes advance in lock step and the updates of one step
 are summed zone by zone before they are applied, so an episode sees the
 weights as of the previous lock step. With ``batch=1`` this is the paper's
@@ -41,8 +47,10 @@ from ..exceptions import (
 from ..kernels import numpy_ as numpy_kernel
 from ..robots.robot import Robot
 from ..robots.workspace import check_box, workspace_box
+from ..tasks import Task, as_task
 from ..validation import as_box, is_real_number
 from .config import TrainingConfig, TrainingReport
+from .spaces import PositionSpace, TrainingSpace, training_space
 from .start import initial_critic
 
 #: Numerical floor of the NLMS normaliser.
@@ -50,28 +58,30 @@ _NLMS_FLOOR = 1e-18
 
 
 class _Batch:
-    """Episodes advanced in lock step: configurations, targets, kinematics, state."""
+    """Episodes advanced in lock step: configurations, goals, kinematics, state."""
 
-    def __init__(self, robot: Robot, cost: Cost, size: int) -> None:
-        self.robot, self.cost = robot, cost
+    def __init__(self, robot: Robot, cost: Cost, size: int, space: TrainingSpace) -> None:
+        self.robot, self.cost, self.space = robot, cost, space
+        m = space.dim
         self.q = np.zeros((size, robot.nq))
-        self.x_d = np.zeros((size, 3))
-        self.x = np.zeros((size, 3))
-        self.J = np.zeros((size, 3, robot.nq))
+        self.goal = np.zeros((size, *space.goal_shape))
+        self.x_d = np.zeros((size, m))
+        self.x = np.zeros((size, m))
+        self.J = np.zeros((size, m, robot.nq))
         self.k = np.zeros(size, dtype=int)
         self.pass_id = np.full(size, -1)
         self.active = np.zeros(size, dtype=bool)
         self.state = cost.initial_state((size,))
 
-    def start(self, slots: np.ndarray, q0: np.ndarray, x_d: np.ndarray, pass_id: int) -> None:
-        self.q[slots], self.x_d[slots] = q0, x_d
+    def start(self, slots: np.ndarray, q0: np.ndarray, goals: np.ndarray, pass_id: int) -> None:
+        self.q[slots], self.goal[slots] = q0, goals
         self.k[slots] = 0
         self.pass_id[slots] = pass_id
         self.active[slots] = True
         if self.state is not None:
             self.state[slots] = np.nan
-        X, J = np.empty((len(slots), 3)), np.empty((len(slots), 3, self.robot.nq))
-        self.robot.kinematics_into(q0, X, J)
+        X, J = np.empty((len(slots), self.space.dim)), np.empty((len(slots), self.space.dim, self.robot.nq))
+        self.x_d[slots] = self.space.kinematics_into(q0, goals, X, J)
         self.x[slots], self.J[slots] = X, J
 
 
@@ -96,6 +106,7 @@ class _Transition:
     q_next: np.ndarray
     x_next: np.ndarray
     J_next: np.ndarray
+    x_d_next: np.ndarray
     e_next: np.ndarray
     lam_d: np.ndarray
     state: Any
@@ -109,7 +120,9 @@ def _transition(
     x: np.ndarray,
     J: np.ndarray,
     x_d: np.ndarray,
+    goal: np.ndarray,
     state: Any,
+    space: TrainingSpace,
     guard: np.ndarray | None = None,
 ) -> _Transition:
     e = x_d - x
@@ -124,10 +137,10 @@ def _transition(
             "the critic's weights blew up (non-finite steps); lower the learning rate or use normalized=True"
         )
     x_next, J_next = np.empty_like(x), np.empty_like(J)
-    robot.kinematics_into(q_next, x_next, J_next)
-    e_next = x_d - x_next
+    x_d_next = space.kinematics_into(q_next, goal, x_next, J_next)
+    e_next = x_d_next - x_next
     lam_d = e_next + critic.costate(x_next, e_next)  # eq. (9) with A = I, Q = I
-    return _Transition(firing, e, lam, q_next, x_next, J_next, e_next, lam_d, state)
+    return _Transition(firing, e, lam, q_next, x_next, J_next, x_d_next, e_next, lam_d, state)
 
 
 def costate_residual(
@@ -140,6 +153,7 @@ def costate_residual(
     epsilon_e: float,
     n_max: int,
     guard: np.ndarray | None = None,
+    space: TrainingSpace | None = None,
 ) -> float:
     """Relative costate residual sum ||lambda_d - lambda_hat|| / sum ||lambda_d|| on closed-loop episodes.
 
@@ -147,9 +161,15 @@ def costate_residual(
     (without learning) until epsilon_e or n_max steps, as in training; the
     residual of every step counts. This is the residual of the costate
     equation (9) along the controller's path, which training drives down.
+
+    ``x_d`` holds the goals of ``space`` (default: the critic's task's; target
+    tip positions ``(n, 3)`` for the position task, 4 x 4 transforms for the pose).
     """
+    space = training_space(critic.task, robot) if space is None else space
     q = np.array(q0, dtype=float)
-    x, J = robot.kinematics_batch(q)
+    goals = np.asarray(x_d, dtype=float)
+    x, J = np.empty((len(q), space.dim)), np.empty((len(q), space.dim, robot.nq))
+    targets = space.kinematics_into(q, goals, x, J).copy()
     state = cost.initial_state((len(q),))
     active = np.ones(len(q), dtype=bool)
     residual = target = 0.0
@@ -158,10 +178,13 @@ def costate_residual(
         if not live.size:
             break
         sub_state = None if state is None else state[live]
-        t = _transition(robot, critic, cost, q[live], x[live], J[live], x_d[live], sub_state, guard)
+        x_d_live, goal_live = targets[live], goals[live]
+        t = _transition(
+            robot, critic, cost, q[live], x[live], J[live], x_d_live, goal_live, sub_state, space, guard
+        )
         residual += float(np.linalg.norm(t.lam_d - t.lam, axis=1).sum())
         target += float(np.linalg.norm(t.lam_d, axis=1).sum())
-        q[live], x[live], J[live] = t.q_next, t.x_next, t.J_next
+        q[live], x[live], J[live], targets[live] = t.q_next, t.x_next, t.J_next, t.x_d_next
         if state is not None:
             state[live] = t.state
         active[live] = np.linalg.norm(t.e_next, axis=1) >= epsilon_e
@@ -169,19 +192,30 @@ def costate_residual(
 
 
 def held_out_set(
-    robot: Robot, lower: np.ndarray, upper: np.ndarray, cost: Cost, n: int
+    robot: Robot,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    cost: Cost,
+    n: int,
+    *,
+    space: TrainingSpace | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """A fixed set of (start, target) pairs in the box, the same for every training seed."""
+    """A fixed set of (start, goal) pairs in the box, the same for every training seed.
+
+    The goals are those of ``space`` (default: target tip positions).
+    """
+    space = PositionSpace(as_task("position"), robot) if space is None else space
     rng = np.random.default_rng(20_240_611)
     q_lo, q_hi = cost.joint_bounds(robot)
     q = robot.sample_configurations(n, lower, upper, seed=rng, joint_lower=q_lo, joint_upper=q_hi)
-    return q, rng.uniform(lower, upper, size=(n, 3))
+    return q, space.held_out_targets(rng, n, lower, upper, q_lo, q_hi)
 
 
 def train(
     robot: Robot,
     cost: str | Cost = "quadratic",
     *,
+    task: str | Task | dict[str, Any] = "position",
     cube: tuple[object, object] | None = None,
     targets: int = paper.TRAINING_TARGETS,
     seed: int = 0,
@@ -198,6 +232,11 @@ def train(
         cost: A name of :data:`powercube_snac.costs.COSTS` (built for the robot's own
             limits) or a :class:`Cost` (e.g. ``paper_setup().cost(robot, "joint-limit")``
             for the paper's theta_4 bound).
+        task: ``"position"`` (the tip, 3-D, the default), ``"pose"`` (position
+            and orientation, 6-D: 6 x 6 zone weights, the Riccati start of the
+            6 x nq linearisation, reachable pose targets; epsilon_e bounds the
+            norm of the 6-D error, see the module docstring) or a
+            :class:`~powercube_snac.tasks.Task` (``PoseTask(length=...)``).
         cube: Box ``(lower, upper)`` [m] of the critic's zones, targets and
             starts, checked to be in reach
             (:func:`powercube_snac.robots.check_box`). ``None``: a box
@@ -213,16 +252,18 @@ def train(
         **settings: Further :class:`TrainingConfig` fields.
 
     Returns:
-        The trained controller; ``snac.critic.info["training"]`` holds the
-        :class:`TrainingReport`.
+        The trained controller (for the critic's task); ``snac.critic.info["training"]``
+        holds the :class:`TrainingReport`.
 
     Raises:
         NotRedundantError: Fewer than 4 joints.
+        UnknownNameError: An unknown task name.
         InvalidInputError: A non-positive budget or another bad setting.
         WorkspaceError: The box is (partly) outside the reachable workspace.
     """
     if robot.nq < 4:
         raise NotRedundantError(robot.nq)
+    space = training_space(task, robot)
     try:
         config = TrainingConfig(targets=targets, seed=seed, **settings)
     except TypeError as exc:  # an unknown keyword
@@ -243,11 +284,19 @@ def train(
     pool = robot.sample_configurations(
         min(config.pool, config.targets), lower, upper, seed=rng, joint_lower=q_lo, joint_upper=q_hi
     )
-    held_q, held_xd = held_out_set(robot, lower, upper, the_cost, config.held_out)
+    space.prepare(rng, len(pool), lower, upper, q_lo, q_hi)
+    held_q, held_xd = held_out_set(robot, lower, upper, the_cost, config.held_out, space=space)
     # A small budget makes a small pool; the held-out starts give the IK more seeds then.
     seeds = pool if len(pool) >= 512 else np.concatenate([pool, held_q])
     critic = initial_critic(
-        robot, the_cost, lower, upper, grid=int(grid), starts=seeds, linearisation=config.linearisation
+        robot,
+        the_cost,
+        lower,
+        upper,
+        grid=int(grid),
+        starts=seeds,
+        linearisation=config.linearisation,
+        space=space,
     )
     guard = _guard(robot, the_cost) if config.safeguard else None
 
@@ -261,10 +310,11 @@ def train(
             epsilon_e=config.epsilon_e,
             n_max=config.n_max,
             guard=guard,
+            space=space,
         )
 
     before = measure()
-    stats = _run(robot, critic, the_cost, config, pool, rng, lower, upper, progress, callback, guard)
+    stats = _run(robot, critic, the_cost, config, pool, rng, lower, upper, progress, callback, space, guard)
     after = measure()
     report = TrainingReport(
         config=config,
@@ -305,20 +355,6 @@ def _training_box(
     return lower, upper
 
 
-def _ball_targets(
-    rng: np.random.Generator, n: int, lower: np.ndarray, upper: np.ndarray, centre: np.ndarray, radius: float
-) -> np.ndarray:
-    """``n`` targets uniform in the box intersected with the ball S_i (rejection)."""
-    out: list[np.ndarray] = []
-    found = 0
-    while found < n:
-        points = rng.uniform(lower, upper, size=(4 * n, 3))
-        keep = points[np.linalg.norm(points - centre, axis=1) < radius]
-        out.append(keep)
-        found += len(keep)
-    return np.concatenate(out)[:n]
-
-
 def _run(
     robot: Robot,
     critic: FuzzyCritic,
@@ -330,6 +366,7 @@ def _run(
     upper: np.ndarray,
     progress: bool | None,
     callback: Callable[[int, int], None] | None,
+    space: TrainingSpace,
     guard: np.ndarray | None = None,
 ) -> dict[str, Any]:
     """The training loop; returns the counters of :class:`TrainingReport`."""
@@ -341,19 +378,19 @@ def _run(
     radii = [radius_max * (i + 1) / config.zones for i in range(config.zones)]
     # A ball other than the last may use at most this many targets before moving on.
     zone_cap = max(config.targets_per_pass, config.targets // (2 * max(config.zones - 1, 1)))
-    batch = _Batch(robot, cost, min(config.batch, config.targets))
+    batch = _Batch(robot, cost, min(config.batch, config.targets), space)
     if progress is None:
         progress = sys.stderr.isatty()
     bar = tqdm(total=config.targets, unit="target", disable=not progress, desc=f"training {cost.name}")
     zone, zone_used, issued, done, steps, reached = 0, 0, 0, 0, 0, 0
     pass_id, pass_issued = 0, 0
-    pass_targets: np.ndarray = _ball_targets(rng, config.targets_per_pass, lower, upper, centre, radii[0])
+    pass_targets = space.ball_targets(rng, config.targets_per_pass, lower, upper, centre, radii[0])
     residual_sum: dict[int, float] = {0: 0.0}
     target_sum: dict[int, float] = {0: 0.0}
     finished: dict[int, list[int]] = {0: [0, 0]}  # pass -> [episodes, reached]
     passes: list[dict[str, float]] = []
     K = critic.feedback_gain
-    lr = config.step_size(K)
+    lr = config.step_size(K) * (1.0 if config.learning_rate is not None else space.learning_rate_scale)
     q_lower, q_upper = cost.joint_bounds(robot)
     outside = 0
     while done < config.targets:
@@ -375,7 +412,9 @@ def _run(
             batch.x[live],
             batch.J[live],
             batch.x_d[live],
+            batch.goal[live],
             sub_state,
+            space,
             guard,
         )
         residual = t.lam_d - t.lam
@@ -389,6 +428,7 @@ def _run(
             residual_sum[p] += float(np.linalg.norm(residual[sel], axis=1).sum())
             target_sum[p] += float(np.linalg.norm(t.lam_d[sel], axis=1).sum())
         batch.q[live], batch.x[live], batch.J[live] = t.q_next, t.x_next, t.J_next
+        batch.x_d[live] = t.x_d_next
         if batch.state is not None:
             batch.state[live] = t.state
         batch.k[live] += 1
@@ -425,7 +465,7 @@ def _run(
             pass_id += 1
             pass_issued = 0
             residual_sum[pass_id], target_sum[pass_id], finished[pass_id] = 0.0, 0.0, [0, 0]
-            pass_targets = _ball_targets(rng, config.targets_per_pass, lower, upper, centre, radii[zone])
+            pass_targets = space.ball_targets(rng, config.targets_per_pass, lower, upper, centre, radii[zone])
     bar.close()
     return {
         "episodes": done,

@@ -8,6 +8,8 @@ from ..costs import Cost
 from ..critic import FuzzyCritic, riccati_weights
 from ..exceptions import WorkspaceError
 from ..robots.robot import Robot
+from ..tasks import as_task
+from .spaces import PositionSpace, TrainingSpace
 
 
 def initial_critic(
@@ -20,20 +22,25 @@ def initial_critic(
     starts: np.ndarray,
     centre: np.ndarray | None = None,
     linearisation: str = "nearest",
+    space: TrainingSpace | None = None,
 ) -> FuzzyCritic:
     """The critic with every zone at the Riccati optimum of the centre zone, eq. (10).
 
     The linearisation point theta_f0 puts the tip at ``centre`` (the box centre
     by default): the pool start nearest to it, moved onto it by Newton steps
     (``linearisation="nearest"``), or of the solutions from the 16 nearest
-    starts the one whose R has the smallest sum (``"mid-range"``).
+    starts the one whose R has the smallest sum (``"mid-range"``). The critic
+    is for the task of ``space`` (default: the position); W solves the
+    Riccati equation of its m x nq Jacobian at theta_f0 with Q = I_m (the pose
+    task's orientation at theta_f0 is whatever the tip placement gives).
     """
+    space = PositionSpace(as_task("position"), robot) if space is None else space
     x_f0 = (lower + upper) / 2.0 if centre is None else np.asarray(centre, dtype=float)
     if linearisation == "mid-range":
         theta_f0 = _mid_range_tip(robot, cost, x_f0, starts[:512])
     else:
         theta_f0 = _place_tip(robot, x_f0, starts[:512])
-    _, J = robot.kinematics(theta_f0)
+    J = space.jacobian(theta_f0)
     R, _ = cost.input_weights(theta_f0, cost.initial_state())
     W = riccati_weights(J, np.asarray(R))
     return FuzzyCritic.uniform(
@@ -46,6 +53,7 @@ def initial_critic(
         robot_identity=robot.identity,
         robot_name=robot.name,
         info={"theta_f0": theta_f0.tolist(), "x_f0": x_f0.tolist()},
+        task=space.task,
     )
 
 

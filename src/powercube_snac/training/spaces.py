@@ -1,0 +1,256 @@
+"""What training asks of a task: its targets, and ``(x, J, x_d)`` for a batch of episodes.
+
+A training episode runs toward a *goal*; the loop stores goals in one array
+per batch (``goal_shape`` per episode) and asks the space for the task value
+``x``, its Jacobian ``J`` and the target value ``x_d`` at each step, so that
+``e = x_d - x`` is the task error of :mod:`powercube_snac.tasks`:
+
+* position: the goal is the target tip position itself (``x_d``, 3-D);
+  targets are uniform in the box intersected with the curriculum's ball, as in
+  the paper;
+* pose: the goal is a 4 x 4 homogeneous transform; ``x_d`` depends on the
+  orientation reached (``[p_d, l log3(R_d R^T)]``), so it is recomputed at every
+  step. Targets are the tool placements of configurations drawn once, inside the
+  box and the cost's joint bounds (hence reachable), whose tip lies in the ball.
+"""
+
+from __future__ import annotations
+
+import abc
+
+import numpy as np
+import pinocchio as pin
+
+from ..exceptions import UnknownNameError
+from ..robots.robot import Robot
+from ..tasks import Task, as_task
+
+
+class TrainingSpace(abc.ABC):
+    """A task as training sees it (see the module docstring).
+
+    Attributes:
+        task: The task.
+        robot: The robot trained on.
+        dim: m, the task's dimension.
+        goal_shape: Shape of one episode's goal.
+        learning_rate_scale: Factor on the default learning rate
+            (``TrainingConfig.learning_rate=None``; an explicit rate is used as given).
+    """
+
+    goal_shape: tuple[int, ...]
+    learning_rate_scale: float = 1.0
+
+    def __init__(self, task: Task, robot: Robot) -> None:
+        """Bind the task to the robot."""
+        self.task, self.robot, self.dim = task, robot, task.dim
+
+    def prepare(  # noqa: B027 - a hook: the position task draws nothing up front
+        self,
+        rng: np.random.Generator,
+        size: int,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        joint_lower: np.ndarray,
+        joint_upper: np.ndarray,
+    ) -> None:
+        """Draw what the targets are picked from, once per run (before the first pass)."""
+
+    @abc.abstractmethod
+    def ball_targets(
+        self,
+        rng: np.random.Generator,
+        n: int,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        centre: np.ndarray,
+        radius: float,
+    ) -> np.ndarray:
+        """``n`` goals whose tip position lies in the box and in the ball ``||p - centre|| < radius``."""
+
+    @abc.abstractmethod
+    def held_out_targets(
+        self,
+        rng: np.random.Generator,
+        n: int,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        joint_lower: np.ndarray,
+        joint_upper: np.ndarray,
+    ) -> np.ndarray:
+        """``n`` goals of the fixed held-out set, drawn from ``rng``."""
+
+    @abc.abstractmethod
+    def kinematics_into(self, Q: np.ndarray, goals: np.ndarray, X: np.ndarray, J: np.ndarray) -> np.ndarray:
+        """Fill ``X`` ``(n, m)`` and ``J`` ``(n, m, nq)`` at the checked ``Q``; return ``x_d`` ``(n, m)``."""
+
+    def jacobian(self, q: np.ndarray) -> np.ndarray:
+        """The task Jacobian ``(m, nq)`` at one configuration (the Riccati start's linearisation)."""
+        X, J = np.empty((1, self.dim)), np.empty((1, self.dim, self.robot.nq))
+        self.kinematics_into(q[None], self.current_goals(q[None]), X, J)
+        return J[0]
+
+    @abc.abstractmethod
+    def current_goals(self, Q: np.ndarray) -> np.ndarray:
+        """The goals that ``Q`` reaches exactly (zero error), ``(n, *goal_shape)``."""
+
+
+class PositionSpace(TrainingSpace):
+    """The tip position (the paper's training, unchanged)."""
+
+    goal_shape = (3,)
+
+    def ball_targets(
+        self,
+        rng: np.random.Generator,
+        n: int,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        centre: np.ndarray,
+        radius: float,
+    ) -> np.ndarray:
+        """``n`` targets uniform in the box intersected with the ball S_i (rejection)."""
+        out: list[np.ndarray] = []
+        found = 0
+        while found < n:
+            points = rng.uniform(lower, upper, size=(4 * n, 3))
+            keep = points[np.linalg.norm(points - centre, axis=1) < radius]
+            out.append(keep)
+            found += len(keep)
+        return np.concatenate(out)[:n]
+
+    def held_out_targets(
+        self,
+        rng: np.random.Generator,
+        n: int,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        joint_lower: np.ndarray,
+        joint_upper: np.ndarray,
+    ) -> np.ndarray:
+        """Targets uniform in the box."""
+        return rng.uniform(lower, upper, size=(n, 3))
+
+    def kinematics_into(self, Q: np.ndarray, goals: np.ndarray, X: np.ndarray, J: np.ndarray) -> np.ndarray:
+        """``Robot.kinematics_into``; ``x_d`` is the goal itself."""
+        self.robot.kinematics_into(Q, X, J)
+        return goals
+
+    def current_goals(self, Q: np.ndarray) -> np.ndarray:
+        """The tip positions."""
+        return self.robot.positions(Q)
+
+    def jacobian(self, q: np.ndarray) -> np.ndarray:
+        """The positional Jacobian ``Robot.kinematics`` gives."""
+        return self.robot.kinematics(q)[1]
+
+
+class PoseSpace(TrainingSpace):
+    """Position and orientation of the tool frame; goals are 4 x 4 homogeneous transforms."""
+
+    goal_shape = (4, 4)
+    #: The update grows with ||K e||^2, and orientation errors of random reachable
+    #: targets reach pi rad (pi m at l = 1 m) against the cube's < 0.6 m: the default
+    #: 0.2 / K^2 diverges (PowerCube, 3000 targets); of 0.02, 0.1, 0.2 and 0.4 (K = 0.5)
+    #: 0.1 left the lowest held-out residual, hence 1/8.
+    learning_rate_scale = 0.125
+
+    def __init__(self, task: Task, robot: Robot) -> None:
+        """Bind the task to the robot; :meth:`prepare` draws the target configurations."""
+        super().__init__(task, robot)
+        self.length = float(task.params()["length"])  # type: ignore[arg-type]
+        self._pool_goals = np.empty((0, 4, 4))
+        self._pool_tips = np.empty((0, 3))
+
+    def prepare(
+        self,
+        rng: np.random.Generator,
+        size: int,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        joint_lower: np.ndarray,
+        joint_upper: np.ndarray,
+    ) -> None:
+        """Draw ``size`` configurations in the box and the joint bounds; their placements are the targets."""
+        Q = self.robot.sample_configurations(
+            size, lower, upper, seed=rng, joint_lower=joint_lower, joint_upper=joint_upper
+        )
+        self._pool_goals = self.current_goals(Q)
+        self._pool_tips = self._pool_goals[:, :3, 3].copy()
+
+    def ball_targets(
+        self,
+        rng: np.random.Generator,
+        n: int,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        centre: np.ndarray,
+        radius: float,
+    ) -> np.ndarray:
+        """``n`` placements drawn (with repetition) from those whose tip lies in the ball.
+
+        The pool's tips are all in the box; if none is in the ball (a tiny pool),
+        the one nearest the centre serves.
+        """
+        distance = np.linalg.norm(self._pool_tips - centre, axis=1)
+        inside = np.flatnonzero(distance < radius)
+        if not inside.size:
+            inside = np.array([int(np.argmin(distance))])
+        return self._pool_goals[inside[rng.integers(0, len(inside), size=n)]]
+
+    def held_out_targets(
+        self,
+        rng: np.random.Generator,
+        n: int,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        joint_lower: np.ndarray,
+        joint_upper: np.ndarray,
+    ) -> np.ndarray:
+        """Placements of configurations in the box and the joint bounds."""
+        Q = self.robot.sample_configurations(
+            n, lower, upper, seed=rng, joint_lower=joint_lower, joint_upper=joint_upper
+        )
+        return self.current_goals(Q)
+
+    def kinematics_into(self, Q: np.ndarray, goals: np.ndarray, X: np.ndarray, J: np.ndarray) -> np.ndarray:
+        """:meth:`PoseTask.kinematics <powercube_snac.tasks.PoseTask.kinematics>` for a batch (to rounding).
+
+        One ``Robot.pose_kinematics_into`` pass, then ``x = [p, 0]``,
+        ``J = [J_v; l J_w]`` and ``x_d = [p_d, l log3(R_d R^T)]`` (Pinocchio's
+        ``log3`` row by row).
+        """
+        length = self.length
+        rotations = np.empty((len(Q), 3, 3))
+        self.robot.pose_kinematics_into(Q, X[:, :3], rotations, J)
+        X[:, 3:] = 0.0
+        J[:, 3:] *= length
+        X_d = np.empty_like(X)
+        X_d[:, :3] = goals[:, :3, 3]
+        relative = goals[:, :3, :3] @ rotations.transpose(0, 2, 1)
+        log3 = pin.log3
+        for i, rotation in enumerate(relative):
+            X_d[i, 3:] = log3(rotation)
+        X_d[:, 3:] *= length
+        return X_d
+
+    def current_goals(self, Q: np.ndarray) -> np.ndarray:
+        """The tool placements as 4 x 4 transforms."""
+        return np.array([self.robot.pose_kinematics(q, check=False)[0].homogeneous for q in Q])
+
+
+#: Training spaces by task name (a new task adds its space here).
+SPACES: dict[str, type[TrainingSpace]] = {"position": PositionSpace, "pose": PoseSpace}
+
+
+def training_space(task: object, robot: Robot) -> TrainingSpace:
+    """The training space of ``task`` (a :class:`Task`, its name or ``params()``) on ``robot``.
+
+    Raises:
+        UnknownNameError: An unknown task name.
+        InvalidInputError: Bad task parameters.
+    """
+    the_task = as_task(task)
+    if the_task.name not in SPACES:
+        raise UnknownNameError("training task", the_task.name, SPACES)
+    return SPACES[the_task.name](the_task, robot)

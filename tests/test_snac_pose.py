@@ -1,0 +1,290 @@
+"""SNAC for the pose task: 6 x 6 zone weights, the m-D kernel law, training, files, refusals."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import scipy.linalg
+
+import powercube_snac as ps
+from measure_pose import pose_errors
+from powercube_snac.critic import FuzzyCritic, riccati_weights
+from powercube_snac.kernels import numpy_ as numpy_kernel
+from powercube_snac.tasks import pose_targets
+from powercube_snac.training.command import main
+from powercube_snac.training.loop import costate_residual, held_out_set
+from powercube_snac.training.spaces import training_space
+
+#: A budget that trains in seconds (the held-out measure runs twice over held_out episodes).
+SMALL = {"targets": 600, "held_out": 100, "targets_per_pass": 200, "seed": 0}
+
+
+def random_pose_critic(grid: int = 5, seed: int = 0, **kwargs: object) -> FuzzyCritic:
+    weights = np.random.default_rng(seed).normal(size=(grid, grid, grid, 6, 6))
+    return FuzzyCritic(weights, **{"task": "pose", **kwargs})  # type: ignore[arg-type]
+
+
+@pytest.fixture(scope="module")
+def trained(robot: ps.Robot) -> ps.SNAC:
+    setup = ps.paper_setup()
+    return ps.train(
+        robot, setup.cost(robot, "quadratic"), task="pose", cube=setup.box, progress=False, **SMALL
+    )
+
+
+@pytest.fixture(scope="module")
+def goal(robot: ps.Robot) -> pin.SE3:
+    return pose_targets(robot, 1, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER, seed=5)[0]
+
+
+# -- the critic ---------------------------------------------------------------------
+def test_pose_costate_is_eq_12_with_6_x_6_zones() -> None:
+    critic = random_pose_critic(feedback_gain=0.5)
+    rng = np.random.default_rng(1)
+    _, cells = critic.kernel_inputs()
+    assert cells.shape == (64, 8, 36)
+    for _ in range(50):
+        x = np.concatenate([rng.uniform(critic.lower - 0.05, critic.upper + 0.05), np.zeros(3)])
+        e = rng.normal(size=6) * 0.1
+        firing = critic.firing(x[:3])
+        by_hand = np.einsum("r,rij,j->i", firing.weights, critic.flat_weights[firing.zones], 0.5 * e)
+        np.testing.assert_allclose(critic.costate(x, e), by_hand, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(critic.costate_point(x, e), by_hand, rtol=1e-12, atol=1e-15)
+
+
+def test_the_m_d_kernel_law_is_the_3_d_one_bit_for_bit_on_the_position_task() -> None:
+    weights = np.random.default_rng(4).normal(size=(5, 5, 5, 3, 3))
+    params, cells = FuzzyCritic(weights, feedback_gain=0.5).kernel_inputs()
+    rng = np.random.default_rng(5)
+    J, R = rng.normal(size=(3, 7)), rng.uniform(1.0, 2.0, size=7)
+    for _ in range(50):
+        x = rng.uniform(ps.paper.CUBE_LOWER - 0.05, ps.paper.CUBE_UPPER + 0.05)
+        x_d = x + rng.normal(size=3) * 0.1
+        for inverse in (True, False):
+            a = numpy_kernel.snac_law(params, cells, x, x_d, J, R, inverse)
+            b = numpy_kernel.task_snac_law(params, cells, x, x_d, J, R, inverse)
+            assert a[0].tobytes() == b[0].tobytes() and a[1] == b[1]
+
+
+def test_update_on_6_d_errors_descends_the_residual() -> None:
+    critic = random_pose_critic(feedback_gain=0.5)
+    x, e = np.array([[0.42, 0.03, 0.11, 0, 0, 0]]), np.array([[0.02, -0.01, 0.03, 0.1, -0.2, 0.05]])
+    target = np.array([[0.1, 0.2, -0.1, 0.3, 0.0, -0.2]])
+    before = np.linalg.norm(target - critic.costate(x, e))
+    firing = critic.firing(x)
+    critic.update(firing, e, target - critic.costate_from_firing(firing, e), np.array([10.0]))
+    assert np.linalg.norm(target - critic.costate(x, e)) < before
+    assert critic.version == 1
+
+
+def test_riccati_weights_of_the_6_x_nq_linearisation(robot: ps.Robot) -> None:
+    space = training_space("pose", robot)
+    J = space.jacobian(np.array([0.1, 0.7, 0.0, 1.1, 0.2, 0.5, 0.0]))
+    assert J.shape == (6, 7)
+    R = np.full(7, 2.0)
+    W = riccati_weights(J, R)
+    assert W.shape == (6, 6)
+    P = scipy.linalg.solve_discrete_are(np.eye(6), -J, np.eye(6), np.diag(R))
+    closed_loop = np.eye(6) - J @ np.diag(1 / R) @ J.T @ W
+    np.testing.assert_allclose(W, P @ closed_loop, atol=1e-10)
+    np.testing.assert_allclose(P, np.eye(6) + P @ closed_loop, atol=1e-10)
+    assert np.max(np.abs(np.linalg.eigvals(closed_loop))) < 1.0  # the linear loop converges
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"weights": np.zeros((5, 5, 5, 3, 3)), "task": "pose"}, r"pose critic .* \(gx, gy, gz, 6, 6\)"),
+        ({"weights": np.zeros((5, 5, 5, 6, 6))}, r"position critic .* \(gx, gy, gz, 3, 3\)"),
+    ],
+)
+def test_weights_must_match_the_task(kwargs: dict[str, object], message: str) -> None:
+    with pytest.raises(ps.InvalidInputError, match=message):
+        FuzzyCritic(**kwargs)  # type: ignore[arg-type]
+    with pytest.raises(ps.UnknownNameError, match="'orientation'"):
+        FuzzyCritic(np.zeros((2, 2, 2, 3, 3)), task="orientation")
+
+
+# -- files --------------------------------------------------------------------------
+def test_save_load_round_trip_bit_for_bit(tmp_path: Path) -> None:
+    critic = random_pose_critic(task=ps.PoseTask(length=0.5), robot_identity="abc", robot_name="arm")
+    path = critic.save(tmp_path / "pose.npz")
+    loaded = FuzzyCritic.load(path, robot_identity="abc", task=ps.PoseTask(length=0.5))
+    assert loaded.weights.tobytes() == critic.weights.tobytes()
+    assert loaded.task == ps.PoseTask(length=0.5) and loaded.dim == 6
+
+
+def test_the_task_is_checksummed(tmp_path: Path) -> None:
+    path = random_pose_critic().save(tmp_path / "pose.npz")
+    with np.load(path) as npz:
+        fields = dict(npz)
+    fields["task"] = np.array('{"length": 2.0, "name": "pose"}')
+    np.savez(tmp_path / "edited.npz", **fields)
+    with pytest.raises(ps.CriticFileError, match="checksum mismatch"):
+        FuzzyCritic.load(tmp_path / "edited.npz")
+
+
+def test_a_file_without_a_task_is_a_position_critic(tmp_path: Path) -> None:
+    """Files written before pose tasks (the shipped ones were) load as position critics."""
+    weights = np.random.default_rng(0).normal(size=(5, 5, 5, 3, 3))
+    path = FuzzyCritic(weights).save(tmp_path / "c.npz")
+    with np.load(path) as npz:
+        fields = {k: v for k, v in npz.items() if k != "task"}
+    fields["checksum"] = np.array(ps.critic.file_checksum(fields))
+    np.savez(tmp_path / "old.npz", **fields)
+    old = FuzzyCritic.load(tmp_path / "old.npz", task="position")
+    assert old.task == ps.PositionTask() and old.weights.tobytes() == weights.tobytes()
+
+
+def test_a_critic_of_the_other_task_is_refused(tmp_path: Path, robot: ps.Robot, trained: ps.SNAC) -> None:
+    pose_file = trained.save(tmp_path / "pose.npz")
+    with pytest.raises(
+        ps.TaskMismatchError, match=r"trained for the task PoseTask\(length=1.0\), not PositionTask"
+    ):
+        FuzzyCritic.load(pose_file, task="position")
+    with pytest.raises(ps.TaskMismatchError, match=r"--task"):
+        ps.SNAC.load(pose_file, robot, task="position")
+    with pytest.raises(ps.TaskMismatchError, match=r"PoseTask\(length=1.0\), not PoseTask\(length=0.5\)"):
+        ps.SNAC(robot, trained.critic, task=ps.PoseTask(length=0.5))
+    position = ps.pretrained("quadratic").critic
+    with pytest.raises(ps.TaskMismatchError, match=r"task PositionTask\(\), not PoseTask") as caught:
+        ps.SNAC(robot, position, task="pose")
+    assert isinstance(caught.value, ps.RobotMismatchError)  # an ordinary mismatch too
+    assert ps.SNAC.load(pose_file, robot, task="pose").task == ps.PoseTask()
+
+
+# -- the controller -----------------------------------------------------------------
+def test_step_is_eq_13_on_the_6_d_error(robot: ps.Robot, trained: ps.SNAC, goal: pin.SE3) -> None:
+    q = np.array([0.1, 0.7, 0.0, 1.1, 0.2, 0.5, 0.0])
+    x, J, x_d = trained.task.kinematics(robot, q, goal)
+    lam = trained.critic.costate(x[:3], x_d - x)
+    np.testing.assert_allclose(trained.step(q, goal), J.T @ lam, rtol=1e-12, atol=1e-15)  # R = I
+    np.testing.assert_array_equal(trained.step(q, goal.homogeneous), trained.step(q, goal))
+
+
+def test_pose_snac_runs_in_the_numpy_kernel(robot: ps.Robot, trained: ps.SNAC) -> None:
+    assert trained.kernel.name == "numpy" and trained.task.name == "pose"
+    assert "task='pose'" in repr(trained)
+    if "compiled" in ps.kernels.available_kernels:
+        with pytest.raises(ps.InvalidInputError, match="kernel='numpy'"):
+            ps.SNAC(robot, trained.critic, kernel="compiled")
+
+
+@pytest.mark.parametrize(
+    ("target", "message"),
+    [
+        (np.array([0.4, 0.1, 0.2]), r"4 x 4 .* got shape \(3,\); for a position target use task='position'"),
+        (np.diag([1.0, 1.0, -1.0, 1.0]), "not a rotation"),
+        (np.diag([2.0, 1.0, 1.0, 1.0]), "orthonormalise it first"),
+        (np.vstack([np.eye(4)[:3], [0.0, 0.0, 1.0, 1.0]]), r"last row must be \[0, 0, 0, 1\]"),
+    ],
+)
+def test_bad_targets_are_refused(trained: ps.SNAC, target: np.ndarray, message: str) -> None:
+    with pytest.raises(ps.InvalidInputError, match=message):
+        trained.step(np.zeros(7), target)
+
+
+def test_the_overshoot_guard_acts_on_the_6_d_error(robot: ps.Robot, trained: ps.SNAC, goal: pin.SE3) -> None:
+    guarded = ps.SNAC(robot, trained.critic, overshoot_guard=True)
+    q = np.array([0.1, 0.7, 0.0, 1.1, 0.2, 0.5, 0.0])
+    x, J, x_d = trained.task.kinematics(robot, q, goal)
+    full, short = trained.step(q, goal), guarded.step(q, goal)
+    # The guarded step never lengthens the step and never raises the linearised error.
+    assert np.linalg.norm(short) <= np.linalg.norm(full) * (1 + 1e-12)
+    assert np.linalg.norm(x_d - x - J @ short) <= np.linalg.norm(x_d - x - J @ full) + 1e-15
+
+
+# -- training -----------------------------------------------------------------------
+def test_training_lowers_the_held_out_residual_and_is_seeded(robot: ps.Robot, trained: ps.SNAC) -> None:
+    report = trained.critic.info["training"]
+    assert trained.critic.weights.shape == (5, 5, 5, 6, 6) and trained.task == ps.PoseTask()
+    assert report["residual_after"] < report["residual_before"]
+    assert report["learning_rate"] == pytest.approx(0.8 / 8)  # the pose task's default scale
+    setup = ps.paper_setup()
+    again = ps.train(
+        robot, setup.cost(robot, "quadratic"), task="pose", cube=setup.box, progress=False, **SMALL
+    )
+    assert again.critic.weights.tobytes() == trained.critic.weights.tobytes()
+
+
+def test_the_batch_pose_kinematics_is_the_tasks(robot: ps.Robot) -> None:
+    space = training_space(ps.PoseTask(length=0.3), robot)
+    starts, goals = held_out_set(
+        robot, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER, ps.QuadraticCost(7), 20, space=space
+    )
+    assert goals.shape == (20, 4, 4)
+    X, J = np.empty((20, 6)), np.empty((20, 6, 7))
+    X_d = space.kinematics_into(starts, goals, X, J)
+    for i in range(20):
+        x, j, x_d = space.task.kinematics(robot, starts[i], pin.SE3(goals[i]))
+        np.testing.assert_allclose(X[i], x, rtol=1e-14, atol=1e-15)
+        np.testing.assert_allclose(J[i], j, rtol=1e-14, atol=1e-15)
+        np.testing.assert_allclose(X_d[i], x_d, rtol=1e-14, atol=1e-15)
+
+
+def test_pose_targets_of_training_are_reachable_and_in_the_ball(robot: ps.Robot) -> None:
+    space = training_space("pose", robot)
+    rng = np.random.default_rng(0)
+    lower, upper = ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER
+    space.prepare(rng, 500, lower, upper, robot.lower, robot.upper)
+    centre = (lower + upper) / 2
+    goals = space.ball_targets(rng, 100, lower, upper, centre, 0.1)
+    tips = goals[:, :3, 3]
+    assert np.all(np.linalg.norm(tips - centre, axis=1) < 0.1)
+    assert np.all((tips >= lower) & (tips <= upper))
+    for goal in goals[:5]:
+        ps.PoseTask().check_target(goal)  # a proper rotation
+
+
+def test_costate_residual_defaults_to_the_critics_task(robot: ps.Robot, trained: ps.SNAC) -> None:
+    space = training_space("pose", robot)
+    starts, goals = held_out_set(
+        robot, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER, trained.cost, 30, space=space
+    )
+    measure = {"epsilon_e": 5e-4, "n_max": 20}
+    explicit = costate_residual(robot, trained.critic, trained.cost, starts, goals, space=space, **measure)
+    assert costate_residual(robot, trained.critic, trained.cost, starts, goals, **measure) == explicit
+    assert 0.0 < explicit < 1.0
+
+
+def test_joint_limit_pose_training_keeps_the_bound(robot: ps.Robot) -> None:
+    setup = ps.paper_setup()
+    cost = setup.cost(robot, "joint-limit")
+    snac = ps.train(robot, cost, task="pose", cube=setup.box, progress=False, **SMALL)
+    assert snac.safeguard is not None and snac.critic.cost["name"] == "joint-limit"
+    q_lo, q_hi = cost.joint_bounds(robot)
+    position, orientation, _ = pose_errors(snac, 10, 60)
+    error = np.hypot(position, orientation)  # the norm of the 6-D error at l = 1 m
+    assert np.median(error[:, -1]) < 0.1 * np.median(error[:, 0])  # measured: 2.3 -> 0.075
+    # pose_errors clips to the robot's limits only: the safeguard keeps theta_4 inside the cost's.
+    box = snac.critic.info["box"]
+    starts = robot.sample_configurations(
+        5, box["lower"], box["upper"], seed=1, joint_lower=q_lo, joint_upper=q_hi
+    )
+    goals = pose_targets(robot, 5, box["lower"], box["upper"], seed=2, joint_lower=q_lo, joint_upper=q_hi)
+    for q, target in zip(starts, goals):
+        snac.reset()
+        for _ in range(30):
+            q = q + snac.step(q, target)
+            assert np.all((q > q_lo) & (q < q_hi))
+
+
+def test_bad_task_names_are_refused(robot: ps.Robot) -> None:
+    with pytest.raises(ps.UnknownNameError, match="'orientation'"):
+        ps.train(robot, "quadratic", task="orientation", targets=10)
+
+
+def test_the_command_trains_a_pose_critic(
+    tmp_path: Path, robot: ps.Robot, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "pose.npz"
+    argv = ["--task", "pose", "--length", "0.5", "--targets", "200", "--no-progress", "--out", str(out)]
+    assert main(argv) == 0
+    assert "quadratic PoseTask(length=0.5): 200 targets" in capsys.readouterr().out
+    snac = ps.SNAC.load(out, robot, task=ps.PoseTask(length=0.5))
+    assert snac.critic.weights.shape[3:] == (6, 6)
+    assert main(["--task", "position", "--length", "0.5", "--targets", "10"]) == 2
+    assert "--length applies to --task pose only" in capsys.readouterr().err
