@@ -11,6 +11,7 @@ import scipy.linalg
 
 import powercube_snac as ps
 from measure_pose import pose_errors
+from powercube_snac.controllers.online import OnlineSNAC
 from powercube_snac.critic import FuzzyCritic, riccati_weights
 from powercube_snac.kernels import numpy_ as numpy_kernel
 from powercube_snac.tasks import pose_targets
@@ -229,7 +230,7 @@ def test_pose_targets_of_training_are_reachable_and_in_the_ball(robot: ps.Robot)
     space = training_space("pose", robot)
     rng = np.random.default_rng(0)
     lower, upper = ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER
-    space.prepare(rng, 500, lower, upper, robot.lower, robot.upper)
+    space.prepare(robot.sample_configurations(500, lower, upper, seed=rng))
     centre = (lower + upper) / 2
     goals = space.ball_targets(rng, 100, lower, upper, centre, 0.1)
     tips = goals[:, :3, 3]
@@ -270,6 +271,11 @@ def test_joint_limit_pose_training_keeps_the_bound(robot: ps.Robot) -> None:
         for _ in range(30):
             q = q + snac.step(q, target)
             assert np.all((q > q_lo) & (q < q_hi))
+
+
+def test_the_online_snac_refuses_a_pose_critic(robot: ps.Robot, trained: ps.SNAC) -> None:
+    with pytest.raises(ps.TaskMismatchError, match="learns from measured tip positions"):
+        OnlineSNAC(robot, trained.critic)
 
 
 def test_bad_task_names_are_refused(robot: ps.Robot) -> None:

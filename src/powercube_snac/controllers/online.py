@@ -93,7 +93,14 @@ class OnlineSNAC(SNAC):
             error_floor: Floor of ||e|| in the normaliser [m], positive.
             safeguard: Keep the joint-limit safeguard (see :class:`SNAC`).
             overshoot_guard: Shorten overshooting steps (see :class:`SNAC`).
+
+        Raises:
+            TaskMismatchError: A pose critic: the updates learn from measured
+                tip positions, so the critic must be a position critic.
         """
+        critic.check_task(
+            "position", source="an online SNAC's critic (it learns from measured tip positions)"
+        )
         if not (math.isfinite(learning_rate) and 0.0 < learning_rate <= 1.0):
             raise InvalidInputError(f"learning_rate must be in (0, 1], got {learning_rate}")
         if not (math.isfinite(error_floor) and error_floor > 0.0):

@@ -14,7 +14,7 @@ The same loop trains a pose critic (``task="pose"``): e is then the 6-D error
 ``[p_d - p, l log3(R_d R^T)]`` of :mod:`powercube_snac.tasks`, so epsilon_e
 bounds its norm, sqrt(||p_d - p||^2 + l^2 theta^2) [m] (0.5 mm and 0.5 mrad
 together at l = 1 m); the targets are reachable placements whose tip lies in
-the ball (:mod:`.spaces`), the starts the same random configurations.
+the ball (:mod:`.spaces`): placements of the random start configurations.
 
 Batching: ``batch`` episodes advance in lock step and the updates of one step
 are summed zone by zone before they are applied, so an episode sees the
@@ -284,7 +284,7 @@ def train(
     pool = robot.sample_configurations(
         min(config.pool, config.targets), lower, upper, seed=rng, joint_lower=q_lo, joint_upper=q_hi
     )
-    space.prepare(rng, len(pool), lower, upper, q_lo, q_hi)
+    space.prepare(pool)
     held_q, held_xd = held_out_set(robot, lower, upper, the_cost, config.held_out, space=space)
     # A small budget makes a small pool; the held-out starts give the IK more seeds then.
     seeds = pool if len(pool) >= 512 else np.concatenate([pool, held_q])

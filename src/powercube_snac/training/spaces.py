@@ -10,8 +10,9 @@ per batch (``goal_shape`` per episode) and asks the space for the task value
   the paper;
 * pose: the goal is a 4 x 4 homogeneous transform; ``x_d`` depends on the
   orientation reached (``[p_d, l log3(R_d R^T)]``), so it is recomputed at every
-  step. Targets are the tool placements of configurations drawn once, inside the
-  box and the cost's joint bounds (hence reachable), whose tip lies in the ball.
+  step. Targets are the tool placements of the run's random start configurations
+  (drawn once, inside the box and the cost's joint bounds, hence reachable) whose
+  tip lies in the ball; each episode pairs one with an independently drawn start.
 """
 
 from __future__ import annotations
@@ -45,16 +46,8 @@ class TrainingSpace(abc.ABC):
         """Bind the task to the robot."""
         self.task, self.robot, self.dim = task, robot, task.dim
 
-    def prepare(  # noqa: B027 - a hook: the position task draws nothing up front
-        self,
-        rng: np.random.Generator,
-        size: int,
-        lower: np.ndarray,
-        upper: np.ndarray,
-        joint_lower: np.ndarray,
-        joint_upper: np.ndarray,
-    ) -> None:
-        """Draw what the targets are picked from, once per run (before the first pass)."""
+    def prepare(self, pool: np.ndarray) -> None:  # noqa: B027 - a hook: position targets need no pool
+        """Take the run's start configurations ``(n, nq)`` (in the box), once, before the first pass."""
 
     @abc.abstractmethod
     def ball_targets(
@@ -156,26 +149,15 @@ class PoseSpace(TrainingSpace):
     learning_rate_scale = 0.125
 
     def __init__(self, task: Task, robot: Robot) -> None:
-        """Bind the task to the robot; :meth:`prepare` draws the target configurations."""
+        """Bind the task to the robot; :meth:`prepare` gives the target configurations."""
         super().__init__(task, robot)
         self.length = float(task.params()["length"])  # type: ignore[arg-type]
         self._pool_goals = np.empty((0, 4, 4))
         self._pool_tips = np.empty((0, 3))
 
-    def prepare(
-        self,
-        rng: np.random.Generator,
-        size: int,
-        lower: np.ndarray,
-        upper: np.ndarray,
-        joint_lower: np.ndarray,
-        joint_upper: np.ndarray,
-    ) -> None:
-        """Draw ``size`` configurations in the box and the joint bounds; their placements are the targets."""
-        Q = self.robot.sample_configurations(
-            size, lower, upper, seed=rng, joint_lower=joint_lower, joint_upper=joint_upper
-        )
-        self._pool_goals = self.current_goals(Q)
+    def prepare(self, pool: np.ndarray) -> None:
+        """The placements of the start configurations ``pool`` are the targets."""
+        self._pool_goals = self.current_goals(pool)
         self._pool_tips = self._pool_goals[:, :3, 3].copy()
 
     def ball_targets(
