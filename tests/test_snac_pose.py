@@ -193,9 +193,9 @@ def test_the_overshoot_guard_acts_on_the_6_d_error(robot: ps.Robot, trained: ps.
     q = np.array([0.1, 0.7, 0.0, 1.1, 0.2, 0.5, 0.0])
     x, J, x_d = trained.task.kinematics(robot, q, goal)
     full, short = trained.step(q, goal), guarded.step(q, goal)
-    # The guarded step never lengthens the step and never raises the linearised error.
-    assert np.linalg.norm(short) <= np.linalg.norm(full) * (1 + 1e-12)
+    # The guarded step lowers the linearised 6-D error at least as much as the plain one.
     assert np.linalg.norm(x_d - x - J @ short) <= np.linalg.norm(x_d - x - J @ full) + 1e-15
+    assert np.linalg.norm(x_d - x - J @ short) < np.linalg.norm(x_d - x)
 
 
 # -- training -----------------------------------------------------------------------
