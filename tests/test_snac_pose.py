@@ -251,6 +251,46 @@ def test_costate_residual_defaults_to_the_critics_task(robot: ps.Robot, trained:
     assert 0.0 < explicit < 1.0
 
 
+@pytest.mark.slow
+def test_a_trained_pose_snac_reaches_random_reachable_pose_targets(robot: ps.Robot) -> None:
+    """PowerCube, quadratic cost, 3000 targets (about 40 s): 100 seeded starts to random reachable targets.
+
+    Measured (also by ``python tests/measure_pose.py --targets 3000 --held-out 500``):
+    from a median 250 mm / 1851 mrad, 27.5 mm / 34.9 mrad after 30 steps and
+    12.6 mm / 15.8 mrad after 60. The bounds leave ~20 % room; the Riccati
+    start it was trained from must be clearly worse (printed with ``-s``).
+    """
+    setup = ps.paper_setup()
+    cost = setup.cost(robot, "quadratic")
+    snac = ps.train(robot, cost, task="pose", cube=setup.box, targets=3000, held_out=500, progress=False)
+    position, orientation, _ = pose_errors(snac, 100, 60)
+    after_30 = 1e3 * np.median(position[:, 30]), 1e3 * np.median(orientation[:, 30])
+    after_60 = 1e3 * np.median(position[:, 60]), 1e3 * np.median(orientation[:, 60])
+    assert after_30[0] < 33.0 and after_30[1] < 42.0, after_30
+    assert after_60[0] < 15.0 and after_60[1] < 19.0, after_60
+    start = ps.SNAC(robot, _riccati_start(robot, snac), cost)
+    position0, orientation0, _ = pose_errors(start, 100, 60)
+    print(
+        f"trained: {after_30} after 30 steps, {after_60} after 60 [mm, mrad]; Riccati start: "
+        f"{1e3 * np.median(position0[:, 30]):.1f}, {1e3 * np.median(orientation0[:, 30]):.1f} and "
+        f"{1e3 * np.median(position0[:, 60]):.1f}, {1e3 * np.median(orientation0[:, 60]):.1f}"
+    )
+    assert np.median(position[:, 60]) < 0.8 * np.median(position0[:, 60])
+    assert np.median(orientation[:, 60]) < 0.5 * np.median(orientation0[:, 60])
+
+
+def _riccati_start(robot: ps.Robot, snac: ps.SNAC) -> FuzzyCritic:
+    """The critic the training of ``snac`` started from: every zone at its Riccati W."""
+    theta_f0 = np.array(snac.critic.info["theta_f0"])
+    J = training_space("pose", robot).jacobian(theta_f0)
+    R, _ = snac.cost.input_weights(theta_f0, snac.cost.initial_state())
+    W = riccati_weights(J, np.asarray(R))
+    box = snac.critic.info["box"]
+    start = FuzzyCritic.uniform(W, lower=box["lower"], upper=box["upper"], feedback_gain=0.5, task="pose")
+    start.info["box"] = box
+    return start
+
+
 def test_joint_limit_pose_training_keeps_the_bound(robot: ps.Robot) -> None:
     setup = ps.paper_setup()
     cost = setup.cost(robot, "joint-limit")

@@ -240,9 +240,7 @@ class FuzzyCritic:
         m != 3). Counts clamping.
         """
         params, cells = self.kernel_inputs()
-        lam, clamped = self._point_costate(
-            params, cells, np.asarray(x, dtype=float), np.asarray(e, dtype=float)
-        )
+        lam, clamped = self._point_costate(params, cells, np.asarray(x, dtype=float), e)
         if clamped:
             self.clamped_count += 1
         return lam

@@ -149,7 +149,7 @@ def task_costate(
         ``(lambda_hat, clamped)``, lambda_hat of shape ``(m,)``.
     """
     cell, w, clamped = firing_point(params, x)
-    m = e.shape[0]
+    m = len(e)
     return (w @ cells[cell]).reshape(m, m) @ e, clamped
 
 
