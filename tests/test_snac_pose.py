@@ -251,23 +251,40 @@ def test_costate_residual_defaults_to_the_critics_task(robot: ps.Robot, trained:
     assert 0.0 < explicit < 1.0
 
 
-@pytest.mark.slow
-def test_a_trained_pose_snac_reaches_random_reachable_pose_targets(robot: ps.Robot) -> None:
-    """PowerCube, quadratic cost, 3000 targets (about 40 s): 100 seeded starts to random reachable targets.
+@pytest.mark.parametrize(
+    ("targets", "after_30_bound", "after_60_bound"),
+    [
+        (3000, (33.0, 42.0), (15.0, 19.0)),
+        pytest.param(30_000, (19.5, 33.0), (8.0, 10.7), marks=pytest.mark.slow),
+    ],
+)
+def test_a_trained_pose_snac_reaches_random_reachable_pose_targets(
+    robot: ps.Robot,
+    targets: int,
+    after_30_bound: tuple[float, float],
+    after_60_bound: tuple[float, float],
+) -> None:
+    """PowerCube, quadratic cost: 100 seeded starts to random reachable pose targets.
 
-    Measured (also by ``python tests/measure_pose.py --targets 3000 --held-out 500``):
-    from a median 250 mm / 1851 mrad, 27.5 mm / 34.9 mrad after 30 steps and
-    12.6 mm / 15.8 mrad after 60. The bounds leave ~20 % room; the Riccati
-    start it was trained from must be clearly worse (printed with ``-s``).
+    Measured (``python tests/measure_pose.py --targets N --held-out 500``, quiet
+    machine), median position [mm] / orientation [mrad] errors, from 250 / 1851:
+
+    * the Riccati start of the 3 000 run: 58.7 / 114.8 after 30 steps, 27.4 / 58.2 after 60;
+    * 3 000 targets (4 s): 27.5 / 34.9 and 12.6 / 15.8; 42 of 100 runs reach
+      0.1 mm and 0.1 mrad within 200 steps (median 132 steps);
+    * 30 000 targets (31 s): 16.0 / 27.5 and 6.6 / 8.9; 47 of 100 (median 97).
+
+    The bounds leave ~20 % room; the Riccati start the training began from
+    must be clearly worse (printed with ``-s``).
     """
     setup = ps.paper_setup()
     cost = setup.cost(robot, "quadratic")
-    snac = ps.train(robot, cost, task="pose", cube=setup.box, targets=3000, held_out=500, progress=False)
+    snac = ps.train(robot, cost, task="pose", cube=setup.box, targets=targets, held_out=500, progress=False)
     position, orientation, _ = pose_errors(snac, 100, 60)
     after_30 = 1e3 * np.median(position[:, 30]), 1e3 * np.median(orientation[:, 30])
     after_60 = 1e3 * np.median(position[:, 60]), 1e3 * np.median(orientation[:, 60])
-    assert after_30[0] < 33.0 and after_30[1] < 42.0, after_30
-    assert after_60[0] < 15.0 and after_60[1] < 19.0, after_60
+    assert after_30[0] < after_30_bound[0] and after_30[1] < after_30_bound[1], after_30
+    assert after_60[0] < after_60_bound[0] and after_60[1] < after_60_bound[1], after_60
     start = ps.SNAC(robot, _riccati_start(robot, snac), cost)
     position0, orientation0, _ = pose_errors(start, 100, 60)
     print(
