@@ -9,6 +9,7 @@ import pinocchio as pin
 import pytest
 
 import powercube_snac as ps
+from powercube_snac.cli import load_robot
 from powercube_snac.costs import make_cost
 from powercube_snac.exceptions import TipFrameError
 from powercube_snac.experiments import EllipsePath, ellipse_start, random_targets
@@ -199,3 +200,11 @@ def test_trained_critic_reaches_random_targets_in_30_steps(trained: ps.SNAC, tmp
     for name in {"panda", "ur5", "talos"} - {trained.robot.name}:
         with pytest.raises(ps.RobotMismatchError):
             ps.SNAC.load(tmp_path / "critic.npz", example_robot(name))
+
+
+def test_commands_load_an_example_arm_by_name() -> None:
+    assert load_robot(None, None, "xarm7").nq == 7
+    with pytest.raises(ps.InvalidInputError, match="either it or --urdf"):
+        load_robot(Path("arm.urdf"), "tool", "panda")
+    with pytest.raises(ps.UnknownNameError, match="valid example robots"):
+        load_robot(None, None, "atlas")

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import NoReturn
 
 from .exceptions import InvalidInputError
+from .robots.examples import EXAMPLE_ROBOTS, example_robot
 from .robots.powercube import powercube
 from .robots.robot import Robot
 
@@ -22,12 +23,18 @@ from .robots.robot import Robot
 USAGE_ERROR = 2
 
 
-def load_robot(urdf: Path | None, tip: str | None) -> Robot:
-    """The PowerCube, or the chain of ``urdf`` ending at ``tip``.
+def load_robot(urdf: Path | None, tip: str | None, robot: str | None = None) -> Robot:
+    """The PowerCube, the example arm ``robot``, or the chain of ``urdf`` ending at ``tip``.
 
     Raises:
-        InvalidInputError: ``--tip`` without ``--urdf`` or the other way round.
+        InvalidInputError: ``--tip`` without ``--urdf`` or the other way round, or
+            ``--robot`` with ``--urdf``.
+        UnknownNameError: ``robot`` is not one of :data:`~powercube_snac.robots.examples.EXAMPLE_ROBOTS`.
     """
+    if robot is not None:
+        if urdf is not None or tip is not None:
+            raise InvalidInputError("--robot names an example arm; give either it or --urdf/--tip")
+        return example_robot(robot)
     if urdf is None:
         if tip is not None:
             raise InvalidInputError("--tip needs --urdf")
@@ -110,13 +117,23 @@ def _integer(text: str) -> int:
         raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
 
 
+def add_robot_choice(parser: argparse.ArgumentParser) -> None:
+    """Add ``--urdf``/``--tip`` and ``--robot`` (an example arm), read by :func:`load_robot`."""
+    parser.add_argument("--urdf", type=Path, help="another robot: its URDF (default: the PowerCube)")
+    parser.add_argument("--tip", help="tip frame of the --urdf robot")
+    parser.add_argument(
+        "--robot",
+        choices=sorted(EXAMPLE_ROBOTS),
+        help="another robot: an example-robot-data arm (powercube_snac.robots.examples), instead of --urdf",
+    )
+
+
 def add_robot_options(parser: argparse.ArgumentParser) -> None:
     """Add the options choosing the robot and its critics (``--urdf``, ``--tip``, ``--critic``, ...).
 
     ``compare``'s ``snac_factory`` reads them; ``view`` takes the same ones.
     """
-    parser.add_argument("--urdf", type=Path, help="another robot: its URDF (default: the PowerCube)")
-    parser.add_argument("--tip", help="tip frame of the --urdf robot")
+    add_robot_choice(parser)
     parser.add_argument(
         "--critic",
         type=Path,
@@ -129,5 +146,5 @@ def add_robot_options(parser: argparse.ArgumentParser) -> None:
         "--train-targets",
         type=int,
         default=50_000,
-        help="budget of the critic trained on the fly for a --urdf robot without --critic [50000]",
+        help="budget of the critic trained on the fly for a --urdf/--robot arm without --critic [50000]",
     )

@@ -277,7 +277,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     args.controllers = chosen_controllers(args)
     try:
-        robot = load_robot(args.urdf, args.tip)
+        robot = load_robot(args.urdf, args.tip, args.robot)
         factory, setup = snac_factory(robot, args)
         settings = settings_from_args(args, setup)
         if not args.no_tuned:

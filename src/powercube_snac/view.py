@@ -73,7 +73,7 @@ def page_for(args: argparse.Namespace) -> str:
         raise InvalidInputError(f"--run must be in [0, --runs), got --run {args.run} with --runs {args.runs}")
     args.runs = args.runs if args.runs is not None else args.run + 1
     args.quick, args.no_optimal = False, True
-    robot = load_robot(args.urdf, args.tip)
+    robot = load_robot(args.urdf, args.tip, args.robot)
     geometry = arm_geometry(robot, powercube_urdf() if args.urdf is None else args.urdf, args.geometry)
     factory, setup = snac_factory(robot, args)
     cost = setup.cost(robot, args.cost)

@@ -39,7 +39,7 @@ from typing import Any
 
 import numpy as np
 
-from ..cli import load_robot
+from ..cli import add_robot_choice, load_robot
 from ..costs import Cost
 from ..exceptions import InvalidInputError, UnknownNameError
 from ..experiments.records import ExperimentResult
@@ -291,15 +291,14 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--out", type=Path, help="write the choices to this file instead")
     parser.add_argument("--controllers", nargs="+", default=list(GRIDS), choices=list(GRIDS))
     parser.add_argument("--costs", nargs="+", default=["quadratic", "joint-limit"])
-    parser.add_argument("--urdf", type=Path, help="another robot: its URDF (default: the PowerCube)")
-    parser.add_argument("--tip", help="tip frame of the --urdf robot")
+    add_robot_choice(parser)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the search; returns the exit status."""
     args = build_parser().parse_args(argv)
-    robot = load_robot(args.urdf, args.tip)
+    robot = load_robot(args.urdf, args.tip, args.robot)
     # As compare places the experiments: the paper's setup, or one fitted to another arm's box.
     setup = paper_setup() if args.urdf is None else Setup.fitted(*workspace_box(robot, seed=0))
     costs = [setup.cost(robot, name) for name in args.costs]

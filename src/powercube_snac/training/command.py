@@ -13,11 +13,11 @@ from __future__ import annotations
 import argparse
 import json
 from collections.abc import Sequence
-from pathlib import Path
 
 from .. import paper
 from ..cli import (
     CommandParser,
+    add_robot_choice,
     finite_float,
     load_robot,
     non_negative_int,
@@ -42,8 +42,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = CommandParser(
         prog="python -m powercube_snac.training", description="Train a SNAC critic (paper Section V-C)."
     )
-    parser.add_argument("--urdf", type=Path, help="URDF of the robot (default: the PowerCube)")
-    parser.add_argument("--tip", help="tip frame of the URDF robot")
+    add_robot_choice(parser)
     parser.add_argument("--cost", default="quadratic", choices=list(COSTS))
     parser.add_argument(
         "--task", default="position", choices=list(TASKS), help="position (3-D, default) or pose (6-D)"
@@ -102,7 +101,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the command; returns the exit status."""
     args = build_parser().parse_args(argv)
     try:
-        robot = load_robot(args.urdf, args.tip)
+        robot = load_robot(args.urdf, args.tip, args.robot)
         # The PowerCube (no --urdf) trains in the paper's setup: its cube and theta_4 bound.
         setup = paper_setup() if args.urdf is None else None
         cube = None if args.cube is None else (args.cube[:3], args.cube[3:])
