@@ -92,7 +92,8 @@ class OnlineSNAC(SNAC):
             learning_rate: NLMS share of the residual removed per update, in (0, 1].
             error_floor: Floor of ||e|| in the normaliser [m], positive.
             safeguard: Keep the joint-limit safeguard (see :class:`SNAC`).
-            overshoot_guard: Shorten overshooting steps (see :class:`SNAC`).
+            overshoot_guard: Shorten overshooting steps (see :class:`SNAC`), without
+                its descent fallback.
 
         Raises:
             TaskMismatchError: A pose critic: the updates learn from measured
@@ -106,8 +107,15 @@ class OnlineSNAC(SNAC):
         if not (math.isfinite(error_floor) and error_floor > 0.0):
             raise InvalidInputError(f"error_floor must be positive [m], got {error_floor}")
         self._pending: tuple[np.ndarray, np.ndarray] | None = None
+        # No descent fallback: a step of the critic's that does not reduce the error is what
+        # the next measurement teaches it to fix (with the fallback its laps improve less).
         super().__init__(
-            robot, copy.deepcopy(critic), cost, safeguard=safeguard, overshoot_guard=overshoot_guard
+            robot,
+            copy.deepcopy(critic),
+            cost,
+            safeguard=safeguard,
+            overshoot_guard=overshoot_guard,
+            descent_fallback=False,
         )
         self.learning_rate = float(learning_rate)
         self.error_floor = float(error_floor)

@@ -46,6 +46,8 @@ class SNAC(Controller):
         overshoot_guard: Whether steps are shortened where the linearised model
             says they overshoot (see ``__init__``).
         guard_activations: Steps the overshoot guard shortened so far.
+        descent_fallback: Whether the guard replaces a step that does not reduce
+            the linearised error (see ``__init__``).
         descent_fallbacks: Steps the guard took along R^-1 J^T e instead, as the
             critic's did not reduce the linearised error (see ``_shorten``).
     """
@@ -62,6 +64,7 @@ class SNAC(Controller):
         kernel: str = "auto",
         overshoot_guard: bool = False,
         task: str | Task | dict[str, Any] | None = None,
+        descent_fallback: bool = True,
     ) -> None:
         """Create the controller.
 
@@ -82,7 +85,12 @@ class SNAC(Controller):
                 trained with; where R(theta) switches a joint to a far smaller
                 weight the full step overshoots, and iterating it oscillates.
                 A step that does not reduce the linearised error at all is
-                replaced by the shortest-error step along R^-1 J^T e.
+                replaced by the shortest-error step along R^-1 J^T e, unless
+                ``descent_fallback`` is false.
+            descent_fallback: With the guard, replace a step that does not reduce
+                the linearised error (see ``_shorten``); without, such a step is
+                taken as the critic gives it (:class:`OnlineSNAC` does so: the
+                measured result of that step is what teaches its critic).
                 On the pose task it acts on the 6-D error alike.
             task: If given, the task the critic must be for (a check: the task
                 always comes from the critic); ``None`` accepts the critic's.
@@ -124,6 +132,7 @@ class SNAC(Controller):
         self.critic = critic
         self.cost = cost
         self.overshoot_guard = bool(overshoot_guard)
+        self.descent_fallback = bool(descent_fallback)
         self.guard_activations = 0
         self.descent_fallbacks = 0
         self._guard = self.kernel.overshoot_guard
@@ -198,6 +207,8 @@ class SNAC(Controller):
         """
         out = self._guard(x, x_d, J, dq)
         if out is None:
+            if not self.descent_fallback:
+                return dq
             self.descent_fallbacks += 1
             inverse_R = 1.0 / R if R is not None else self._inv_R
             return dq if inverse_R is None else _descent_step(x_d - x, J, inverse_R, dq)
