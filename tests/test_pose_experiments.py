@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import inspect
 import json
 
 import numpy as np
@@ -169,12 +168,8 @@ def test_pose_comparison_builds_pose_controllers_or_says_why(
         task="pose",
     )
     assert comparison.task == "pose"
-    if "task" in inspect.signature(build_controller).parameters:  # the baselines' task argument landed
-        assert [r.experiment for r in comparison.results] == list(POSE_EXPERIMENTS)
-        assert all(r.task.name == "pose" for r in comparison.results)
-    else:
-        assert comparison.results == [] and len(comparison.skipped) == len(POSE_EXPERIMENTS)
-        assert all("build_controller takes no task= yet" in line for line in comparison.skipped)
+    assert [r.experiment for r in comparison.results] == list(POSE_EXPERIMENTS)
+    assert all(r.task.name == "pose" for r in comparison.results)
     with pytest.raises(ps.UnknownNameError, match="fixed-target"):
         run_comparison(robot, [quadratic], snac=None, experiments=["ellipse"], task="pose")
 
@@ -192,6 +187,8 @@ def test_compare_task_pose_command(tmp_path, capsys: pytest.CaptureFixture[str])
         "--no-progress",
         "--costs",
         "quadratic",
+        "--train-targets",
+        "2000",
     ]
     assert (
         main(
@@ -212,8 +209,7 @@ def test_compare_task_pose_command(tmp_path, capsys: pytest.CaptureFixture[str])
     assert all(row["task"] == "pose" for row in document["results"])
     text = capsys.readouterr().out
     assert "task pose" in text
-    if "task" not in inspect.signature(ps.train).parameters:  # the SNAC for pose has not landed
-        assert "ps.train takes no task= yet" in text
+    assert {row["controller"] for row in document["results"]} >= {"snac", "minimum-norm"}
     assert main([*argv, "--experiments", "fixed-target"]) != 0
     assert "belong to another task than --task pose" in capsys.readouterr().err
 

@@ -13,7 +13,6 @@ beside position errors [mm].
 from __future__ import annotations
 
 import argparse
-import inspect
 import json
 import sys
 from collections.abc import Sequence
@@ -49,7 +48,7 @@ from .comparison.tuning import load_tuned
 from .controllers.snac import SNAC, pretrained
 from .costs import COSTS, Cost
 from .critic import FuzzyCritic
-from .exceptions import ExperimentNotApplicable, InvalidInputError, NotRedundantError, PowercubeSnacError
+from .exceptions import InvalidInputError, NotRedundantError, PowercubeSnacError
 from .experiments import Setup, paper_setup
 from .files import write_text_atomically
 from .optimal import POSITIONING
@@ -215,19 +214,10 @@ def _task_snac(
     trained: dict[str, SNAC],
     box: tuple[np.ndarray, np.ndarray],
 ) -> SNAC:
-    """The SNAC of another task than the position: a ``--critic`` file, else trained here in ``box``.
-
-    Raises:
-        ExperimentNotApplicable: ``train`` takes no ``task`` yet (the SNAC for pose of issue 15).
-    """
+    """The SNAC of another task than the position: a ``--critic`` file, else trained here in ``box``."""
     if cost.name in loaded:
         return _fresh_snac(loaded[cost.name])
     if cost.name not in trained:
-        if "task" not in inspect.signature(train).parameters:
-            raise ExperimentNotApplicable(
-                f"ps.train takes no task= yet, so no SNAC is trained for the {task!r} task (the SNAC "
-                "for pose of issue 15); pass a pose --critic file"
-            )
         trained[cost.name] = train(
             robot,
             cost,

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import inspect
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -11,8 +10,6 @@ import numpy as np
 
 from .. import paper
 from ..controllers.controller import Controller
-from ..controllers.online import OnlineSNAC
-from ..controllers.snac import SNAC
 from ..costs import Cost
 from ..environment import describe_environment
 from ..exceptions import ExperimentNotApplicable, PeerDependencyError, UnknownNameError
@@ -29,7 +26,6 @@ from ..tasks import Task, as_task
 from .controllers import (
     CONTROLLER_NAMES,
     PEER_NAMES,
-    SNAC_PAPER,
     SnacFactory,
     build_controller,
     controller_params,
@@ -250,37 +246,6 @@ def task_experiments(task: str | Task = "position") -> dict[str, Experiment]:
     return TASK_EXPERIMENTS[name]
 
 
-def build_task_controller(
-    name: str,
-    robot: Robot,
-    cost: Cost,
-    snac: SnacFactory | None,
-    task: Task,
-    params: Mapping[str, float] | None = None,
-) -> Controller:
-    """:func:`.controllers.build_controller` for ``task``.
-
-    The position task builds exactly as before. Another task is passed on as
-    ``build_controller(task=)`` (the baselines' task argument of issue 15);
-    where ``build_controller`` takes no task yet, only the SNAC rows are built
-    (their ``snac`` factory gives SNACs of the task).
-
-    Raises:
-        ExperimentNotApplicable: ``build_controller`` takes no ``task`` yet.
-    """
-    if task.name == "position":
-        return build_controller(name, robot, cost, snac, params=params)
-    if "task" in inspect.signature(build_controller).parameters:
-        build: Callable[..., Controller] = build_controller
-        return build(name, robot, cost, snac, params=params, task=task)
-    if name in (SNAC.name, SNAC_PAPER, OnlineSNAC.name):
-        return build_controller(name, robot, cost, snac, params=params)
-    raise ExperimentNotApplicable(
-        f"build_controller takes no task= yet, so {name} cannot be built for the {task.name!r} "
-        "task (the baselines' task argument of issue 15)"
-    )
-
-
 def run_comparison(
     robot: Robot,
     costs: Sequence[Cost],
@@ -336,7 +301,9 @@ def run_comparison(
                     rows = [("paper", None)] + ([("tuned", tuned)] if tuned is not None else [])
                     for kind, params in rows:
                         try:
-                            controller = build_task_controller(name, robot, cost, snac, checked_task, params)
+                            controller = build_controller(
+                                name, robot, cost, snac, params=params, task=checked_task
+                            )
                             result = registry[experiment](controller, cost, settings)
                         except (ExperimentNotApplicable, PeerDependencyError) as exc:
                             where = label if kind == "paper" else f"{label} [tuned]"
