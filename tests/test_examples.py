@@ -6,6 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import powercube_snac as ps
@@ -42,3 +43,12 @@ def test_quickstart_example() -> None:
     assert "tip at q = 0: [0.0, 0.0, 1.3236] m, J is 3 x 7" in out
     errors = [float(v) for v in out.split("after 10, 20, 40, 60 steps: ")[1].split("\n")[0].split()]
     assert errors == sorted(errors, reverse=True) and errors[-1] < 0.1
+
+
+def test_pose_example() -> None:
+    out = run("pose.py", "--targets", "2000")
+    lines = dict(line.split(": ", 1) for line in out.strip().splitlines())
+    start = float(lines["start"].split()[0])
+    for name in ("snac after 60 steps", "minimum-norm after 60 steps"):
+        position_mm, angle_mrad = (float(v) for v in lines[name].replace(",", "").split()[::2])
+        assert position_mm < 0.1 * start and np.isfinite(angle_mrad)
