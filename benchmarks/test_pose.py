@@ -10,9 +10,9 @@ one point, cycling through the points, so the statistics are per point.
 
 Tiers as in Tables III/IV: the pseudoinverse baselines run in the numpy tier
 (the compiled kernel solves position tasks only), the QP and the peers are
-``qp``. The pose SNAC (``ps.train(..., task="pose")``, a small seeded budget)
-is skipped where the training has no pose task yet. Pink and mink need the
-``bench`` extra. Run with ``pytest benchmarks --benchmark-only -k pose``.
+``qp``. The pose SNAC is ``ps.train(..., task="pose")`` with a small seeded
+budget (the budget changes its weights, not its cost per step). Pink and mink
+need the ``bench`` extra. Run with ``pytest benchmarks --benchmark-only -k pose``.
 """
 
 from __future__ import annotations
@@ -76,16 +76,7 @@ def pose_points(robot: ps.Robot) -> PosePoints:
 
 
 def _snac(robot: ps.Robot) -> ps.Controller:
-    try:
-        snac = ps.train(
-            robot, "quadratic", task="pose", targets=SNAC_TRAINING_TARGETS, seed=0, progress=False
-        )
-    except (TypeError, ps.InvalidInputError) as exc:
-        if "task" not in str(exc):
-            raise
-        pytest.skip(f"ps.train(..., task='pose') is not available: {exc}")
-    assert snac.task.name == "pose"
-    return snac
+    return ps.train(robot, "quadratic", task="pose", targets=SNAC_TRAINING_TARGETS, seed=0, progress=False)
 
 
 #: (method, tier, builder) of every pose controller.
