@@ -10,6 +10,7 @@ import pytest
 
 import powercube_snac as ps
 from powercube_snac.cli import load_robot
+from powercube_snac.compare import build_parser, snac_factory
 from powercube_snac.costs import make_cost
 from powercube_snac.exceptions import TipFrameError
 from powercube_snac.experiments import EllipsePath, ellipse_start, random_targets
@@ -208,3 +209,10 @@ def test_commands_load_an_example_arm_by_name() -> None:
         load_robot(Path("arm.urdf"), "tool", "panda")
     with pytest.raises(ps.UnknownNameError, match="valid example robots"):
         load_robot(None, None, "atlas")
+
+
+def test_compare_fits_its_setup_to_an_example_arm() -> None:
+    args = build_parser().parse_args(["--robot", "panda"])
+    panda = load_robot(args.urdf, args.tip, args.robot)
+    _, setup = snac_factory(panda, args)
+    assert not np.array_equal(setup.box[0], ps.paper_setup().box[0])  # fitted, not the paper's cube

@@ -15,8 +15,8 @@ from pathlib import Path
 from typing import NoReturn
 
 from .exceptions import InvalidInputError
-from .robots.examples import EXAMPLE_ROBOTS, example_robot
-from .robots.powercube import powercube
+from .robots.examples import EXAMPLE_ROBOTS, example_robot, example_robot_data_path
+from .robots.powercube import powercube, powercube_urdf
 from .robots.robot import Robot
 
 #: Exit status of a command called with bad arguments (argparse's, kept for every bad input).
@@ -42,6 +42,20 @@ def load_robot(urdf: Path | None, tip: str | None, robot: str | None = None) -> 
     if tip is None:
         raise InvalidInputError("--urdf needs --tip FRAME (the frame whose origin is the tool tip)")
     return Robot.from_urdf(urdf, tip=tip)
+
+
+def robot_urdf(urdf: Path | None, robot: str | None) -> Path | str:
+    """The URDF behind :func:`load_robot`'s choice: ``urdf``, the example arm's file, or the PowerCube's text."""
+    if urdf is not None:
+        return urdf
+    if robot is not None:
+        return example_robot_data_path(EXAMPLE_ROBOTS[robot][0])
+    return powercube_urdf()
+
+
+def other_arm(args: argparse.Namespace) -> bool:
+    """Whether the command runs another arm than the PowerCube (``--urdf`` or ``--robot``)."""
+    return getattr(args, "urdf", None) is not None or getattr(args, "robot", None) is not None
 
 
 class CommandParser(argparse.ArgumentParser):

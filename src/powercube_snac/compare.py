@@ -28,6 +28,7 @@ from .cli import (
     add_robot_options,
     load_robot,
     non_negative_int,
+    other_arm,
     output_directory,
     output_file,
     positive_int,
@@ -171,14 +172,15 @@ def snac_factory(robot: Robot, args: argparse.Namespace) -> tuple[SnacFactory, S
             f"the --critic files cover different boxes {sorted(boxes)}; train them in one box "
             "(the same --seed, or the same --cube)"
         )
+    another = other_arm(args)
     box: tuple[np.ndarray, np.ndarray] | None = None
     if loaded:
         critic = next(iter(loaded.values())).critic
         box = (critic.lower.copy(), critic.upper.copy())
-    elif args.urdf is not None:
+    elif another:
         box = workspace_box(robot, seed=args.seed)
     setup = paper_setup()
-    if box is not None and (args.urdf is not None or not all(map(np.array_equal, box, setup.box))):
+    if box is not None and (another or not all(map(np.array_equal, box, setup.box))):
         setup = Setup.fitted(*box)
     trained: dict[str, SNAC] = {}
     task = getattr(args, "task", "position")
@@ -189,7 +191,7 @@ def snac_factory(robot: Robot, args: argparse.Namespace) -> tuple[SnacFactory, S
         if cost.name in loaded:
             # The critic's own cost: a joint-limit critic trained with another --rule keeps it.
             return SNAC(robot, _fresh(loaded[cost.name].critic), overshoot_guard=args.overshoot_guard)
-        if args.urdf is None:
+        if not another:
             return pretrained(cost.name, robot)
         if cost.name not in trained:
             trained[cost.name] = train(

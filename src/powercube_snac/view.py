@@ -16,14 +16,13 @@ import threading
 from collections.abc import Sequence
 from pathlib import Path
 
-from .cli import add_robot_options, load_robot
+from .cli import add_robot_options, load_robot, robot_urdf
 from .compare import settings_from_args, snac_factory
 from .comparison.controllers import CONTROLLER_NAMES
 from .comparison.run import EXPERIMENTS, check_names, run_comparison
 from .costs import COSTS
 from .exceptions import InvalidInputError, PowercubeSnacError
 from .files import write_text_atomically
-from .robots.powercube import powercube_urdf
 from .viewer.geometry import GEOMETRY_KINDS, arm_geometry
 from .viewer.page import render_page, serve
 from .viewer.scene import build_scene
@@ -74,7 +73,7 @@ def page_for(args: argparse.Namespace) -> str:
     args.runs = args.runs if args.runs is not None else args.run + 1
     args.quick, args.no_optimal = False, True
     robot = load_robot(args.urdf, args.tip, args.robot)
-    geometry = arm_geometry(robot, powercube_urdf() if args.urdf is None else args.urdf, args.geometry)
+    geometry = arm_geometry(robot, robot_urdf(args.urdf, args.robot), args.geometry)
     factory, setup = snac_factory(robot, args)
     cost = setup.cost(robot, args.cost)
     comparison = run_comparison(

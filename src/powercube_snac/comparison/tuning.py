@@ -39,7 +39,7 @@ from typing import Any
 
 import numpy as np
 
-from ..cli import add_robot_choice, load_robot
+from ..cli import add_robot_choice, load_robot, other_arm
 from ..costs import Cost
 from ..exceptions import InvalidInputError, UnknownNameError
 from ..experiments.records import ExperimentResult
@@ -300,7 +300,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     robot = load_robot(args.urdf, args.tip, args.robot)
     # As compare places the experiments: the paper's setup, or one fitted to another arm's box.
-    setup = paper_setup() if args.urdf is None else Setup.fitted(*workspace_box(robot, seed=0))
+    setup = Setup.fitted(*workspace_box(robot, seed=0)) if other_arm(args) else paper_setup()
     costs = [setup.cost(robot, name) for name in args.costs]
     choices = tune_all(
         robot, costs, args.controllers, progress=lambda line: print(line, flush=True), setup=setup

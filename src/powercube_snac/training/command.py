@@ -21,6 +21,7 @@ from ..cli import (
     finite_float,
     load_robot,
     non_negative_int,
+    other_arm,
     output_file,
     positive_float,
     report_error,
@@ -103,7 +104,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         robot = load_robot(args.urdf, args.tip, args.robot)
         # The PowerCube (no --urdf) trains in the paper's setup: its cube and theta_4 bound.
-        setup = paper_setup() if args.urdf is None else None
+        setup = None if other_arm(args) else paper_setup()
         cube = None if args.cube is None else (args.cube[:3], args.cube[3:])
         if cube is None and setup is not None:
             cube = setup.box
