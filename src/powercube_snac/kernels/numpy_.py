@@ -58,35 +58,7 @@ def costate(params: np.ndarray, cells: np.ndarray, x: np.ndarray, e: np.ndarray)
     Returns:
         ``(lambda_hat, clamped)``.
     """
-    p = params.tolist()
-    cell, clamped = 0, False
-    pairs = []
-    for j, value in enumerate(x.tolist()):
-        top = p[6 + j]
-        t = (value - p[j]) * p[3 + j]
-        if t < 0.0:
-            t, clamped = 0.0, True
-        elif t > top:
-            t, clamped = top, True
-        count = int(top)
-        i = int(t)
-        if i > count - 1:
-            i = count - 1
-        pairs.append(normalised_pair(p[9 + j], t - i))
-        cell = cell * count + i
-    (x0, x1), (y0, y1), (z0, z1) = pairs
-    w = np.array(
-        [
-            x0 * y0 * z0,
-            x0 * y0 * z1,
-            x0 * y1 * z0,
-            x0 * y1 * z1,
-            x1 * y0 * z0,
-            x1 * y0 * z1,
-            x1 * y1 * z0,
-            x1 * y1 * z1,
-        ]
-    )
+    cell, w, clamped = firing_point(params, x)
     return (w @ cells[cell]).reshape(3, 3) @ e, clamped
 
 
