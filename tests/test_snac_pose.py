@@ -56,18 +56,18 @@ def test_pose_costate_is_eq_12_with_6_x_6_zones() -> None:
         np.testing.assert_allclose(critic.costate_point(x, e), by_hand, rtol=1e-12, atol=1e-15)
 
 
-def test_the_m_d_kernel_law_is_the_3_d_one_bit_for_bit_on_the_position_task() -> None:
-    weights = np.random.default_rng(4).normal(size=(5, 5, 5, 3, 3))
-    params, cells = FuzzyCritic(weights, feedback_gain=0.5).kernel_inputs()
+def test_the_kernel_law_on_a_6_d_error_is_eq_13() -> None:
+    critic = random_pose_critic(feedback_gain=0.5)
+    params, cells = critic.kernel_inputs()
     rng = np.random.default_rng(5)
-    J, R = rng.normal(size=(3, 7)), rng.uniform(1.0, 2.0, size=7)
-    for _ in range(50):
-        x = rng.uniform(ps.paper.CUBE_LOWER - 0.05, ps.paper.CUBE_UPPER + 0.05)
-        x_d = x + rng.normal(size=3) * 0.1
-        for inverse in (True, False):
-            a = numpy_kernel.snac_law(params, cells, x, x_d, J, R, inverse)
-            b = numpy_kernel.task_snac_law(params, cells, x, x_d, J, R, inverse)
-            assert a[0].tobytes() == b[0].tobytes() and a[1] == b[1]
+    J, R = rng.normal(size=(6, 7)), rng.uniform(1.0, 2.0, size=7)
+    for _ in range(20):
+        x = np.concatenate([rng.uniform(ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER), np.zeros(3)])
+        x_d = x + rng.normal(size=6) * 0.1
+        lam = critic.costate(x, x_d - x)
+        for inverse, weights in ((True, 1.0 / R), (False, R)):
+            dq, _ = numpy_kernel.snac_law(params, cells, x, x_d, J, weights, inverse)
+            np.testing.assert_allclose(dq, (lam @ J) / R, rtol=1e-12, atol=1e-15)
 
 
 def test_update_on_6_d_errors_descends_the_residual() -> None:

@@ -45,7 +45,7 @@ def load_robot(urdf: Path | None, tip: str | None, robot: str | None = None) -> 
 
 
 def robot_urdf(urdf: Path | None, robot: str | None) -> Path | str:
-    """The URDF behind :func:`load_robot`'s choice: ``urdf``, the example arm's file, or the PowerCube's text."""
+    """The URDF of :func:`load_robot`'s choice: ``urdf``, the example arm's file or the PowerCube's text."""
     if urdf is not None:
         return urdf
     if robot is not None:

@@ -165,8 +165,7 @@ class FuzzyCritic:
         self._kernel_params = np.concatenate([self.lower, self._inv_spacing, self._top, self._exponent])
         self._kernel_params.setflags(write=False)
         self.version = 0
-        # The 3-D kernel function for the position task, as it always was; the m-D one otherwise.
-        self._point_costate = numpy_kernel.costate if m == 3 else numpy_kernel.task_costate
+        self._point_costate = numpy_kernel.costate
         self._cells_version = -1
         self._cells: np.ndarray = np.empty((0, 8, m * m))
 
@@ -236,8 +235,7 @@ class FuzzyCritic:
         Same value as :meth:`costate` (to rounding): per-axis arithmetic on
         Python floats finds the cell and the two memberships, and one product
         with the cell's 8 regrouped matrices (K folded in) gives lambda_hat
-        (``powercube_snac.kernels.numpy_.costate``, or ``task_costate`` for
-        m != 3). Counts clamping.
+        (``powercube_snac.kernels.numpy_.costate``). Counts clamping.
         """
         params, cells = self.kernel_inputs()
         lam, clamped = self._point_costate(params, cells, np.asarray(x, dtype=float), e)

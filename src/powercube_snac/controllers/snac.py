@@ -16,7 +16,7 @@ import numpy as np
 
 from ..costs import Cost, cost_from_params
 from ..critic import FuzzyCritic
-from ..exceptions import InvalidInputError, RobotMismatchError, UnknownNameError
+from ..exceptions import RobotMismatchError, UnknownNameError
 from ..robots.powercube import powercube
 from ..robots.robot import Robot
 from ..tasks import Task
@@ -141,11 +141,8 @@ class SNAC(Controller):
             if safeguard and cost.bounded
             else None
         )
-        # Chosen once: the position task keeps the 3-D law; other tasks take the m-D one.
-        law = self.kernel.snac_law if self._position_task else self.kernel.task_snac_law
-        if law is None:  # Controller already routes other tasks to a kernel that has it
-            raise InvalidInputError(f"the {self.kernel.name} kernel has no {critic.task.name} task law")
-        self._law = law
+        # Other tasks than the position run in the numpy kernel (Controller), whose law takes any m.
+        self._law = self.kernel.snac_law
         constant = cost.constant_R
         # A constant R is inverted once (eq. 13's R^-1); R(theta) is divided by, every step.
         self._inv_R = None if constant is None else 1.0 / np.asarray(constant, dtype=float)

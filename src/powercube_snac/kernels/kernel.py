@@ -55,10 +55,6 @@ class Kernel:
         overshoot_guard: ``(x, x_d, J, dq) -> dq``, a copy scaled to the
             minimiser of the linearised error (the SNAC's overshoot guard), or
             ``None`` where ``dq`` does not reduce the linearised error at all.
-        task_snac_law: :attr:`snac_law` for a task of any dimension m (x, x_d
-            of shape ``(m,)``, the tip position in ``x[:3]``, J ``(m, nq)``,
-            ``cells`` ``(n, 8, m * m)``); ``None`` in a backend that solves the
-            3-D position task only (the compiled one).
     """
 
     name: str
@@ -75,4 +71,3 @@ class Kernel:
     ]
     check_vector: Callable[[object, int], np.ndarray | None]
     overshoot_guard: Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray | None]
-    task_snac_law: SnacLaw | None = None

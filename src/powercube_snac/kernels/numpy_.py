@@ -3,10 +3,8 @@
 Single points use Python floats per axis (cheaper than numpy calls on
 3-vectors); the joint-limit helpers are numpy expressions that also take
 batches of configurations ``(..., nq)``. :func:`costate` and :func:`snac_law`
-serve the 3-D position task; :func:`task_costate` and :func:`task_snac_law`
-any task dimension m (the pose task's 6), with the tip position in the first
-three entries of the task value x. A controller picks one of the two once, at
-construction, so the position path runs the code it always ran.
+serve a task of any dimension m (the position's 3, the pose's 6), with the tip
+position in the first three entries of the task value x.
 """
 
 from __future__ import annotations
@@ -43,23 +41,22 @@ def normalised_pair(a: float, u: float) -> tuple[float, float]:
 
 
 def costate(params: np.ndarray, cells: np.ndarray, x: np.ndarray, e: np.ndarray) -> tuple[np.ndarray, bool]:
-    """lambda_hat(k+1) of eq. (12) at one tip position ``x`` [m] for the error ``e`` [m] (3-D task).
-
-    The position task's specialisation of :func:`task_costate` (same numbers,
-    bit for bit: tests/test_kernels.py), written out for speed.
+    """lambda_hat(k+1) of eq. (12) at one task value ``x`` for the error ``e`` of a task of dimension m.
 
     Args:
         params: ``[lower (3), 1 / spacing (3), cells per axis (3), exponent (3)]``
             of the critic (``FuzzyCritic.kernel_inputs``).
-        cells: ``K W`` regrouped by cell, ``(cells, 8, 9)``.
-        x: Tip position, clamped to the box.
-        e: Error e(k).
+        cells: ``K W`` regrouped by cell, ``(cells, 8, m * m)``.
+        x: Task value whose first three entries are the tip position [m]
+            (clamped to the box).
+        e: Error e(k), shape ``(m,)``.
 
     Returns:
-        ``(lambda_hat, clamped)``.
+        ``(lambda_hat, clamped)``, lambda_hat of shape ``(m,)``.
     """
     cell, w, clamped = firing_point(params, x)
-    return (w @ cells[cell]).reshape(3, 3) @ e, clamped
+    m = len(e)
+    return (w @ cells[cell]).reshape(m, m) @ e, clamped
 
 
 def firing_point(params: np.ndarray, x: np.ndarray) -> tuple[int, np.ndarray, bool]:
@@ -106,41 +103,6 @@ def firing_point(params: np.ndarray, x: np.ndarray) -> tuple[int, np.ndarray, bo
     return cell, w, clamped
 
 
-def task_costate(
-    params: np.ndarray, cells: np.ndarray, x: np.ndarray, e: np.ndarray
-) -> tuple[np.ndarray, bool]:
-    """lambda_hat(k+1) of eq. (12) for a task of dimension m, at the tip position ``x[:3]``.
-
-    Args:
-        params: The critic's per-axis numbers (see :func:`costate`).
-        cells: ``K W`` regrouped by cell, ``(cells, 8, m * m)``.
-        x: Task value, shape ``(m,)``; its first three entries are the tip position [m].
-        e: Task error e(k), shape ``(m,)``.
-
-    Returns:
-        ``(lambda_hat, clamped)``, lambda_hat of shape ``(m,)``.
-    """
-    cell, w, clamped = firing_point(params, x)
-    m = len(e)
-    return (w @ cells[cell]).reshape(m, m) @ e, clamped
-
-
-def task_snac_law(
-    params: np.ndarray,
-    cells: np.ndarray,
-    x: np.ndarray,
-    x_d: np.ndarray,
-    J: np.ndarray | None,
-    R: np.ndarray | None,
-    inverse: bool,
-) -> tuple[np.ndarray, bool]:
-    """:func:`snac_law` for a task of any dimension m: ``J`` is ``(m, nq)``, ``x`` and ``x_d`` ``(m,)``."""
-    lam, clamped = task_costate(params, cells, x, x_d - x)
-    if J is None and R is None:
-        return lam, clamped
-    return ((lam @ J) * R if inverse else (lam @ J) / R), clamped
-
-
 def snac_law(
     params: np.ndarray,
     cells: np.ndarray,
@@ -150,7 +112,7 @@ def snac_law(
     R: np.ndarray | None,
     inverse: bool,
 ) -> tuple[np.ndarray, bool]:
-    """Dtheta = R^-1 J^T lambda_hat(x_c, K e), eq. (13) (see :class:`Kernel`), for the 3-D task."""
+    """Dtheta = R^-1 J^T lambda_hat(x_c, K e), eq. (13) (see :class:`Kernel`), for a task of any dimension."""
     lam, clamped = costate(params, cells, x, x_d - x)
     if J is None and R is None:
         return lam, clamped
@@ -252,5 +214,4 @@ KERNEL = Kernel(
     nullspace_step,
     check_vector,
     overshoot_guard,
-    task_snac_law,
 )
