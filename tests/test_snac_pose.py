@@ -10,7 +10,6 @@ import pytest
 import scipy.linalg
 
 import powercube_snac as ps
-from measure_pose import pose_errors
 from powercube_snac.controllers.online import OnlineSNAC
 from powercube_snac.critic import FuzzyCritic, riccati_weights
 from powercube_snac.kernels import numpy_ as numpy_kernel
@@ -26,6 +25,34 @@ SMALL = {"targets": 600, "held_out": 100, "targets_per_pass": 200, "seed": 0}
 def random_pose_critic(grid: int = 5, seed: int = 0, **kwargs: object) -> FuzzyCritic:
     weights = np.random.default_rng(seed).normal(size=(grid, grid, grid, 6, 6))
     return FuzzyCritic(weights, **{"task": "pose", **kwargs})  # type: ignore[arg-type]
+
+
+def pose_errors(
+    snac: ps.SNAC, runs: int, steps: int, *, seed: int = 1
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Position [m] and orientation [rad] errors ``(runs, steps + 1)`` and the 0.1 mm / 0.1 mrad step.
+
+    The third array holds, per run, the first step at which both errors are
+    below 0.1 mm and 0.1 mrad (``-1`` if never within ``steps``).
+    """
+    robot, task = snac.robot, snac.task
+    box = snac.critic.info["box"]
+    q_lo, q_hi = snac.cost.joint_bounds(robot)
+    bounds = {"joint_lower": q_lo, "joint_upper": q_hi}
+    starts = robot.sample_configurations(runs, box["lower"], box["upper"], seed=seed, **bounds)
+    goals = pose_targets(robot, runs, box["lower"], box["upper"], seed=seed + 1, **bounds)
+    position = np.empty((runs, steps + 1))
+    orientation = np.empty((runs, steps + 1))
+    for i, (q0, goal) in enumerate(zip(starts, goals)):
+        q = q0.copy()
+        snac.reset()
+        position[i, 0], orientation[i, 0] = task.errors(robot, q, goal)
+        for k in range(1, steps + 1):
+            q = np.clip(q + snac.step(q, goal), robot.lower, robot.upper)
+            position[i, k], orientation[i, k] = task.errors(robot, q, goal)
+    reached = (position < 1e-4) & (orientation < 1e-4)
+    first = np.where(reached.any(axis=1), reached.argmax(axis=1), -1)
+    return position, orientation, first
 
 
 @pytest.fixture(scope="module")
@@ -266,13 +293,12 @@ def test_a_trained_pose_snac_reaches_random_reachable_pose_targets(
 ) -> None:
     """PowerCube, quadratic cost: 100 seeded starts to random reachable pose targets.
 
-    Measured (``python tests/measure_pose.py --targets N --held-out 500``, quiet
-    machine), median position [mm] / orientation [mrad] errors, from 250 / 1851:
+    Measured by this test (printed with ``-s``), median position [mm] /
+    orientation [mrad] errors, from 250 / 1851:
 
     * the Riccati start of the 3 000 run: 58.7 / 114.8 after 30 steps, 27.4 / 58.2 after 60;
-    * 3 000 targets (4 s): 27.5 / 34.9 and 12.6 / 15.8; 42 of 100 runs reach
-      0.1 mm and 0.1 mrad within 200 steps (median 132 steps);
-    * 30 000 targets (31 s): 16.0 / 27.5 and 6.6 / 8.9; 47 of 100 (median 97).
+    * 3 000 targets: 27.5 / 34.9 and 12.6 / 15.8;
+    * 30 000 targets: 16.0 / 27.5 and 6.6 / 8.9.
 
     The bounds leave ~20 % room; the Riccati start the training began from
     must be clearly worse (printed with ``-s``).
