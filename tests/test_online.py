@@ -7,7 +7,7 @@ import pytest
 
 import powercube_snac as ps
 from powercube_snac.controllers.online import DEFAULT_ERROR_FLOOR, OnlineLearner, OnlineSNAC
-from powercube_snac.training.loop import costate_residual, held_out_set
+from powercube_snac.training.loop import held_out_episodes, held_out_set
 
 X_D = np.array([0.4, 0.1, 0.2])
 
@@ -86,7 +86,7 @@ def test_learning_from_exact_transitions_lowers_the_costate_residual(robot: ps.R
     cost = snac.cost
     starts, targets = held_out_set(robot, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER, cost, 60)
     measure = {"epsilon_e": ps.paper.EPSILON_E, "n_max": ps.paper.N_MAX}
-    before = costate_residual(robot, snac.critic, cost, starts, targets, **measure)
+    before = held_out_episodes(robot, snac.critic, cost, starts, targets, **measure).residual
     online = OnlineSNAC.from_snac(snac)
     for _ in range(3):
         for q0, x_d in zip(starts, targets):
@@ -94,7 +94,7 @@ def test_learning_from_exact_transitions_lowers_the_costate_residual(robot: ps.R
             for _ in range(20):
                 q = np.clip(q + online.step(q, x_d), robot.lower, robot.upper)
                 online.observe(robot.position(q), x_d)
-    after = costate_residual(robot, online.critic, cost, starts, targets, **measure)
+    after = held_out_episodes(robot, online.critic, cost, starts, targets, **measure).residual
     assert after < 0.9 * before
 
 

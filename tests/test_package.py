@@ -18,17 +18,25 @@ PACKAGE = [
     *sorted((ROOT / "baselines").glob("*.py")),
 ]
 
-ERRORS = [
+CLASSES = [
     cls
     for name, cls in vars(exceptions).items()
     if inspect.isclass(cls) and issubclass(cls, Exception) and not name.startswith("_")
 ]
+ERRORS = [cls for cls in CLASSES if not issubclass(cls, Warning)]
+WARNINGS = [cls for cls in CLASSES if issubclass(cls, Warning)]
 
 
 @pytest.mark.parametrize("error", ERRORS, ids=lambda cls: cls.__name__)
 def test_every_error_is_exported_and_in_the_hierarchy(error: type[Exception]) -> None:
     assert issubclass(error, ps.PowercubeSnacError)
     assert getattr(ps, error.__name__) is error and error.__name__ in ps.__all__
+
+
+@pytest.mark.parametrize("warning", WARNINGS, ids=lambda cls: cls.__name__)
+def test_every_warning_is_exported_and_a_user_warning(warning: type[Warning]) -> None:
+    assert issubclass(warning, UserWarning) and not issubclass(warning, ps.PowercubeSnacError)
+    assert getattr(ps, warning.__name__) is warning and warning.__name__ in ps.__all__
 
 
 def test_every_error_the_readme_names_is_importable() -> None:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -15,7 +17,8 @@ from powercube_snac.critic import FuzzyCritic, riccati_weights
 from powercube_snac.kernels import numpy_ as numpy_kernel
 from powercube_snac.tasks import pose_targets
 from powercube_snac.training.command import main
-from powercube_snac.training.loop import costate_residual, held_out_set
+from powercube_snac.training.config import TrainingReport
+from powercube_snac.training.loop import held_out_episodes, held_out_set
 from powercube_snac.training.spaces import training_space
 
 #: A budget that trains in seconds (the held-out measure runs twice over held_out episodes).
@@ -267,14 +270,18 @@ def test_pose_targets_of_training_are_reachable_and_in_the_ball(robot: ps.Robot)
         ps.PoseTask().check_target(goal)  # a proper rotation
 
 
-def test_costate_residual_defaults_to_the_critics_task(robot: ps.Robot, trained: ps.SNAC) -> None:
+def test_held_out_episodes_default_to_the_critics_task(robot: ps.Robot, trained: ps.SNAC) -> None:
     space = training_space("pose", robot)
     starts, goals = held_out_set(
         robot, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER, trained.cost, 30, space=space
     )
     measure = {"epsilon_e": 5e-4, "n_max": 20}
-    explicit = costate_residual(robot, trained.critic, trained.cost, starts, goals, space=space, **measure)
-    assert costate_residual(robot, trained.critic, trained.cost, starts, goals, **measure) == explicit
+    explicit = held_out_episodes(
+        robot, trained.critic, trained.cost, starts, goals, space=space, **measure
+    ).residual
+    assert (
+        held_out_episodes(robot, trained.critic, trained.cost, starts, goals, **measure).residual == explicit
+    )
     assert 0.0 < explicit < 1.0
 
 
@@ -356,6 +363,55 @@ def test_joint_limit_pose_training_keeps_the_bound(robot: ps.Robot) -> None:
             assert np.all((q > q_lo) & (q < q_hi))
 
 
+def test_pose_training_clips_its_steps_unless_told_not_to(robot: ps.Robot) -> None:
+    cost = ps.paper_setup().cost(robot, "joint-limit")
+    box = ps.paper_setup().box
+    guarded = TrainingReport.from_json(
+        ps.train(robot, cost, task="pose", cube=box, progress=False, **SMALL).critic.info["training"]
+    )
+    free = TrainingReport.from_json(
+        ps.train(robot, cost, task="pose", cube=box, progress=False, safeguard=False, **SMALL).critic.info[
+            "training"
+        ]
+    )
+    assert guarded.config.safeguard is True and guarded.outside_bounds == 0.0
+    assert free.config.safeguard is False and free.outside_bounds > 0.0
+    for report in (guarded, free):
+        assert 0.0 < report.held_out_error_after < report.held_out_start_error
+
+
+@pytest.mark.slow
+def test_unclipped_joint_limit_pose_training_runs_away_and_says_so(robot: ps.Robot) -> None:
+    """The paper's budget-scale run (50 000 targets, seed 0) with and without the training safeguard.
+
+    Unclipped, more and more training steps end at a joint bound, where the arm
+    stalls and lambda_d = e + lambda_hat(e) is met by ever larger weights: the
+    closed loop ends farther from the target than it started, and training
+    warns. Clipped as the controller is (the pose task's default), it does not.
+    """
+    setup = ps.paper_setup()
+    cost = setup.cost(robot, "joint-limit")
+    settings = {"task": "pose", "cube": setup.box, "targets": 50_000, "seed": 0, "progress": False}
+    with pytest.warns(ps.TrainingWarning, match="runs away"):
+        free = ps.train(robot, cost, safeguard=False, **settings)  # type: ignore[arg-type]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ps.TrainingWarning)
+        guarded = ps.train(robot, cost, **settings)  # type: ignore[arg-type]
+    free_report = TrainingReport.from_json(free.critic.info["training"])
+    report = TrainingReport.from_json(guarded.critic.info["training"])
+    print(
+        f"unclipped: residual {free_report.residual_after:.3f}, held-out error "
+        f"{free_report.held_out_start_error:.3f} -> {free_report.held_out_error_after:.3f}; "
+        f"clipped: residual {report.residual_after:.3f}, error {report.held_out_start_error:.3f} -> "
+        f"{report.held_out_error_before:.3f} (Riccati start) -> {report.held_out_error_after:.3f}"
+    )
+    # The relative residual rewards the runaway: it is the lower of the two.
+    assert free_report.residual_after < report.residual_after
+    assert free_report.held_out_error_after > free_report.held_out_start_error
+    assert report.held_out_error_after < report.held_out_error_before
+    assert np.abs(free.critic.weights).max() > np.abs(guarded.critic.weights).max()
+
+
 def test_the_online_snac_refuses_a_pose_critic(robot: ps.Robot, trained: ps.SNAC) -> None:
     with pytest.raises(ps.TaskMismatchError, match="learns from measured tip positions"):
         OnlineSNAC(robot, trained.critic)
@@ -375,5 +431,11 @@ def test_the_command_trains_a_pose_critic(
     assert "quadratic PoseTask(length=0.5): 200 targets" in capsys.readouterr().out
     snac = ps.SNAC.load(out, robot, task=ps.PoseTask(length=0.5))
     assert snac.critic.weights.shape[3:] == (6, 6)
+    report = tmp_path / "report.json"
+    common = ["--task", "pose", "--cost", "joint-limit", "--targets", "100", "--no-progress"]
+    for flag, clipped in (([], True), (["--no-safeguard"], False)):
+        assert main([*common, *flag, "--report", str(report)]) == 0
+        assert json.loads(report.read_text())["config"]["safeguard"] is clipped
+    assert "median error" in capsys.readouterr().out
     assert main(["--task", "position", "--length", "0.5", "--targets", "10"]) == 2
     assert "--length applies to --task pose only" in capsys.readouterr().err

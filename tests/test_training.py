@@ -60,6 +60,7 @@ def test_training_safeguard_keeps_steps_inside_and_counts_the_others(robot: ps.R
     assert report.config.safeguard and report.config.linearisation == "mid-range"
     assert report.outside_bounds == 0.0  # every step clipped inside, 1 mrad from the bounds
     assert free.outside_bounds > 0.0  # without it some steps leave theta_4's (-1.25, 1.25)
+    assert free.config.safeguard is False  # the position task's default: the paper's rule
     # The mid-range linearisation point keeps the Riccati start's R small (the nearest one: R_5 ~ 450).
     theta = np.asarray(guarded.critic.info["theta_f0"])
     assert np.max(guarded.cost.input_weights(theta, guarded.cost.initial_state()).R) < 50.0
@@ -97,6 +98,7 @@ def test_divergence_is_reported(robot: ps.Robot) -> None:
         ({"grid": 1}, ps.InvalidInputError, "grid"),
         ({"learning_rate": -1.0}, ps.InvalidInputError, "learning_rate"),
         ({"linearisation": "far"}, ps.InvalidInputError, "linearisation must be one of nearest, mid-range"),
+        ({"safeguard": "yes"}, ps.InvalidInputError, "safeguard must be True, False or None"),
         ({"cube": ([3.0, 3.0, 3.0], [3.1, 3.1, 3.1])}, ps.WorkspaceError, "reachable workspace"),
         ({"cube": ([0.0, 0.0, 0.0], [0.0, 1.0, 1.0])}, ps.InvalidInputError, "lower < upper"),
     ],

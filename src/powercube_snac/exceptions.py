@@ -148,6 +148,10 @@ class TrainingDivergedError(PowercubeSnacError, ArithmeticError):
     """Critic training produced non-finite weights (learning rate too large)."""
 
 
+class TrainingWarning(UserWarning):
+    """A critic came out of training worse than it went in (see the message); not an error."""
+
+
 class SolverNotFound(PowercubeSnacError, KeyError):
     """A QP solver name is not installed or not known to qpsolvers."""
 

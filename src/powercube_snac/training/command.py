@@ -81,8 +81,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument(
         "--safeguard",
-        action="store_true",
-        help="clip training steps as the controller's limit safeguard does",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="clip training steps as the controller's limit safeguard does [on for --task pose, "
+        "off for position: the paper's rule]",
     )
     parser.add_argument("--batch", type=int, default=_DEFAULTS.batch, help="episodes in lock step")
     parser.add_argument(
@@ -148,7 +150,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(
         f"{robot.name} {label}: {report['episodes']} targets, {report['steps']} steps in "
         f"{report['seconds']:.1f} s ({report['episodes'] / report['seconds']:.0f} targets/s); "
-        f"held-out costate residual {report['residual_before']:.4f} -> {report['residual_after']:.4f}; "
+        f"held-out costate residual {report['residual_before']:.4f} -> {report['residual_after']:.4f}, "
+        f"median error {1e3 * report['held_out_start_error']:.1f} at the start, "
+        f"{1e3 * report['held_out_error_before']:.2f} -> {1e3 * report['held_out_error_after']:.2f} "
+        f"{tolerance.split()[0]} at the end; "
         f"{100 * report['reached']:.1f} % of episodes reached "
         f"{1e3 * report['config']['epsilon_e']:.1f} {tolerance}; "
         f"{100 * report['outside_bounds']:.2f} % of steps ended at or past the cost's joint bounds"

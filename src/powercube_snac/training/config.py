@@ -50,6 +50,9 @@ class TrainingConfig:
         safeguard: Clip training steps as the controller's ``LimitSafeguard``
             does (half the remaining way to a bound, 1 mrad margin), under a
             cost with joint bounds, in training and in the held-out residual.
+            ``None`` (default): the task's choice, off for the position task
+            (the paper's rule), on for the pose task
+            (:mod:`powercube_snac.training.spaces` says why).
     """
 
     targets: int = paper.TRAINING_TARGETS
@@ -65,7 +68,7 @@ class TrainingConfig:
     pool: int = 50_000
     held_out: int = 2000
     linearisation: str = "nearest"
-    safeguard: bool = False
+    safeguard: bool | None = None
 
     def check(self) -> None:
         """Raise :class:`InvalidInputError` for unusable settings."""
@@ -79,6 +82,8 @@ class TrainingConfig:
                 raise InvalidInputError(f"{name} must be a positive integer, got {value!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
             raise InvalidInputError(f"seed must be an integer >= 0, got {self.seed!r}")
+        if self.safeguard is not None and not isinstance(self.safeguard, (bool, np.bool_)):
+            raise InvalidInputError(f"safeguard must be True, False or None, got {self.safeguard!r}")
         if self.learning_rate is not None and not is_real_number(self.learning_rate):
             raise InvalidInputError(f"learning_rate must be a number, got {self.learning_rate!r}")
         if self.learning_rate is not None and not self.learning_rate > 0.0:
@@ -112,6 +117,13 @@ class TrainingReport:
         passes: Per pass: ball radius [m], targets, residual, reached share.
         outside_bounds: Share of steps that ended with a joint at or past the cost's
             joint bounds (theta_4's (-1.25, 1.25) for the paper's joint-limit cost).
+        held_out_start_error: Median ||e|| at the held-out episodes' starts [m]
+            (the 6-D norm for the pose task); ``NaN`` in reports saved before it.
+        held_out_error_before: Median ||e|| where the Riccati-initialised
+            critic's held-out episodes ended (epsilon_e or n_max steps).
+        held_out_error_after: The same for the trained critic. The relative
+            residual alone can mislead: a critic whose weights run away meets
+            lambda_d = e + lambda_hat(e) ever better while the arm stalls.
     """
 
     config: TrainingConfig
@@ -124,6 +136,9 @@ class TrainingReport:
     learning_rate: float
     passes: list[dict[str, float]] = field(default_factory=list)
     outside_bounds: float = 0.0
+    held_out_start_error: float = float("nan")
+    held_out_error_before: float = float("nan")
+    held_out_error_after: float = float("nan")
 
     def to_json(self) -> dict[str, Any]:
         """The report as plain JSON types."""

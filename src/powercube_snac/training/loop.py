@@ -27,8 +27,9 @@ from __future__ import annotations
 
 import sys
 import time
+import warnings
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -43,6 +44,7 @@ from ..exceptions import (
     InvalidInputError,
     NotRedundantError,
     TrainingDivergedError,
+    TrainingWarning,
 )
 from ..kernels import numpy_ as numpy_kernel
 from ..robots.robot import Robot
@@ -143,7 +145,22 @@ def _transition(
     return _Transition(firing, e, lam, q_next, x_next, J_next, x_d_next, e_next, lam_d, state)
 
 
-def costate_residual(
+@dataclass(frozen=True)
+class HeldOut:
+    """What the critic's closed loop did on held-out episodes.
+
+    Attributes:
+        residual: Relative costate residual sum ||lambda_d - lambda_hat|| / sum ||lambda_d||.
+        start_error: Median ||e|| at the episodes' starts.
+        final_error: Median ||e|| where the episodes ended (epsilon_e or n_max steps).
+    """
+
+    residual: float
+    start_error: float
+    final_error: float
+
+
+def held_out_episodes(
     robot: Robot,
     critic: FuzzyCritic,
     cost: Cost,
@@ -154,8 +171,8 @@ def costate_residual(
     n_max: int,
     guard: np.ndarray | None = None,
     space: TrainingSpace | None = None,
-) -> float:
-    """Relative costate residual sum ||lambda_d - lambda_hat|| / sum ||lambda_d|| on closed-loop episodes.
+) -> HeldOut:
+    """The critic's closed loop on held-out episodes: costate residual and errors.
 
     From each start ``q0`` toward its target, the critic's own closed loop runs
     (without learning) until epsilon_e or n_max steps, as in training; the
@@ -173,6 +190,8 @@ def costate_residual(
     state = cost.initial_state((len(q),))
     active = np.ones(len(q), dtype=bool)
     residual = target = 0.0
+    start = np.linalg.norm(targets - x, axis=1)
+    final = start.copy()
     for _ in range(n_max):
         live = np.flatnonzero(active)
         if not live.size:
@@ -187,8 +206,9 @@ def costate_residual(
         q[live], x[live], J[live], targets[live] = t.q_next, t.x_next, t.J_next, t.x_d_next
         if state is not None:
             state[live] = t.state
-        active[live] = np.linalg.norm(t.e_next, axis=1) >= epsilon_e
-    return residual / max(target, 1e-300)
+        final[live] = np.linalg.norm(t.e_next, axis=1)
+        active[live] = final[live] >= epsilon_e
+    return HeldOut(residual / max(target, 1e-300), float(np.median(start)), float(np.median(final)))
 
 
 def held_out_set(
@@ -270,6 +290,8 @@ def train(
         valid = sorted(set(TrainingConfig.__dataclass_fields__) - {"targets", "seed"})
         raise InvalidInputError(f"{exc}; the settings train() takes are {valid}") from exc
     config.check()
+    if config.safeguard is None:
+        config = replace(config, safeguard=space.safeguard)
     if isinstance(grid, bool) or not isinstance(grid, (int, np.integer)) or grid < 2:
         raise InvalidInputError(f"grid must be an integer >= 2, got {grid!r}")
     if K is not None and not (is_real_number(K) and 0.0 < K <= 1.0):
@@ -300,8 +322,8 @@ def train(
     )
     guard = _guard(robot, the_cost) if config.safeguard else None
 
-    def measure() -> float:
-        return costate_residual(
+    def measure() -> HeldOut:
+        return held_out_episodes(
             robot,
             critic,
             the_cost,
@@ -318,11 +340,23 @@ def train(
     after = measure()
     report = TrainingReport(
         config=config,
-        residual_before=before,
-        residual_after=after,
+        residual_before=before.residual,
+        residual_after=after.residual,
+        held_out_start_error=before.start_error,
+        held_out_error_before=before.final_error,
+        held_out_error_after=after.final_error,
         seconds=time.perf_counter() - started,
         **stats,
     )
+    if after.final_error > after.start_error:
+        warnings.warn(
+            f"the trained {the_cost.name} critic ends its median held-out episode farther from the "
+            f"target ({after.final_error:.3g}) than it starts ({after.start_error:.3g}): its closed loop "
+            "runs away; train with safeguard=True (a cost with joint bounds), a lower learning_rate "
+            "or fewer targets, and check snac.critic.info['training']",
+            TrainingWarning,
+            stacklevel=2,
+        )
     critic.info["training"] = report.to_json()
     critic.info["box"] = {"lower": lower.tolist(), "upper": upper.tolist()}
     critic.info["environment"] = describe_environment()

@@ -37,10 +37,14 @@ class TrainingSpace(abc.ABC):
         goal_shape: Shape of one episode's goal.
         learning_rate_scale: Factor on the default learning rate
             (``TrainingConfig.learning_rate=None``; an explicit rate is used as given).
+        safeguard: Whether training clips its steps as the controller's limit
+            safeguard does (``TrainingConfig.safeguard=None``; an explicit
+            choice is used as given). Off: the paper's rule.
     """
 
     goal_shape: tuple[int, ...]
     learning_rate_scale: float = 1.0
+    safeguard: bool = False
 
     def __init__(self, task: Task, robot: Robot) -> None:
         """Bind the task to the robot."""
@@ -147,6 +151,15 @@ class PoseSpace(TrainingSpace):
     #: 0.2 / K^2 diverges (PowerCube, 3000 targets); of 0.02, 0.1, 0.2 and 0.4 (K = 0.5)
     #: 0.1 left the lowest held-out residual, hence 1/8.
     learning_rate_scale = 0.125
+    #: With one degree of redundancy the pose leaves a joint few ways around a
+    #: bound. Unclipped, joint-limit training episodes end more and more steps
+    #: at a bound (38 % at 30 000 targets, 59 % at 50 000 on the PowerCube),
+    #: where the arm stalls; then lambda_d = e + lambda_hat(e) is met best by
+    #: ever larger weights (zone weights x 11 between 30 000 and 50 000
+    #: targets, the relative residual falling to 0.05 while no episode gets
+    #: closer), and the critic's closed loop runs away (0.9 m after 60 steps,
+    #: training seeds 0, 1, 2). Clipped as the controller is, none ran away.
+    safeguard = True
 
     def __init__(self, task: Task, robot: Robot) -> None:
         """Bind the task to the robot; :meth:`prepare` gives the target configurations."""
