@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import itertools
+import warnings
 
 import numpy as np
 import pytest
 
 import powercube_snac as ps
+from powercube_snac.cli import warnings_as_lines
 from powercube_snac.costs import make_cost
 from powercube_snac.experiments import paper_setup
 from powercube_snac.training import TrainingReport, train
@@ -121,3 +123,11 @@ def test_not_redundant() -> None:
     three = ps.Robot.from_urdf_string(urdf_string(dh_urdf(POWERCUBE_DH[:3], name="three")), tip="tip")
     with pytest.raises(ps.NotRedundantError, match="3 joints; a 3-D position task needs at least 4"):
         train(three, "quadratic", targets=10, progress=False)
+
+
+def test_commands_print_a_training_warning_as_one_line(capsys: pytest.CaptureFixture[str]) -> None:
+    with warnings_as_lines():
+        warnings.warn("the critic\n   ran away", ps.TrainingWarning, stacklevel=1)
+    assert capsys.readouterr().err == "warning: the critic ran away\n"
+    with pytest.warns(RuntimeWarning, match="other"), warnings_as_lines():
+        warnings.warn("other", RuntimeWarning, stacklevel=1)

@@ -9,12 +9,15 @@ failed run by the status and show the line as it is.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import sys
+import warnings
+from collections.abc import Iterator
 from pathlib import Path
-from typing import NoReturn
+from typing import Any, NoReturn
 
-from .exceptions import InvalidInputError
+from .exceptions import InvalidInputError, TrainingWarning
 from .robots.examples import EXAMPLE_ROBOTS, example_robot, example_robot_data_path
 from .robots.powercube import powercube, powercube_urdf
 from .robots.robot import Robot
@@ -71,6 +74,22 @@ def report_error(exc: BaseException) -> int:
     """Print a package error as one line on stderr; return the exit status of a bad call."""
     print("error: " + " ".join(str(exc).split()), file=sys.stderr)
     return USAGE_ERROR
+
+
+@contextlib.contextmanager
+def warnings_as_lines() -> Iterator[None]:
+    """Inside: a :class:`TrainingWarning` prints as one ``warning: ...`` line on stderr, others as usual."""
+    with warnings.catch_warnings():
+        shown = warnings.showwarning
+
+        def show(message: Warning | str, category: type[Warning], *args: Any, **kwargs: Any) -> None:
+            if issubclass(category, TrainingWarning):
+                print("warning: " + " ".join(str(message).split()), file=sys.stderr)
+            else:
+                shown(message, category, *args, **kwargs)
+
+        warnings.showwarning = show
+        yield
 
 
 def positive_int(text: str) -> int:

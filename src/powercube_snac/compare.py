@@ -33,6 +33,7 @@ from .cli import (
     output_file,
     positive_int,
     report_error,
+    warnings_as_lines,
 )
 from .comparison.controllers import CONTROLLER_NAMES, PEER_NAMES, SnacFactory
 from .comparison.plots import write_plots
@@ -264,6 +265,7 @@ def _experiments(args: argparse.Namespace) -> list[str]:
     return list(args.experiments)
 
 
+@warnings_as_lines()
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command; returns the exit status."""
     args = build_parser().parse_args(argv)

@@ -25,6 +25,7 @@ from ..cli import (
     output_file,
     positive_float,
     report_error,
+    warnings_as_lines,
 )
 from ..costs import COSTS, make_cost
 from ..costs.joint_limit import RULES
@@ -100,6 +101,7 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+@warnings_as_lines()
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command; returns the exit status."""
     args = build_parser().parse_args(argv)

@@ -155,10 +155,11 @@ class PoseSpace(TrainingSpace):
     #: bound. Unclipped, joint-limit training episodes end more and more steps
     #: at a bound (38 % at 30 000 targets, 59 % at 50 000 on the PowerCube),
     #: where the arm stalls; then lambda_d = e + lambda_hat(e) is met best by
-    #: ever larger weights (zone weights x 11 between 30 000 and 50 000
-    #: targets, the relative residual falling to 0.05 while no episode gets
-    #: closer), and the critic's closed loop runs away (0.9 m after 60 steps,
-    #: training seeds 0, 1, 2). Clipped as the controller is, none ran away.
+    #: ever larger weights (the median zone weight x 11 between 30 000 and
+    #: 50 000 targets, the relative residual down to 0.05), and the critic's
+    #: closed loop runs away: its held-out episodes end farther from their
+    #: targets than they start (training seeds 0, 1, 2; the README's "Pose
+    #: tasks"). Clipped as the controller is, none ran away.
     safeguard = True
 
     def __init__(self, task: Task, robot: Robot) -> None:
