@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -131,3 +132,9 @@ def test_commands_print_a_training_warning_as_one_line(capsys: pytest.CaptureFix
     assert capsys.readouterr().err == "warning: the critic ran away\n"
     with pytest.warns(RuntimeWarning, match="other"), warnings_as_lines():
         warnings.warn("other", RuntimeWarning, stacklevel=1)
+
+
+def test_a_numpy_bool_safeguard_is_saved_as_a_bool(robot: ps.Robot, tmp_path: Path) -> None:
+    snac = train(robot, "quadratic", targets=200, pool=200, held_out=20, progress=False, safeguard=np.True_)
+    assert snac.critic.info["training"]["config"]["safeguard"] is True
+    snac.save(tmp_path / "critic.npz")  # the report is JSON

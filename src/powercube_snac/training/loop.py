@@ -290,8 +290,9 @@ def train(
         valid = sorted(set(TrainingConfig.__dataclass_fields__) - {"targets", "seed"})
         raise InvalidInputError(f"{exc}; the settings train() takes are {valid}") from exc
     config.check()
-    if config.safeguard is None:
-        config = replace(config, safeguard=space.safeguard)
+    config = replace(
+        config, safeguard=space.safeguard if config.safeguard is None else bool(config.safeguard)
+    )
     if isinstance(grid, bool) or not isinstance(grid, (int, np.integer)) or grid < 2:
         raise InvalidInputError(f"grid must be an integer >= 2, got {grid!r}")
     if K is not None and not (is_real_number(K) and 0.0 < K <= 1.0):
