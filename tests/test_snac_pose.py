@@ -382,7 +382,7 @@ def test_pose_training_clips_its_steps_unless_told_not_to(robot: ps.Robot) -> No
 
 @pytest.mark.slow
 def test_unclipped_joint_limit_pose_training_runs_away_and_says_so(robot: ps.Robot) -> None:
-    """The paper's budget-scale run (50 000 targets, seed 0) with and without the training safeguard.
+    """The budget `compare --task pose` trains with (50 000 targets, seed 0), with and without the clip.
 
     Unclipped, more and more training steps end at a joint bound, where the arm
     stalls and lambda_d = e + lambda_hat(e) is met by ever larger weights: the
