@@ -392,7 +392,7 @@ def test_unclipped_joint_limit_pose_training_runs_away_and_says_so(robot: ps.Rob
     setup = ps.paper_setup()
     cost = setup.cost(robot, "joint-limit")
     settings = {"task": "pose", "cube": setup.box, "targets": 50_000, "seed": 0, "progress": False}
-    with pytest.warns(ps.TrainingWarning, match="runs away"):
+    with pytest.warns(ps.TrainingWarning, match="runs away; train with safeguard=True, "):
         free = ps.train(robot, cost, safeguard=False, **settings)  # type: ignore[arg-type]
     with warnings.catch_warnings():
         warnings.simplefilter("error", ps.TrainingWarning)

@@ -350,11 +350,12 @@ def train(
         **stats,
     )
     if after.final_error > after.start_error:
+        clip = "safeguard=True, " if guard is None and the_cost.bounded else ""
         warnings.warn(
             f"the trained {the_cost.name} critic ends its median held-out episode farther from the "
             f"target ({after.final_error:.3g}) than it starts ({after.start_error:.3g}): its closed loop "
-            "runs away; train with safeguard=True (a cost with joint bounds), a lower learning_rate "
-            "or fewer targets, and check snac.critic.info['training']",
+            f"runs away; train with {clip}a lower learning_rate or fewer targets, and check "
+            "snac.critic.info['training']",
             TrainingWarning,
             stacklevel=2,
         )
