@@ -88,8 +88,10 @@ def run(controller: ps.Controller, q0: np.ndarray, target: pin.SE3, steps: int =
 def test_every_baseline_reaches_pose_targets(robot, episodes, name, options, bar) -> None:
     controller = _classes()[name](robot, task="pose", **options)
     assert controller.task == PoseTask() and controller.kernel.name == "numpy"
-    errors = np.array([PoseTask().errors(robot, run(controller, q0, t), t) for q0, t in episodes])
-    starts = np.array([PoseTask().errors(robot, q0, t) for q0, t in episodes])
+    errors = np.array(
+        [list(PoseTask().errors(robot, run(controller, q0, t), t).values()) for q0, t in episodes]
+    )
+    starts = np.array([list(PoseTask().errors(robot, q0, t).values()) for q0, t in episodes])
     assert np.median(starts[:, 0]) > 0.05 and np.median(starts[:, 1]) > 0.3  # far away to begin with
     median = np.median(errors, axis=0)
     assert median[0] < bar[0] and median[1] < bar[1], (name, median)
@@ -220,7 +222,7 @@ def test_peer_steps_agree_with_minimum_norm_to_first_order(robot, name, task) ->
 def test_peers_reach_pose_targets(robot, episodes, name) -> None:
     """The peers are QPs with joint and speed limits, as the QP baseline: its bar, 1 mm and 1 mrad."""
     peer = _peer(name, robot, task="pose")
-    errors = np.array([PoseTask().errors(robot, run(peer, q0, t), t) for q0, t in episodes])
+    errors = np.array([list(PoseTask().errors(robot, run(peer, q0, t), t).values()) for q0, t in episodes])
     median = np.median(errors, axis=0)
     assert median[0] < DAMPED[0] and median[1] < DAMPED[1], (name, median)
     # The law on (x, J, x_d) rebuilds the same target: the same step as step().

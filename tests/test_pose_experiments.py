@@ -56,7 +56,8 @@ def test_random_pose_targets_are_reached_and_measured(
         assert t.orientation_error is not None and t.orientation_error.shape == (61,)
         goal = pin.SE3(t.target[:3, :3], t.target[:3, 3])
         # The recorded errors are the task's, instant by instant.
-        assert PoseTask().errors(controller.robot, t.q[30], goal) == pytest.approx(
+        errors = PoseTask().errors(controller.robot, t.q[30], goal)
+        assert (errors["position"], errors["orientation"]) == pytest.approx(
             (t.error_norm[30], t.orientation_error[30]), rel=1e-12
         )
         assert np.all(t.target[:3, 3] >= paper.CUBE_LOWER) and np.all(t.target[:3, 3] <= paper.CUBE_UPPER)

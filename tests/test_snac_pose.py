@@ -19,7 +19,6 @@ from powercube_snac.tasks import pose_targets
 from powercube_snac.training.command import main
 from powercube_snac.training.config import TrainingReport
 from powercube_snac.training.loop import held_out_episodes, held_out_set
-from powercube_snac.training.spaces import training_space
 
 #: A budget that trains in seconds (the held-out measure runs twice over held_out episodes).
 SMALL = {"targets": 600, "held_out": 100, "targets_per_pass": 200, "seed": 0}
@@ -49,10 +48,10 @@ def pose_errors(
     for i, (q0, goal) in enumerate(zip(starts, goals)):
         q = q0.copy()
         snac.reset()
-        position[i, 0], orientation[i, 0] = task.errors(robot, q, goal)
+        position[i, 0], orientation[i, 0] = task.errors(robot, q, goal).values()
         for k in range(1, steps + 1):
             q = np.clip(q + snac.step(q, goal), robot.lower, robot.upper)
-            position[i, k], orientation[i, k] = task.errors(robot, q, goal)
+            position[i, k], orientation[i, k] = task.errors(robot, q, goal).values()
     reached = (position < 1e-4) & (orientation < 1e-4)
     first = np.where(reached.any(axis=1), reached.argmax(axis=1), -1)
     return position, orientation, first
@@ -112,7 +111,7 @@ def test_update_on_6_d_errors_descends_the_residual() -> None:
 
 
 def test_riccati_weights_of_the_6_x_nq_linearisation(robot: ps.Robot) -> None:
-    space = training_space("pose", robot)
+    space = ps.tasks.as_task("pose").training_space(robot)
     J = space.jacobian(np.array([0.1, 0.7, 0.0, 1.1, 0.2, 0.5, 0.0]))
     assert J.shape == (6, 7)
     R = np.full(7, 2.0)
@@ -242,7 +241,7 @@ def test_training_lowers_the_held_out_residual_and_is_seeded(robot: ps.Robot, tr
 
 
 def test_the_batch_pose_kinematics_is_the_tasks(robot: ps.Robot) -> None:
-    space = training_space(ps.PoseTask(length=0.3), robot)
+    space = ps.tasks.as_task(ps.PoseTask(length=0.3)).training_space(robot)
     starts, goals = held_out_set(
         robot, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER, ps.QuadraticCost(7), 20, space=space
     )
@@ -257,7 +256,7 @@ def test_the_batch_pose_kinematics_is_the_tasks(robot: ps.Robot) -> None:
 
 
 def test_pose_targets_of_training_are_reachable_and_in_the_ball(robot: ps.Robot) -> None:
-    space = training_space("pose", robot)
+    space = ps.tasks.as_task("pose").training_space(robot)
     rng = np.random.default_rng(0)
     lower, upper = ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER
     space.prepare(robot.sample_configurations(500, lower, upper, seed=rng))
@@ -271,7 +270,7 @@ def test_pose_targets_of_training_are_reachable_and_in_the_ball(robot: ps.Robot)
 
 
 def test_held_out_episodes_default_to_the_critics_task(robot: ps.Robot, trained: ps.SNAC) -> None:
-    space = training_space("pose", robot)
+    space = ps.tasks.as_task("pose").training_space(robot)
     starts, goals = held_out_set(
         robot, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER, trained.cost, 30, space=space
     )
@@ -332,7 +331,7 @@ def test_a_trained_pose_snac_reaches_random_reachable_pose_targets(
 def _riccati_start(robot: ps.Robot, snac: ps.SNAC) -> FuzzyCritic:
     """The critic the training of ``snac`` started from: every zone at its Riccati W."""
     theta_f0 = np.array(snac.critic.info["theta_f0"])
-    J = training_space("pose", robot).jacobian(theta_f0)
+    J = ps.tasks.as_task("pose").training_space(robot).jacobian(theta_f0)
     R, _ = snac.cost.input_weights(theta_f0, snac.cost.initial_state())
     W = riccati_weights(J, np.asarray(R))
     box = snac.critic.info["box"]

@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 
 import powercube_snac as ps
-from powercube_snac.tasks import PoseTask, Task, as_task, pose_targets
+from powercube_snac.tasks import PoseTask, PositionTask, Task, as_task, pose_targets
 
 
 @pytest.fixture(scope="module")
@@ -83,8 +83,8 @@ def test_errors_and_targets_are_reachable(robot: ps.Robot) -> None:
         assert np.all(t.translation >= ps.paper.CUBE_LOWER) and np.all(t.translation <= ps.paper.CUBE_UPPER)
     q = np.zeros(robot.nq)
     placement = robot.pose_kinematics(q)[0]
-    assert PoseTask().errors(robot, q, placement) == (0.0, 0.0)
-    position, angle = PoseTask().errors(robot, q, targets[0])
+    assert PoseTask().errors(robot, q, placement) == {"position": 0.0, "orientation": 0.0}
+    position, angle = PoseTask().errors(robot, q, targets[0]).values()
     assert position > 0.0 and 0.0 < angle <= np.pi
 
 
@@ -133,6 +133,12 @@ def test_a_new_task_gets_the_optimums_errors_from_its_kinematics(robot: ps.Robot
     class Tip(Task):
         name = "tip"
         dim = 3
+        fixed_target = PositionTask.fixed_target
+        random_targets = PositionTask.random_targets
+        path_targets = PositionTask.path_targets
+        positioning_fields = PositionTask.positioning_fields
+        positioning_columns = PositionTask.positioning_columns
+        training_space = PositionTask.training_space
 
         def check_target(self, target: object) -> np.ndarray:
             return np.asarray(target, dtype=float)
@@ -141,8 +147,8 @@ def test_a_new_task_gets_the_optimums_errors_from_its_kinematics(robot: ps.Robot
             x, J = robot.kinematics(q)
             return x, J, target
 
-        def errors(self, robot: ps.Robot, q: object, target: object) -> tuple[float, float]:
-            return float(np.linalg.norm(np.asarray(target) - robot.position(q))), 0.0
+        def errors(self, robot: ps.Robot, q: object, target: object) -> dict[str, float]:
+            return {"position": float(np.linalg.norm(np.asarray(target) - robot.position(q)))}
 
     Q = np.random.default_rng(9).uniform(-1.0, 1.0, size=(3, robot.nq))
     target = ps.paper.FIXED_TARGET

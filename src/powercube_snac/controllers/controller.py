@@ -10,8 +10,7 @@ import numpy as np
 from ..exceptions import InvalidInputError
 from ..kernels import get_kernel
 from ..robots.robot import Robot
-from ..tasks import PositionTask, Task, as_task
-from ..validation import as_vector
+from ..tasks import Task, as_task
 
 
 class Controller(abc.ABC):
@@ -54,8 +53,7 @@ class Controller(abc.ABC):
             raise InvalidInputError(f"robot must be a powercube_snac.Robot, got {type(robot).__name__}")
         self.robot = robot
         self.task = as_task(task)
-        self._position_task = isinstance(self.task, PositionTask)
-        if not self._position_task and kernel != "numpy":
+        if self.task.dim != 3 and kernel != "numpy":
             if kernel == "compiled":
                 raise InvalidInputError(
                     f"the compiled kernel solves 3-D position tasks only; use kernel='numpy' (or "
@@ -65,6 +63,7 @@ class Controller(abc.ABC):
         self.kernel = get_kernel(kernel)
         self._check = self.kernel.check_vector
         self._nq = robot.nq
+        self._inputs = self.task.stepper(robot, self.kernel)
 
     def reset(self) -> None:  # noqa: B027 - a hook: stateless controllers keep nothing
         """Forget what previous steps left behind (call before each new run)."""
@@ -96,22 +95,15 @@ class Controller(abc.ABC):
         as the kernels' check sends it to the validator: the laws' arithmetic on
         the error would overflow too.
         """
-        check = self._check
-        configuration = check(q, self._nq)
+        configuration = self._check(q, self._nq)
         if configuration is None:
             configuration = self.robot.check_configuration(q)
-        if not self._position_task:
-            x, J, task_target = self.task.kinematics(self.robot, configuration, self.task.check_target(x_d))
-            return self.control_law(configuration, x, J, task_target)
-        target = check(x_d, 3)
-        if target is None:
-            target = as_vector(x_d, 3, "target x_d", finite_norm=True)
-        x, J = self.robot.kinematics(configuration, check=False)
+        x, J, target = self._inputs(configuration, x_d)
         return self.control_law(configuration, x, J, target)
 
     def __repr__(self) -> str:
         """Show the controller and its robot."""
-        task = "" if self._position_task else f", task={self.task.name!r}"
+        task = "" if self.task == as_task() else f", task={self.task.name!r}"
         return f"{type(self).__name__}(robot={self.robot.name!r}{task})"
 
 

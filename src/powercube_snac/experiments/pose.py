@@ -66,7 +66,7 @@ def _pose_task(controller: Controller) -> Task:
 
 def _orientation_errors(controller: Controller, Q: np.ndarray, goal: pin.SE3) -> np.ndarray:
     """||log3(R_d R^T)|| [rad] at every configuration of ``Q``."""
-    return np.array([controller.task.errors(controller.robot, q, goal)[1] for q in Q])
+    return np.array([controller.task.errors(controller.robot, q, goal)["orientation"] for q in Q])
 
 
 def run_pose_positioning(
@@ -272,7 +272,7 @@ def pose_random_targets(
         controller.robot,
         runs,
         *box,
-        seed=np.random.default_rng([seed, 1]),  # type: ignore[arg-type]
+        seed=np.random.default_rng([seed, 1]),
         joint_lower=lower,
         joint_upper=upper,
     )
@@ -363,7 +363,8 @@ def pose_ellipse(
             while count < max_iterations and not ok:
                 theta = move(robot, theta, timed_step(controller, theta, homogeneous, times))
                 count += 1
-                position_error, orientation_error = task.errors(robot, theta, goal)
+                errors = task.errors(robot, theta, goal)
+                position_error, orientation_error = errors["position"], errors["orientation"]
                 ok = position_error < epsilon_max and orientation_error < orientation_epsilon_max
         except StepFailure as exc:
             failure = str(exc)
@@ -386,7 +387,9 @@ def pose_ellipse(
         cost=cost.trajectory_cost(q_arr[:done], acted_on.reshape(done, task.dim), dq_arr),
         iterations=np.array(iterations, dtype=int),
         failure=failure,
-        orientation_error=np.array([task.errors(robot, q_k, goal)[1] for q_k, goal in zip(q_arr, goals)]),
+        orientation_error=np.array(
+            [task.errors(robot, q_k, goal)["orientation"] for q_k, goal in zip(q_arr, goals)]
+        ),
     )
     lower, upper = cost.joint_bounds(robot)
     tracking = trajectory.error_norm[1:] * 1e3

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from ..tasks import PositionTask, Task
+from ..tasks import Task, as_task
 
 
 @dataclass(frozen=True)
@@ -236,7 +236,7 @@ class ExperimentResult:
     metrics: Metrics
     settings: str | None = "paper"
     params: dict[str, Any] = field(default_factory=dict)
-    task: Task = field(default_factory=PositionTask)
+    task: Task = field(default_factory=as_task)
 
     @property
     def label(self) -> str:

@@ -33,7 +33,7 @@ from ..costs import Cost
 from ..costs.joint_limit import PESSIMISTIC
 from ..exceptions import InvalidInputError
 from ..robots.robot import Robot
-from ..tasks import PositionTask, Task, as_task
+from ..tasks import Task, as_task
 
 #: Model of R_k for k >= 1 (a switching cost): a switch width [rad], ``PESSIMISTIC`` or ``RELAXED``.
 Switch = float | str
@@ -65,7 +65,7 @@ class PositioningProblem:
     horizon: int
     lower: np.ndarray
     upper: np.ndarray
-    task: Task = field(default_factory=PositionTask)
+    task: Task = field(default_factory=as_task)
 
     def path(self, z: np.ndarray) -> np.ndarray:
         """theta_0..theta_H, ``(H+1, nq)``, from the unknowns ``z`` (theta_1..theta_H flattened)."""

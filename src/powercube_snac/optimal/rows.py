@@ -135,7 +135,7 @@ def optimal_result(
             # The reference carries what the controllers' runs carry.
             orientation_error=None
             if source.orientation_error is None
-            else np.array([task.errors(robot, q, source.target)[1] for q in run.q]),
+            else np.array([task.errors(robot, q, source.target)["orientation"] for q in run.q]),
             target=source.target,
         )
         for run, source in zip(runs, results[0].trajectories)

@@ -28,7 +28,7 @@ class TrainingConfig:
             ``GAIN_LEARNING_RATE / K^2``, so the effective costate gain K W learns
             at the same rate whatever K (0.8 for the quadratic cost, 20 for the
             joint-limit cost), times the task's ``learning_rate_scale`` (1/8 for
-            the pose task, :mod:`powercube_snac.training.spaces`). The paper's
+            the pose task, :mod:`powercube_snac.tasks.pose_space`). The paper's
             0.01 moves the weights little in metres (see the README).
         normalized: Divide each sample's step by ||d lambda_hat / d W||^2
             (normalised LMS), which makes the step independent of the error's
@@ -52,7 +52,7 @@ class TrainingConfig:
             cost with joint bounds, in training and in the held-out residual.
             ``None`` (default): the task's choice, off for the position task
             (the paper's rule), on for the pose task
-            (:mod:`powercube_snac.training.spaces` says why).
+            (:mod:`powercube_snac.tasks.pose_space` says why).
     """
 
     targets: int = paper.TRAINING_TARGETS

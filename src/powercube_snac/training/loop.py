@@ -14,7 +14,7 @@ The same loop trains a pose critic (``task="pose"``): e is then the 6-D error
 ``[p_d - p, l log3(R_d R^T)]`` of :mod:`powercube_snac.tasks`, so epsilon_e
 bounds its norm, sqrt(||p_d - p||^2 + l^2 theta^2) [m] (0.5 mm and 0.5 mrad
 together at l = 1 m); the targets are reachable placements whose tip lies in
-the ball (:mod:`.spaces`): placements of the random start configurations.
+the ball (:mod:`powercube_snac.tasks.pose_space`): placements of the random start configurations.
 
 Batching: ``batch`` episodes advance in lock step and the updates of one step
 are summed zone by zone before they are applied, so an episode sees the
@@ -49,10 +49,9 @@ from ..exceptions import (
 from ..kernels import numpy_ as numpy_kernel
 from ..robots.robot import Robot
 from ..robots.workspace import check_box, workspace_box
-from ..tasks import Task, as_task
+from ..tasks import Task, TrainingSpace, as_task
 from ..validation import as_box, is_real_number
 from .config import TrainingConfig, TrainingReport
-from .spaces import PositionSpace, TrainingSpace, training_space
 from .start import initial_critic
 
 #: Numerical floor of the NLMS normaliser.
@@ -182,7 +181,7 @@ def held_out_episodes(
     ``x_d`` holds the goals of ``space`` (default: the critic's task's; target
     tip positions ``(n, 3)`` for the position task, 4 x 4 transforms for the pose).
     """
-    space = training_space(critic.task, robot) if space is None else space
+    space = critic.task.training_space(robot) if space is None else space
     q = np.array(q0, dtype=float)
     goals = np.asarray(x_d, dtype=float)
     x, J = np.empty((len(q), space.dim)), np.empty((len(q), space.dim, robot.nq))
@@ -224,7 +223,7 @@ def held_out_set(
 
     The goals are those of ``space`` (default: target tip positions).
     """
-    space = PositionSpace(as_task("position"), robot) if space is None else space
+    space = as_task("position").training_space(robot) if space is None else space
     rng = np.random.default_rng(20_240_611)
     q_lo, q_hi = cost.joint_bounds(robot)
     q = robot.sample_configurations(n, lower, upper, seed=rng, joint_lower=q_lo, joint_upper=q_hi)
@@ -283,7 +282,7 @@ def train(
     """
     if robot.nq < 4:
         raise NotRedundantError(robot.nq)
-    space = training_space(task, robot)
+    space = as_task(task).training_space(robot)
     try:
         config = TrainingConfig(targets=targets, seed=seed, **settings)
     except TypeError as exc:  # an unknown keyword

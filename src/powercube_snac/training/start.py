@@ -8,8 +8,7 @@ from ..costs import Cost
 from ..critic import FuzzyCritic, riccati_weights
 from ..exceptions import WorkspaceError
 from ..robots.robot import Robot
-from ..tasks import as_task
-from .spaces import PositionSpace, TrainingSpace
+from ..tasks import TrainingSpace, as_task
 
 
 def initial_critic(
@@ -34,7 +33,7 @@ def initial_critic(
     Riccati equation of its m x nq Jacobian at theta_f0 with Q = I_m (the pose
     task's orientation at theta_f0 is whatever the tip placement gives).
     """
-    space = PositionSpace(as_task("position"), robot) if space is None else space
+    space = as_task("position").training_space(robot) if space is None else space
     x_f0 = (lower + upper) / 2.0 if centre is None else np.asarray(centre, dtype=float)
     if linearisation == "mid-range":
         theta_f0 = _mid_range_tip(robot, cost, x_f0, starts[:512])
