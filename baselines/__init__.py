@@ -1,8 +1,10 @@
 """Classic redundancy-resolution baselines, shipped as ``powercube_snac.baselines``.
 
 Each is a :class:`powercube_snac.Controller`: robot first, then keyword
-parameters, and ``step(q, x_d) -> dtheta``. The comparison builds them by
-name from the one controller registry, :mod:`powercube_snac.comparison.controllers`.
+parameters, and ``step(q, x_d) -> dtheta``; each class declares its paper
+setting, its tuning grid and how it is built from a cost
+(:class:`powercube_snac.Controller`). The comparison finds them by name in the
+one controller registry, :data:`powercube_snac.controllers.CONTROLLERS`.
 """
 
 from __future__ import annotations

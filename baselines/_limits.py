@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from powercube_snac.controllers.controller import LimitSafeguard
 from powercube_snac.costs import JointLimitCost
 from powercube_snac.robots.robot import Robot
+from powercube_snac.safeguard import LimitSafeguard
 
 
 def limit_cost_and_safeguard(

@@ -2,15 +2,18 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import ClassVar
+
 import numpy as np
 
 from powercube_snac import paper
-from powercube_snac.controllers.controller import Controller
+from powercube_snac.controller import Controller
 from powercube_snac.exceptions import InvalidInputError
 from powercube_snac.robots.robot import Robot
 from powercube_snac.tasks import Task
 
-from .minimum_norm import check_gain
+from .minimum_norm import TUNING_GAINS, check_gain
 
 
 class DampedLeastSquares(Controller):
@@ -26,6 +29,11 @@ class DampedLeastSquares(Controller):
     """
 
     name = "damped-least-squares"
+    paper_params: ClassVar[Mapping[str, float]] = {"gain": paper.K_QUADRATIC, "damping": 0.05}
+    tuning_grid: ClassVar[Mapping[str, tuple[float, ...]]] = {
+        "gain": TUNING_GAINS,
+        "damping": (0.01, 0.02, 0.05, 0.1),
+    }
 
     def __init__(
         self,

@@ -2,16 +2,21 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import ClassVar
+
 import numpy as np
 
 from powercube_snac import paper
-from powercube_snac.controllers.controller import Controller
+from powercube_snac.controller import Controller
 from powercube_snac.exceptions import InvalidInputError, UnknownNameError
 from powercube_snac.robots.robot import Robot
 from powercube_snac.tasks import Task
 
 #: How the pseudoinverse is applied: the SVD (the paper's) or the normal equations.
 METHODS: tuple[str, ...] = ("svd", "cholesky")
+#: Feedback gains K the tuning search tries for the baselines.
+TUNING_GAINS = (0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
 
 
 def check_gain(gain: float) -> float:
@@ -49,6 +54,8 @@ class MinimumNorm(Controller):
     """
 
     name = "minimum-norm"
+    paper_params: ClassVar[Mapping[str, float]] = {"gain": paper.K_QUADRATIC}
+    tuning_grid: ClassVar[Mapping[str, tuple[float, ...]]] = {"gain": TUNING_GAINS}
 
     def __init__(
         self,

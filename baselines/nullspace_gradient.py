@@ -2,16 +2,19 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import ClassVar
+
 import numpy as np
 
 from powercube_snac import paper
-from powercube_snac.controllers.controller import Controller
+from powercube_snac.controller import Controller
 from powercube_snac.exceptions import InvalidInputError
 from powercube_snac.robots.robot import Robot
 from powercube_snac.tasks import Task
 
 from ._limits import limit_cost_and_safeguard
-from .minimum_norm import check_gain, check_method
+from .minimum_norm import TUNING_GAINS, check_gain, check_method
 
 
 class NullspaceGradient(Controller):
@@ -35,6 +38,12 @@ class NullspaceGradient(Controller):
     """
 
     name = "nullspace-gradient"
+    paper_params: ClassVar[Mapping[str, float]] = {"gain": paper.K_QUADRATIC, "k0": 0.01}
+    tuning_grid: ClassVar[Mapping[str, tuple[float, ...]]] = {
+        "gain": TUNING_GAINS,
+        "k0": (0.001, 0.01, 0.1, 1.0),
+    }
+    keeps_joint_bounds = True
 
     def __init__(
         self,

@@ -2,14 +2,15 @@
 
 from __future__ import annotations
 
-from typing import Any
+from collections.abc import Mapping
+from typing import Any, ClassVar
 
 import numpy as np
 import qpsolvers
 import scipy.sparse
 
 from powercube_snac import paper
-from powercube_snac.controllers.controller import Controller
+from powercube_snac.controller import Controller
 from powercube_snac.exceptions import InvalidInputError, SolverError, SolverNotFound
 from powercube_snac.robots.robot import Robot
 from powercube_snac.tasks import Task
@@ -44,6 +45,13 @@ class QP(Controller):
     """
 
     name = "qp"
+    paper_params: ClassVar[Mapping[str, float]] = {"gain": paper.K_QUADRATIC, "regularization": 1e-3}
+    # The QP is the slow one (~0.5 ms a step): fewer gains, regularisation up to 1.
+    tuning_grid: ClassVar[Mapping[str, tuple[float, ...]]] = {
+        "gain": (0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 1.0),
+        "regularization": (1e-3, 1e-2, 0.1, 0.3, 1.0),
+    }
+    keeps_joint_bounds = True
 
     def __init__(
         self,

@@ -2,17 +2,18 @@
 
 from __future__ import annotations
 
-from typing import Any
+from collections.abc import Mapping
+from typing import Any, ClassVar
 
 import numpy as np
 
 from powercube_snac import paper
-from powercube_snac.controllers.controller import Controller
+from powercube_snac.controller import Controller
 from powercube_snac.robots.robot import Robot
 from powercube_snac.tasks import Task
 
 from ._limits import limit_cost_and_safeguard
-from .minimum_norm import check_gain, check_method
+from .minimum_norm import TUNING_GAINS, check_gain, check_method
 
 
 class WeightedLeastNorm(Controller):
@@ -32,6 +33,9 @@ class WeightedLeastNorm(Controller):
     """
 
     name = "weighted-least-norm"
+    paper_params: ClassVar[Mapping[str, float]] = {"gain": paper.K_QUADRATIC}
+    tuning_grid: ClassVar[Mapping[str, tuple[float, ...]]] = {"gain": TUNING_GAINS}
+    keeps_joint_bounds = True
 
     def __init__(
         self,

@@ -16,8 +16,8 @@ from typing import Any
 import numpy as np
 
 import powercube_snac as ps
-from powercube_snac.comparison.controllers import build_controller
-from powercube_snac.controllers.controller import Controller
+from powercube_snac.controller import Controller
+from powercube_snac.controllers import make_controller
 from powercube_snac.experiments.ellipse import EllipsePath, ellipse_start, run_ellipse
 
 #: 100 cycles of the paper's ellipse, 126 instants each (SPEC section 6).
@@ -124,7 +124,7 @@ class Method:
         if self.controller == "snac":
             return ps.pretrained(cost.name, robot, kernel=self.tier)
         if self.tier == "qp":
-            return build_controller(self.controller, robot, cost)
+            return make_controller(self.controller, robot, cost)
         cls = {c.name: c for c in TIERED_BASELINES}[self.controller]
         kwargs: dict[str, Any] = {"gain": ps.paper.K_QUADRATIC, "kernel": self.tier, **dict(self.options)}
         if self.controller in ("nullspace-gradient", "weighted-least-norm"):

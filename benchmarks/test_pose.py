@@ -27,7 +27,7 @@ import pytest
 
 import powercube_snac as ps
 from operating_points import describe
-from powercube_snac.comparison.peers import PEERS
+from powercube_snac.controllers.peers import PEERS
 from powercube_snac.tasks import pose_targets
 
 #: Episodes and steps per episode of the operating points.

@@ -54,7 +54,7 @@ def main(targets: int = 80_000, runs: int = 20, out: Path = Path(".")) -> None:
     comparison = run_comparison(
         robot,
         costs,
-        snac=lambda cost: ps.SNAC.load(paths[cost.name], robot, cost=cost),
+        critics=lambda cost: ps.SNAC.load(paths[cost.name], robot, cost=cost),
         settings=settings,
     )
     print(render(comparison))

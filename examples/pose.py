@@ -25,11 +25,13 @@ goal = pose_targets(robot, 1, lower, upper, seed=1)[0]  # a reachable pose, a pi
 T_d = goal.homogeneous  # a 4 x 4 transform works as well
 baseline = ps.baselines.MinimumNorm(robot, task="pose")  # every baseline takes task=
 start = robot.sample_configurations(1, lower, upper, seed=2)[0]
-position, angle = PoseTask().errors(robot, start, goal)
-print(f"start: {1e3 * position:.3f} mm, {1e3 * angle:.3f} mrad from the target")
+errors = PoseTask().errors(robot, start, goal)  # by measure: "position" [m], "orientation" [rad]
+print(f"start: {1e3 * errors['position']:.3f} mm, {1e3 * errors['orientation']:.3f} mrad from the target")
 for controller in (snac, baseline):
     q = start.copy()
     for _ in range(60):
         q = np.clip(q + controller.step(q, T_d), robot.lower, robot.upper)
-    position, angle = PoseTask().errors(robot, q, T_d)
-    print(f"{controller.name} after 60 steps: {1e3 * position:.3f} mm, {1e3 * angle:.3f} mrad")
+    errors = PoseTask().errors(robot, q, T_d)
+    print(
+        f"{controller.name} after 60 steps: {1e3 * errors['position']:.3f} mm, {1e3 * errors['orientation']:.3f} mrad"
+    )

@@ -13,10 +13,14 @@ import pytest
 import fuzzing
 import powercube_snac as ps
 import soaking
-from powercube_snac.comparison.controllers import CONTROLLER_NAMES, SnacFactory, build_controller
+from powercube_snac.controller import CriticSource
+from powercube_snac.controllers import default_controllers, make_controller
 from powercube_snac.costs import make_cost
 from powercube_snac.experiments import paper_setup
 from powercube_snac.robots.examples import example_robot
+
+#: The controllers of a position comparison (the peers join only the pose task's).
+CONTROLLER_NAMES = default_controllers()
 
 
 @pytest.fixture(scope="session")
@@ -66,11 +70,11 @@ def spec_metrics() -> frozenset[str]:
 
 
 def every_controller(
-    robot: ps.Robot, snac: SnacFactory, cost: Callable[[ps.Robot, str], ps.Cost] = make_cost
+    robot: ps.Robot, snac: CriticSource, cost: Callable[[ps.Robot, str], ps.Cost] = make_cost
 ) -> list[ps.Controller]:
     """One fresh controller of every kind (CONTROLLER_NAMES) under each cost (``cost(robot, name)``)."""
     costs = [cost(robot, name) for name in ("quadratic", "joint-limit")]
-    return [build_controller(name, robot, cost, snac) for cost in costs for name in CONTROLLER_NAMES]
+    return [make_controller(name, robot, cost, critics=snac) for cost in costs for name in CONTROLLER_NAMES]
 
 
 @pytest.fixture(scope="session")

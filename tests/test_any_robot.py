@@ -72,7 +72,7 @@ def test_critic_of_another_robot_is_refused_for_the_powercube(
     with pytest.raises(ps.RobotMismatchError, match="trained for robot 'panda'"):
         ps.SNAC.load(tiny_critics["panda"], robot)
     with pytest.raises(ps.RobotMismatchError, match="trained for robot 'powercube'"):
-        ps.SNAC.load(ps.controllers.snac.pretrained_path("quadratic"), example_robot("panda"))
+        ps.SNAC.load(ps.controllers.shipped.pretrained_path("quadratic"), example_robot("panda"))
 
 
 def test_critic_of_another_cost_is_refused(arms: dict[str, ps.Robot], tiny_critics: dict[str, Path]) -> None:

@@ -10,10 +10,12 @@ import pytest
 
 import powercube_snac as ps
 from powercube_snac.compare import main
-from powercube_snac.comparison.controllers import CONTROLLER_NAMES
-from powercube_snac.comparison.run import CONTROLLER_EXPERIMENTS as ONLY_IN
+from powercube_snac.controllers import controller_class, default_controllers
 from powercube_snac.robots.examples import EXAMPLE_ROBOTS, example_robot, example_robot_data_path
 from powercube_snac.robots.workspace import workspace_box
+
+#: The controllers of a position comparison (the peers join only the pose task's).
+CONTROLLER_NAMES = default_controllers()
 
 
 @pytest.fixture(scope="module")
@@ -160,7 +162,7 @@ def test_every_experiment_and_controller_on_the_panda(
         for e in ("fixed-target", "random-targets", "ellipse", "ellipse-starts", "tracking")
         for c in ("quadratic", "joint-limit")
         for k in CONTROLLER_NAMES
-        if k not in ONLY_IN and k != "snac-paper"
+        if not controller_class(k).learns_online and k != "snac-paper"
     }
     assert any("stereo-ellipse" in reason for reason in document["skipped"])
     assert any("snac-paper is the same controller as snac" in reason for reason in document["skipped"])

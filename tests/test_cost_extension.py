@@ -99,7 +99,7 @@ def test_a_registered_cost_runs_every_experiment_and_gets_its_optimum(
     comparison = run_comparison(
         robot,
         [cost],
-        snac=lambda c: ps.SNAC(robot, snac.critic, c),
+        critics=lambda c: ps.SNAC(robot, snac.critic, c),
         experiments=["fixed-target", "ellipse"],
         controllers=["snac", "minimum-norm", "weighted-least-norm", "qp"],
         settings=settings,

@@ -220,7 +220,7 @@ def test_load_validates_every_field(tmp_path: Path, changes: dict[str, object], 
 
 
 def test_the_shipped_critics_carry_a_valid_checksum() -> None:
-    from powercube_snac.controllers.snac import pretrained_path
+    from powercube_snac.controllers.shipped import pretrained_path
 
     for name in ("quadratic", "joint-limit"):
         with np.load(pretrained_path(name)) as npz:

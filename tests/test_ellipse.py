@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import powercube_snac as ps
-from powercube_snac.comparison.controllers import build_controller
+from powercube_snac.controllers import make_controller
 from powercube_snac.experiments import EllipsePath, ellipse, ellipse_start, iterate_instant, run_ellipse
 
 
@@ -37,7 +37,7 @@ def test_powercube_start(robot: ps.Robot) -> None:
 
 
 def test_iteration_stops_below_epsilon(robot: ps.Robot, quadratic: ps.QuadraticCost) -> None:
-    controller = build_controller("minimum-norm", robot, quadratic)
+    controller = make_controller("minimum-norm", robot, quadratic)
     q0 = ellipse_start(robot)
     times: list[float] = []
     target = EllipsePath().point(5)  # far enough to need several iterations
@@ -56,7 +56,7 @@ def test_iteration_stops_below_epsilon(robot: ps.Robot, quadratic: ps.QuadraticC
 
 
 def test_run_records(robot: ps.Robot, quadratic: ps.QuadraticCost) -> None:
-    controller = build_controller("damped-least-squares", robot, quadratic)
+    controller = make_controller("damped-least-squares", robot, quadratic)
     trajectory, converged = run_ellipse(controller, quadratic, ellipse_start(robot))
     assert trajectory.q.shape == (127, 7) and trajectory.dq.shape == (126, 7)
     np.testing.assert_allclose(trajectory.q[1:], trajectory.q[:-1] + trajectory.dq, atol=1e-12)
@@ -70,21 +70,21 @@ def test_run_records(robot: ps.Robot, quadratic: ps.QuadraticCost) -> None:
 def test_limit_aware_baselines_keep_theta4_inside(
     name: str, robot: ps.Robot, joint_limit: ps.JointLimitCost
 ) -> None:
-    result = ellipse(build_controller(name, robot, joint_limit), joint_limit)
+    result = ellipse(make_controller(name, robot, joint_limit), joint_limit)
     assert result.metrics.limit_violations == 0
     assert result.metrics.joint_min_rad[3] > -1.25 and result.metrics.joint_max_rad[3] < 1.25
     assert result.metrics.success_rate == 1.0
 
 
 def test_minimum_norm_leaves_the_theta4_bound(robot: ps.Robot, joint_limit: ps.JointLimitCost) -> None:
-    result = ellipse(build_controller("minimum-norm", robot, joint_limit), joint_limit)
+    result = ellipse(make_controller("minimum-norm", robot, joint_limit), joint_limit)
     assert result.metrics.joint_max_rad[3] > 1.25
     assert result.metrics.limit_violations > 0
     assert result.metrics.integral_cost is None
 
 
 def test_bad_arguments(robot: ps.Robot, quadratic: ps.QuadraticCost) -> None:
-    controller = build_controller("minimum-norm", robot, quadratic)
+    controller = make_controller("minimum-norm", robot, quadratic)
     with pytest.raises(ps.InvalidInputError, match="cycles"):
         run_ellipse(controller, quadratic, ellipse_start(robot), cycles=0)
     with pytest.raises(ps.InvalidInputError, match="shape"):

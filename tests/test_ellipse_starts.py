@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import powercube_snac as ps
-from powercube_snac.comparison.controllers import build_controller
+from powercube_snac.controllers import make_controller
 from powercube_snac.experiments import EllipsePath
 from powercube_snac.experiments.ellipse_starts import ellipse_from_starts, ellipse_starts
 
@@ -25,7 +25,7 @@ def test_starts_are_on_the_ellipse_inside_the_bounds(robot: ps.Robot, joint_limi
 
 
 def test_metrics_give_median_and_worst_over_starts(robot: ps.Robot, quadratic: ps.QuadraticCost) -> None:
-    controller = build_controller("minimum-norm", robot, quadratic)
+    controller = make_controller("minimum-norm", robot, quadratic)
     result = ellipse_from_starts(controller, quadratic, starts=3, seed=1)
     m = result.metrics
     assert result.experiment == "ellipse-starts" and len(result.trajectories) == 3

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 import powercube_snac as ps
-from powercube_snac.comparison.controllers import build_controller
 from powercube_snac.comparison.fronts import FrontPoint, integrals, main, mark_front, twenty_steps_r_gain
+from powercube_snac.controllers import make_controller
 from powercube_snac.experiments import random_targets
 
 
@@ -39,7 +39,7 @@ def test_twenty_steps_r_gain_uses_the_ten_percent_rule() -> None:
 
 
 def test_integrals_are_the_realised_sums(robot: ps.Robot, quadratic: ps.QuadraticCost) -> None:
-    result = random_targets(build_controller("minimum-norm", robot, quadratic), quadratic, runs=3, steps=30)
+    result = random_targets(make_controller("minimum-norm", robot, quadratic), quadratic, runs=3, steps=30)
     error, motion = integrals(result)
     t = result.trajectories[0]
     assert len(t.dq) == 30

@@ -19,7 +19,7 @@ from hypothesis.extra import numpy as hnp
 
 import powercube_snac as ps
 from fuzzing import call, fuzz
-from powercube_snac.controllers.snac import pretrained_path
+from powercube_snac.controllers.shipped import pretrained_path
 from powercube_snac.critic import REQUIRED_FIELDS, FuzzyCritic
 
 GOOD = pretrained_path("quadratic").read_bytes()

@@ -16,7 +16,10 @@ from hypothesis import strategies as st
 
 import powercube_snac as ps
 from fuzzing import anything_like_a_vector, as_finite_vector, call, fuzz
-from powercube_snac.comparison.controllers import CONTROLLER_NAMES
+from powercube_snac.controllers import default_controllers
+
+#: The controllers of a position comparison (the peers join only the pose task's).
+CONTROLLER_NAMES = default_controllers()
 
 LABELS = [f"{name}/{cost}" for cost in ("quadratic", "joint-limit") for name in CONTROLLER_NAMES]
 NQ = 7

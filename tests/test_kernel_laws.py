@@ -23,10 +23,10 @@ import pytest
 import powercube_snac as ps
 from powercube_snac import kernels
 from powercube_snac.baselines import DampedLeastSquares, MinimumNorm, NullspaceGradient, WeightedLeastNorm
-from powercube_snac.baselines._linear_algebra import pinv_solve
 from powercube_snac.experiments import paper_setup
 from powercube_snac.experiments.ellipse import ellipse_start, run_ellipse
 from powercube_snac.kernels import numpy_
+from powercube_snac.kernels.numpy_pinv import pinv_solve
 
 compiled_only = pytest.mark.skipif(
     "compiled" not in kernels.available_kernels,

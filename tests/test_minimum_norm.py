@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 
 import powercube_snac as ps
 from powercube_snac.baselines import MinimumNorm
-from powercube_snac.baselines._linear_algebra import pinv_solve
+from powercube_snac.kernels.numpy_pinv import pinv_solve
 
 ROBOT = ps.powercube()
 

@@ -10,9 +10,8 @@ import scipy.optimize
 
 import powercube_snac as ps
 from powercube_snac import paper
-from powercube_snac.comparison.controllers import CONTROLLER_NAMES, build_controller
 from powercube_snac.comparison.run import Settings, run_comparison
-from powercube_snac.controllers.snac import pretrained
+from powercube_snac.controllers import default_controllers, make_controller, pretrained
 from powercube_snac.costs import Cost
 from powercube_snac.experiments import fixed_target, random_targets, run_positioning
 from powercube_snac.optimal import (
@@ -31,6 +30,9 @@ from powercube_snac.optimal import (
 )
 from powercube_snac.optimal.problem import residuals, switching_pattern
 from powercube_snac.optimal.solver import _banded_matrix
+
+#: The controllers of a position comparison (the peers join only the pose task's).
+CONTROLLER_NAMES = default_controllers()
 
 SWITCHES = [PESSIMISTIC, RELAXED, 0.05, 1e-3]
 
@@ -167,7 +169,7 @@ def test_no_controller_beats_the_controller_free_reference(
 ) -> None:
     runs = {}
     for name in CONTROLLER_NAMES:
-        controller = build_controller(name, robot, quadratic, snac_factory(robot))
+        controller = make_controller(name, robot, quadratic, critics=snac_factory(robot))
         run = fixed_target if experiment == "fixed-target" else random_targets
         kwargs = {"starts": 4} if experiment == "fixed-target" else {"runs": 4}
         runs[name] = run(controller, quadratic, steps=150, seed=7, **kwargs).trajectories  # type: ignore[operator]
@@ -180,7 +182,9 @@ def test_no_controller_beats_the_controller_free_reference(
 def test_joint_limit_reference_is_bracketed_and_not_beaten(
     robot: ps.Robot, joint_limit: ps.JointLimitCost
 ) -> None:
-    controllers = {n: build_controller(n, robot, joint_limit, snac_factory(robot)) for n in CONTROLLER_NAMES}
+    controllers = {
+        n: make_controller(n, robot, joint_limit, critics=snac_factory(robot)) for n in CONTROLLER_NAMES
+    }
     q0 = limit_starts(robot, joint_limit, 2, seed=8)
     for start in q0:
         reference = optimal_run(robot, joint_limit, start, paper.FIXED_TARGET, horizon=100)
@@ -213,7 +217,7 @@ def test_comparison_gets_an_optimal_row(robot: ps.Robot, quadratic: ps.Quadratic
     comparison = run_comparison(
         robot,
         [quadratic],
-        snac=snac_factory(robot),
+        critics=snac_factory(robot),
         experiments=["fixed-target", "ellipse"],
         controllers=["snac", "minimum-norm"],
         settings=settings,
@@ -243,7 +247,7 @@ def test_optimal_can_be_skipped(robot: ps.Robot, quadratic: ps.QuadraticCost) ->
     comparison = run_comparison(
         robot,
         [quadratic],
-        snac=None,
+        critics=None,
         experiments=["fixed-target"],
         controllers=["minimum-norm"],
         settings=Settings(runs=2, steps=20, optimal=False),
@@ -289,10 +293,8 @@ def test_bad_input_is_explained(
 def test_rows_need_shared_starts(robot: ps.Robot, quadratic: ps.QuadraticCost) -> None:
     from powercube_snac.comparison.run import Comparison
 
-    a = fixed_target(
-        build_controller("minimum-norm", robot, quadratic), quadratic, starts=2, steps=20, seed=0
-    )
-    b = fixed_target(build_controller("qp", robot, quadratic), quadratic, starts=2, steps=20, seed=1)
+    a = fixed_target(make_controller("minimum-norm", robot, quadratic), quadratic, starts=2, steps=20, seed=0)
+    b = fixed_target(make_controller("qp", robot, quadratic), quadratic, starts=2, steps=20, seed=1)
     comparison = Comparison(robot.name, Settings(), results=[a, b])
     with pytest.raises(ps.InvalidInputError, match=r"did not run the same starts .* one Settings"):
         add_optimal_reference(comparison, robot, [quadratic])
@@ -305,7 +307,9 @@ def test_no_controller_beats_the_controller_free_reference_over_many_runs(
 ) -> None:
     cost = request.getfixturevalue(cost_name)
     runs = {
-        name: random_targets(build_controller(name, robot, cost, snac_factory(robot)), cost, runs=12, seed=11)
+        name: random_targets(
+            make_controller(name, robot, cost, critics=snac_factory(robot)), cost, runs=12, seed=11
+        )
         for name in CONTROLLER_NAMES
     }
     for i, t in enumerate(runs["snac"].trajectories):

@@ -10,7 +10,7 @@ import pytest
 import powercube_snac as ps
 from powercube_snac import paper
 from powercube_snac.comparison.run import Comparison, Settings
-from powercube_snac.controllers.controller import Controller
+from powercube_snac.controller import Controller
 from powercube_snac.experiments import pose_random_targets
 from powercube_snac.optimal import (
     PESSIMISTIC,

@@ -23,13 +23,8 @@ import pytest
 from scipy.linalg import lapack
 
 import powercube_snac as ps
-from powercube_snac.comparison.controllers import (
-    CONTROLLER_NAMES,
-    PEER_NAMES,
-    build_controller,
-    controller_params,
-)
-from powercube_snac.comparison.peers import PEERS, TOOL_SITE, mujoco_xml
+from powercube_snac.controllers import CONTROLLERS, controller_class, default_controllers, make_controller
+from powercube_snac.controllers.peers import PEERS, TOOL_SITE, mujoco_xml
 from powercube_snac.robots.examples import example_robot
 from powercube_snac.tasks import PoseTask, pose_targets
 
@@ -101,8 +96,8 @@ def test_the_registry_builds_pose_baselines_and_keeps_the_position_rows(robot, e
     cost = ps.QuadraticCost(robot.nq)
     q0, target = episodes[0]
     for name in _classes():
-        pose = build_controller(name, robot, cost, task="pose")
-        position = build_controller(name, robot, cost)
+        pose = make_controller(name, robot, cost, task="pose")
+        position = make_controller(name, robot, cost)
         assert pose.task == PoseTask() and position.task.name == "position"
         direct = _classes()[name](robot, task="pose", **_bounds_of(name, robot, cost))
         np.testing.assert_array_equal(pose.step(q0, target), direct.step(q0, target))
@@ -111,7 +106,7 @@ def test_the_registry_builds_pose_baselines_and_keeps_the_position_rows(robot, e
             position.step(q0, x_d), _classes()[name](robot, **_bounds_of(name, robot, cost)).step(q0, x_d)
         )
     with pytest.raises(ps.InvalidInputError, match="snac factory built a SNAC for the 'position' task"):
-        build_controller("snac", robot, cost, lambda c: ps.pretrained(c.name, robot), task="pose")
+        make_controller("snac", robot, cost, critics=lambda c: ps.pretrained(c.name, robot), task="pose")
 
 
 def _bounds_of(name: str, robot: ps.Robot, cost: ps.Cost) -> dict[str, object]:
@@ -289,12 +284,13 @@ def test_peers_on_other_arms(arm) -> None:
 
 @pytest.mark.parametrize("name", list(PEER_MODULES))
 def test_the_registry_builds_the_peers_outside_the_comparison_names(robot, name) -> None:
-    assert name in PEER_NAMES and name not in CONTROLLER_NAMES  # the position rows stay as they were
+    # A peer; in a comparison by default where the task asks (pose), not in the paper's position rows.
+    assert name in CONTROLLERS and name in default_controllers("pose") and name not in default_controllers()
     for module in PEER_MODULES[name]:
         pytest.importorskip(module)
     cost = ps.QuadraticCost(robot.nq)
-    peer = build_controller(name, robot, cost, task="pose", params={"gain": 0.3})
+    peer = make_controller(name, robot, cost, task="pose", params={"gain": 0.3})
     assert isinstance(peer, PEERS[name]) and peer.task == PoseTask() and peer.gain == 0.3
-    assert controller_params(name, cost) == {"gain": ps.paper.K_QUADRATIC, "posture_cost": 1e-3}
+    assert controller_class(name).report_params(cost) == {"gain": ps.paper.K_QUADRATIC, "posture_cost": 1e-3}
     with pytest.raises(ps.InvalidInputError, match=r"has no gain\(s\) \['damping'\]"):
-        build_controller(name, robot, cost, params={"damping": 0.1})
+        make_controller(name, robot, cost, params={"damping": 0.1})

@@ -11,10 +11,10 @@ import pytest
 import powercube_snac as ps
 from powercube_snac import paper
 from powercube_snac.compare import main
-from powercube_snac.comparison.controllers import build_controller
 from powercube_snac.comparison.report import render
 from powercube_snac.comparison.run import POSE_EXPERIMENTS, Comparison, Settings, run_comparison
-from powercube_snac.controllers.controller import Controller
+from powercube_snac.controller import Controller
+from powercube_snac.controllers import make_controller
 from powercube_snac.experiments import (
     EllipsePath,
     pose_ellipse,
@@ -98,7 +98,7 @@ def test_fixed_pose_is_reachable_and_shared(
 
 
 def test_position_controllers_are_refused_with_a_hint(robot: ps.Robot, quadratic: ps.QuadraticCost) -> None:
-    position = build_controller("minimum-norm", robot, quadratic)
+    position = make_controller("minimum-norm", robot, quadratic)
     for experiment in (pose_random_targets, pose_fixed_target, pose_ellipse):
         with pytest.raises(ps.ExperimentNotApplicable, match="built with task='pose'"):
             experiment(position, quadratic)
@@ -107,7 +107,7 @@ def test_position_controllers_are_refused_with_a_hint(robot: ps.Robot, quadratic
 def test_position_rows_carry_their_task_and_no_pose_fields(
     robot: ps.Robot, quadratic: ps.QuadraticCost
 ) -> None:
-    result = random_targets(build_controller("minimum-norm", robot, quadratic), quadratic, runs=2, steps=20)
+    result = random_targets(make_controller("minimum-norm", robot, quadratic), quadratic, runs=2, steps=20)
     row = result.to_json()
     assert row["task"] == "position" and "task_params" not in row
     assert not any("mrad" in key or "after_30" in key for key in row["metrics"])
@@ -163,7 +163,7 @@ def test_pose_comparison_builds_pose_controllers_or_says_why(
     comparison = run_comparison(
         robot,
         [quadratic],
-        snac=None,
+        critics=None,
         controllers=["minimum-norm"],
         settings=Settings(runs=2, steps=30, optimal=False, ellipse=EllipsePath(instants_per_cycle=5)),
         task="pose",
@@ -172,7 +172,7 @@ def test_pose_comparison_builds_pose_controllers_or_says_why(
     assert [r.experiment for r in comparison.results] == list(POSE_EXPERIMENTS)
     assert all(r.task.name == "pose" for r in comparison.results)
     with pytest.raises(ps.UnknownNameError, match="fixed-target"):
-        run_comparison(robot, [quadratic], snac=None, experiments=["ellipse"], task="pose")
+        run_comparison(robot, [quadratic], critics=None, experiments=["ellipse"], task="pose")
 
 
 def test_compare_task_pose_command(tmp_path, capsys: pytest.CaptureFixture[str]) -> None:  # type: ignore[no-untyped-def]

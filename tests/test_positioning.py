@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import powercube_snac as ps
-from powercube_snac.comparison.controllers import build_controller
+from powercube_snac.controllers import make_controller
 from powercube_snac.experiments import fixed_target, random_targets, run_positioning
 
 BASELINES = ["minimum-norm", "damped-least-squares", "nullspace-gradient", "weighted-least-norm", "qp"]
@@ -25,7 +25,7 @@ def test_baselines_reach_random_targets(
     name: str, cost_name: str, robot: ps.Robot, request: pytest.FixtureRequest
 ) -> None:
     cost = request.getfixturevalue(cost_name.replace("-", "_"))
-    controller = build_controller(name, robot, cost)
+    controller = make_controller(name, robot, cost)
     result = random_targets(controller, cost, runs=20, steps=150, seed=1)
     # Most runs reach 0.1 mm; theta_4 in (-1.25, 1.25) puts some targets out of reach from some starts.
     assert result.metrics.success_rate >= (0.95 if cost_name == "quadratic" else 0.75)
@@ -43,7 +43,7 @@ def test_limit_aware_baselines_stay_inside(
     name: str, cost_name: str, robot: ps.Robot, request: pytest.FixtureRequest
 ) -> None:
     cost = request.getfixturevalue(cost_name.replace("-", "_"))
-    controller = build_controller(name, robot, cost)
+    controller = make_controller(name, robot, cost)
     for result in (
         fixed_target(controller, cost, starts=15, steps=100, seed=2),
         random_targets(controller, cost, runs=15, steps=100, seed=2),
@@ -56,7 +56,7 @@ def test_limit_aware_baselines_stay_inside(
 
 def test_minimum_norm_presses_on_the_limits(robot: ps.Robot, joint_limit: ps.JointLimitCost) -> None:
     result = fixed_target(
-        build_controller("minimum-norm", robot, joint_limit), joint_limit, starts=15, steps=100
+        make_controller("minimum-norm", robot, joint_limit), joint_limit, starts=15, steps=100
     )
     assert result.metrics.limit_violations > 0
     assert result.metrics.integral_cost is None and result.metrics.notes
@@ -65,7 +65,7 @@ def test_minimum_norm_presses_on_the_limits(robot: ps.Robot, joint_limit: ps.Joi
 def test_record_and_metrics(
     robot: ps.Robot, quadratic: ps.QuadraticCost, spec_metrics: frozenset[str]
 ) -> None:
-    controller = build_controller("minimum-norm", robot, quadratic)
+    controller = make_controller("minimum-norm", robot, quadratic)
     result = fixed_target(controller, quadratic, starts=6, steps=40, seed=3)
     t = result.trajectories[0]
     assert (
@@ -95,7 +95,7 @@ def test_record_and_metrics(
 
 
 def test_same_seed_same_runs(robot: ps.Robot, quadratic: ps.QuadraticCost) -> None:
-    controller = build_controller("damped-least-squares", robot, quadratic)
+    controller = make_controller("damped-least-squares", robot, quadratic)
     a = random_targets(controller, quadratic, runs=4, steps=20, seed=9)
     b = random_targets(controller, quadratic, runs=4, steps=20, seed=9)
     for ta, tb in zip(a.trajectories, b.trajectories):
@@ -103,7 +103,7 @@ def test_same_seed_same_runs(robot: ps.Robot, quadratic: ps.QuadraticCost) -> No
 
 
 def test_unreachable_target_is_reported_not_raised(robot: ps.Robot, quadratic: ps.QuadraticCost) -> None:
-    controller = build_controller("minimum-norm", robot, quadratic)
+    controller = make_controller("minimum-norm", robot, quadratic)
     result = fixed_target(controller, quadratic, target=[1.5, 0.0, 0.4], starts=3, steps=30)
     assert result.metrics.success_rate == 0.0
     assert result.metrics.steps_to_accuracy_median is None and result.metrics.steps_to_accuracy_max is None
@@ -126,7 +126,7 @@ def test_solver_failure_ends_the_run_with_a_reason(robot: ps.Robot, quadratic: p
 
 
 def test_bad_arguments(robot: ps.Robot, quadratic: ps.QuadraticCost) -> None:
-    controller = build_controller("minimum-norm", robot, quadratic)
+    controller = make_controller("minimum-norm", robot, quadratic)
     with pytest.raises(ps.InvalidInputError, match="steps"):
         run_positioning(controller, quadratic, np.zeros(7), ps.paper.FIXED_TARGET, steps=0)
     with pytest.raises(ps.InvalidInputError, match="positive integer"):
@@ -135,7 +135,7 @@ def test_bad_arguments(robot: ps.Robot, quadratic: ps.QuadraticCost) -> None:
 
 def test_runs_are_charged_for_the_realised_step(robot: ps.Robot, quadratic: ps.QuadraticCost) -> None:
     """A step the plant cut at a hardware limit is paid as made, not as commanded."""
-    controller = build_controller("minimum-norm", robot, quadratic)
+    controller = make_controller("minimum-norm", robot, quadratic)
     result = fixed_target(controller, quadratic, starts=12, steps=60, seed=1)
     clipped = [t for t in result.trajectories if not np.allclose(t.dq, t.dq_commanded, rtol=0, atol=1e-15)]
     assert clipped, "no start of this seed pushed a joint against a hardware limit"

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import powercube_snac as ps
-from powercube_snac.controllers.snac import pretrained_path
+from powercube_snac.controllers.shipped import pretrained_path
 from powercube_snac.critic import FuzzyCritic
 from powercube_snac.environment import describe_environment
 from powercube_snac.training.command import main as train_main

@@ -22,7 +22,7 @@ import powercube_snac as ps
 import soaking
 from conftest import every_controller
 from powercube_snac.baselines import QP, DampedLeastSquares, MinimumNorm
-from powercube_snac.comparison.controllers import CONTROLLER_NAMES
+from powercube_snac.controllers import default_controllers
 from powercube_snac.controllers.online import OnlineLearner
 from powercube_snac.costs import make_cost
 from powercube_snac.experiments import paper_setup
@@ -30,6 +30,9 @@ from powercube_snac.experiments.common import move
 from powercube_snac.experiments.records import Trajectory
 from powercube_snac.experiments.status import RunStatus, arm_reach_of, run_status
 from powercube_snac.robots.examples import example_robot
+
+#: The controllers of a position comparison (the peers join only the pose task's).
+CONTROLLER_NAMES = default_controllers()
 
 pytestmark = pytest.mark.soak
 

@@ -171,7 +171,7 @@ def test_comparison_runs_stereo_and_skips_snac_online_elsewhere(robot: ps.Robot,
     comparison = run_comparison(
         robot,
         [paper_setup().cost(robot, "quadratic")],
-        snac=lambda cost: ps.pretrained(cost.name, robot),
+        critics=lambda cost: ps.pretrained(cost.name, robot),
         experiments=["ellipse", "stereo-ellipse"],
         controllers=["snac", "snac-online"],
         settings=Settings(),
@@ -246,7 +246,7 @@ def test_comparison_skips_stereo_on_other_robots(panda: ps.Robot) -> None:
     comparison = run_comparison(
         panda,
         [ps.QuadraticCost(panda.nq)],
-        snac=None,
+        critics=None,
         experiments=["stereo-ellipse"],
         controllers=["minimum-norm"],
         settings=Settings(),

@@ -10,8 +10,11 @@ import numpy as np
 import pytest
 
 import powercube_snac as ps
-from powercube_snac.comparison.controllers import CONTROLLER_NAMES
+from powercube_snac.controllers import default_controllers
 from powercube_snac.controllers.online import OnlineLearner
+
+#: The controllers of a position comparison (the peers join only the pose task's).
+CONTROLLER_NAMES = default_controllers()
 
 THREADS = 8
 STEPS = 25

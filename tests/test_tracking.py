@@ -8,7 +8,7 @@ import pytest
 import powercube_snac as ps
 from powercube_snac.comparison.report import experiment_table
 from powercube_snac.comparison.run import EXPERIMENTS, Settings, run_comparison
-from powercube_snac.controllers.controller import Controller
+from powercube_snac.controller import Controller
 from powercube_snac.experiments.tracking import (
     KINDS,
     STEP_LENGTH,
@@ -110,7 +110,7 @@ def test_compare_runs_the_tracking_experiment(robot: ps.Robot, joint_limit: ps.J
     comparison = run_comparison(
         robot,
         [joint_limit],
-        snac=None,
+        critics=None,
         experiments=["tracking"],
         controllers=["weighted-least-norm", "nullspace-gradient"],
         settings=Settings(runs=2, optimal=False),
@@ -125,14 +125,14 @@ def test_compare_runs_the_tracking_experiment(robot: ps.Robot, joint_limit: ps.J
 @pytest.fixture(scope="module")
 def family_results(robot: ps.Robot) -> dict[str, ps.experiments.ExperimentResult]:
     """The 50-path family under the joint-limit cost, as ``compare --experiments tracking`` runs it."""
-    from powercube_snac.comparison.controllers import build_controller
+    from powercube_snac.controllers import make_controller
 
     cost = ps.JointLimitCost(*ps.joint_limit_bounds(robot))
     controllers = {
         "snac": ps.pretrained("joint-limit", robot),
         "snac-paper": ps.pretrained("joint-limit-paper", robot),
-        "weighted-least-norm": build_controller("weighted-least-norm", robot, cost),
-        "nullspace-gradient": build_controller("nullspace-gradient", robot, cost),
+        "weighted-least-norm": make_controller("weighted-least-norm", robot, cost),
+        "nullspace-gradient": make_controller("nullspace-gradient", robot, cost),
     }
     return {name: tracking_family(c, cost) for name, c in controllers.items()}
 

@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 import powercube_snac as ps
-from powercube_snac.comparison.controllers import PAPER_PARAMS, build_controller
 from powercube_snac.comparison.run import Settings
 from powercube_snac.comparison.tuning import (
     GRIDS,
@@ -20,6 +19,7 @@ from powercube_snac.comparison.tuning import (
     packaged_file,
     tune,
 )
+from powercube_snac.controllers import controller_class, make_controller
 from powercube_snac.experiments import fixed_target
 from powercube_snac.robots.examples import example_robot
 
@@ -77,13 +77,13 @@ def test_the_file_covers_every_baseline_experiment_and_cost(committed: dict, rob
 def test_the_grid_holds_the_paper_setting() -> None:
     # Otherwise "tuned" could be worse than "paper" on the tuning set.
     for name in GRIDS:
-        assert PAPER_PARAMS[name] in grid(name)
+        assert controller_class(name).paper_params in grid(name)
 
 
 def test_tuning_starts_are_not_the_reported_ones(robot: ps.Robot, quadratic: ps.QuadraticCost) -> None:
     reported = Settings()
     assert TUNING_SEED != reported.seed
-    controller = build_controller("minimum-norm", robot, quadratic)
+    controller = make_controller("minimum-norm", robot, quadratic)
     a = fixed_target(controller, quadratic, starts=10, steps=1, seed=reported.seed)
     b = fixed_target(controller, quadratic, starts=10, steps=1, seed=TUNING_SEED)
     starts_a = np.array([t.q[0] for t in a.trajectories])
@@ -107,6 +107,6 @@ def test_bad_tuned_file_says_how_to_make_one(robot: ps.Robot, tmp_path: Path) ->
 def test_unknown_gain_is_refused(robot: ps.Robot, quadratic: ps.QuadraticCost) -> None:
     message = r"minimum-norm has no gain\(s\) \['k0'\]; it takes \['gain'\]"
     with pytest.raises(ps.InvalidInputError, match=message):
-        build_controller("minimum-norm", robot, quadratic, params={"k0": 0.1})
+        make_controller("minimum-norm", robot, quadratic, params={"k0": 0.1})
     with pytest.raises(ps.UnknownNameError, match="tuned baseline"):
         grid("snac")

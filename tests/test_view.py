@@ -16,7 +16,7 @@ import pytest
 
 import powercube_snac as ps
 from powercube_snac import view
-from powercube_snac.comparison import build_controller
+from powercube_snac.controllers import make_controller
 from powercube_snac.exceptions import UnknownNameError, URDFError, ViewerDependencyError
 from powercube_snac.experiments import fixed_target
 from powercube_snac.robots.examples import example_robot_data_path
@@ -158,7 +158,7 @@ def test_the_scene_holds_each_controllers_run(robot: ps.Robot, tmp_path: Path) -
     np.testing.assert_allclose(scene["target"], [ps.paper.FIXED_TARGET] * 21)
     # Run 1 is compare's run 1 (whatever --runs): the seeded starts do not depend on their count.
     cost = ps.paper_setup().cost(robot, "joint-limit")
-    compare_run = fixed_target(build_controller("qp", robot, cost), cost, starts=5, steps=1).trajectories[1]
+    compare_run = fixed_target(make_controller("qp", robot, cost), cost, starts=5, steps=1).trajectories[1]
     np.testing.assert_allclose(scene["arms"][1]["q"][0], compare_run.q[0], atol=1e-5)
     assert "http://" not in text.replace("http://www.w3.org/", "") and "https://" not in text
 

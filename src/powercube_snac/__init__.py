@@ -9,8 +9,8 @@ from __future__ import annotations
 
 from . import baselines, comparison, controllers, costs, experiments, optimal, paper, tasks, training
 from . import robots as robots  # ps.robots: explicit re-export
-from .controllers.controller import Controller, LimitSafeguard
-from .controllers.snac import SNAC, pretrained
+from .controller import Controller
+from .controllers import CONTROLLERS, SNAC, OnlineSNAC, make_controller, pretrained
 from .costs import COSTS, Cost, JointLimitCost, QuadraticCost, make_cost
 from .critic import FuzzyCritic, riccati_weights
 from .exceptions import (
@@ -41,12 +41,14 @@ from .exceptions import (
 from .experiments import Setup, paper_setup
 from .robots.powercube import joint_limit_bounds, powercube, powercube_urdf
 from .robots.robot import Robot
+from .safeguard import LimitSafeguard
 from .tasks import PoseTask, PositionTask, Task
 from .training.loop import train
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "CONTROLLERS",
     "COSTS",
     "SNAC",
     "BenchmarkFileError",
@@ -62,6 +64,7 @@ __all__ = [
     "KernelNotBuiltError",
     "LimitSafeguard",
     "NotRedundantError",
+    "OnlineSNAC",
     "PeerDependencyError",
     "PoseTask",
     "PositionTask",
@@ -89,6 +92,7 @@ __all__ = [
     "costs",
     "experiments",
     "joint_limit_bounds",
+    "make_controller",
     "make_cost",
     "optimal",
     "paper",

@@ -35,7 +35,6 @@ from .cli import (
     report_error,
     warnings_as_lines,
 )
-from .comparison.controllers import CONTROLLER_NAMES, PEER_NAMES, SnacFactory
 from .comparison.plots import write_plots
 from .comparison.report import render
 from .comparison.run import (
@@ -47,7 +46,8 @@ from .comparison.run import (
     run_comparison,
 )
 from .comparison.tuning import load_tuned
-from .controllers.snac import SNAC, pretrained
+from .controller import CriticSource
+from .controllers import CONTROLLERS, SNAC, controller_class, default_controllers, pretrained
 from .costs import COSTS, Cost
 from .critic import FuzzyCritic
 from .exceptions import InvalidInputError, NotRedundantError, PowercubeSnacError
@@ -60,11 +60,10 @@ from .training.loop import train
 
 
 def chosen_controllers(args: argparse.Namespace) -> list[str]:
-    """``--controllers``, or every controller (with the peers for another task than the position)."""
+    """``--controllers``, or the task's default controllers (the pose task adds the peers)."""
     if getattr(args, "controllers", None):
         return list(args.controllers)
-    task = getattr(args, "task", "position")
-    return [*CONTROLLER_NAMES, *(PEER_NAMES if task != "position" else ())]
+    return default_controllers(getattr(args, "task", "position"))
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -91,7 +90,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--controllers",
         nargs="+",
-        choices=[*CONTROLLER_NAMES, *PEER_NAMES],
+        choices=list(CONTROLLERS),
         help="controllers [all; the pose task adds the peers pink and mink (bench extra)]",
     )
     parser.add_argument("--seed", type=non_negative_int, default=0, help="seed of starts and targets [0]")
@@ -146,7 +145,7 @@ def settings_from_args(args: argparse.Namespace, setup: Setup) -> Settings:
     )
 
 
-def snac_factory(robot: Robot, args: argparse.Namespace) -> tuple[SnacFactory, Setup]:
+def snac_factory(robot: Robot, args: argparse.Namespace) -> tuple[CriticSource, Setup]:
     """How to get the SNAC for each cost, and the setup of the experiments.
 
     ``--critic`` files come first (any robot; they must share one box, which
@@ -157,7 +156,7 @@ def snac_factory(robot: Robot, args: argparse.Namespace) -> tuple[SnacFactory, S
     it (:meth:`Setup.fitted`). Every call returns a
     fresh copy of the critic, so that its counters belong to one run.
     """
-    if SNAC.name in chosen_controllers(args) and robot.nq < 4:
+    if any(controller_class(name).needs_critic for name in chosen_controllers(args)) and robot.nq < 4:
         raise NotRedundantError(robot.nq)
     if args.train_targets < 1:
         raise InvalidInputError(f"--train-targets must be a positive integer, got {args.train_targets}")
@@ -290,7 +289,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         comparison: Comparison = run_comparison(
             robot,
             costs,
-            snac=factory,
+            critics=factory,
             experiments=experiments,
             controllers=args.controllers,
             settings=settings,

@@ -18,8 +18,8 @@ from pathlib import Path
 
 from .cli import add_robot_options, load_robot, robot_urdf
 from .compare import settings_from_args, snac_factory
-from .comparison.controllers import CONTROLLER_NAMES
 from .comparison.run import EXPERIMENTS, check_names, run_comparison
+from .controllers import CONTROLLERS
 from .costs import COSTS
 from .exceptions import InvalidInputError, PowercubeSnacError
 from .files import write_text_atomically
@@ -40,7 +40,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--controllers",
         default="snac,weighted-least-norm",
         metavar="A,B,...",
-        help=f"comma-separated, of {', '.join(CONTROLLER_NAMES)} [snac,weighted-least-norm]",
+        help=f"comma-separated, of {', '.join(CONTROLLERS)} [snac,weighted-least-norm]",
     )
     parser.add_argument(
         "--run", type=int, default=0, help="which run of a positioning experiment to show [0]"
@@ -66,7 +66,7 @@ def page_for(args: argparse.Namespace) -> str:
         PowercubeSnacError: Bad options, a robot or critic that cannot be loaded, no run to show.
     """
     args.controllers = check_names(
-        "controller", [c.strip() for c in args.controllers.split(",")], CONTROLLER_NAMES
+        "controller", [c.strip() for c in args.controllers.split(",")], tuple(CONTROLLERS)
     )
     if args.run < 0 or (args.runs is not None and args.run >= args.runs):
         raise InvalidInputError(f"--run must be in [0, --runs), got --run {args.run} with --runs {args.runs}")
@@ -79,7 +79,7 @@ def page_for(args: argparse.Namespace) -> str:
     comparison = run_comparison(
         robot,
         [cost],
-        snac=factory,
+        critics=factory,
         experiments=[args.experiment],
         controllers=args.controllers,
         settings=settings_from_args(args, setup),

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from .controllers import CONTROLLER_NAMES, build_controller
 from .run import EXPERIMENTS, Comparison, Settings, run_comparison
 
-__all__ = ["CONTROLLER_NAMES", "EXPERIMENTS", "Comparison", "Settings", "build_controller", "run_comparison"]
+__all__ = ["EXPERIMENTS", "Comparison", "Settings", "run_comparison"]

@@ -29,8 +29,8 @@ from typing import Any
 import numpy as np
 
 from .. import paper
-from ..controllers.controller import Controller
-from ..controllers.snac import pretrained
+from ..controller import Controller
+from ..controllers import controller_class, make_controller, pretrained
 from ..costs import QuadraticCost
 from ..experiments import random_targets
 from ..experiments.records import ExperimentResult
@@ -38,7 +38,6 @@ from ..files import write_text_atomically
 from ..robots.powercube import powercube
 from ..robots.robot import Robot
 from ..training.loop import train
-from .controllers import PAPER_PARAMS, build_controller
 from .labels import reached
 from .plots import _save, _subplots
 
@@ -138,9 +137,10 @@ def sweep(
             continue
         parameter, values = SWEEPS[name]
         for value in values:
-            params = {**PAPER_PARAMS[name], parameter: value}
-            controller = build_controller(name, robot, QuadraticCost(robot.nq), params=params)
-            is_paper = PAPER_PARAMS[name].get(parameter) == value
+            paper_params = controller_class(name).paper_params
+            params = {**paper_params, parameter: value}
+            controller = make_controller(name, robot, QuadraticCost(robot.nq), params=params)
+            is_paper = paper_params.get(parameter) == value
             points.append(_point(controller, name, parameter, value, is_paper, runs, seed))
             if progress is not None:
                 progress(f"{name} {parameter}={value:g}")

@@ -9,7 +9,8 @@ from typing import Any
 import numpy as np
 
 from .. import paper
-from ..controllers.controller import Controller
+from ..controller import Controller, CriticSource
+from ..controllers import CONTROLLERS, controller_class, default_controllers, make_controller
 from ..costs import Cost
 from ..environment import describe_environment
 from ..exceptions import ExperimentNotApplicable, PeerDependencyError, UnknownNameError
@@ -23,14 +24,6 @@ from ..experiments.tracking import tracking_family
 from ..optimal import add_optimal_reference
 from ..robots.robot import Robot
 from ..tasks import Task, as_task
-from .controllers import (
-    CONTROLLER_NAMES,
-    PEER_NAMES,
-    SnacFactory,
-    build_controller,
-    controller_params,
-    repeats,
-)
 
 
 @dataclass(frozen=True)
@@ -154,10 +147,9 @@ POSE_EXPERIMENTS: dict[str, Experiment] = {
 #: The experiments of each task.
 TASK_EXPERIMENTS: dict[str, dict[str, Experiment]] = {"position": EXPERIMENTS, "pose": POSE_EXPERIMENTS}
 
-#: Controllers only some experiments can drive (name -> those experiments); skipped elsewhere.
-#: snac-online learns from measured transitions, which only stereo-ellipse provides; elsewhere
-#: it would be the frozen snac under another name.
-CONTROLLER_EXPERIMENTS: dict[str, tuple[str, ...]] = {"snac-online": ("stereo-ellipse",)}
+#: Experiments that feed a controller measured transitions: the only ones a controller that
+#: learns online (snac-online) runs in; elsewhere it would be the frozen snac under another name.
+MEASURING_EXPERIMENTS: tuple[str, ...] = ("stereo-ellipse",)
 
 
 @dataclass
@@ -250,9 +242,9 @@ def run_comparison(
     robot: Robot,
     costs: Sequence[Cost],
     *,
-    snac: SnacFactory | None,
+    critics: CriticSource | None,
     experiments: Sequence[str] | None = None,
-    controllers: Sequence[str] = CONTROLLER_NAMES,
+    controllers: Sequence[str] | None = None,
     settings: Settings = Settings(),
     progress: Callable[[str], None] | None = None,
     task: str | Task = "position",
@@ -262,12 +254,13 @@ def run_comparison(
     Args:
         robot: The robot.
         costs: The costs (each gives its own SNAC and the baselines' bounds).
-        snac: Builds the SNAC for a cost (``None`` to run baselines only); for the pose
+        critics: Builds the SNAC for a cost (``None`` to run baselines only); for the pose
             task, SNACs of the pose task.
         experiments: Names in the task's experiments (:func:`task_experiments`); all of
             them by default.
-        controllers: Names in :data:`CONTROLLER_NAMES` or :data:`PEER_NAMES` (a peer
-            that is not installed is skipped with the reason).
+        controllers: Names in :data:`~powercube_snac.controllers.CONTROLLERS` (a peer
+            that is not installed is skipped with the reason); by default the task's
+            (:func:`~powercube_snac.controllers.default_controllers`).
         settings: Runs, seed, box, ellipse, and whether to add the optimal reference.
         progress: Called with a label after each run.
         task: ``"position"`` (:data:`EXPERIMENTS`) or ``"pose"`` (:data:`POSE_EXPERIMENTS`):
@@ -278,22 +271,25 @@ def run_comparison(
     registry = task_experiments(checked_task)
     experiments = list(registry) if experiments is None else experiments
     check_names("experiment", experiments, tuple(registry))
-    check_names("controller", controllers, (*CONTROLLER_NAMES, *PEER_NAMES))
+    controllers = default_controllers(checked_task) if controllers is None else controllers
+    check_names("controller", controllers, tuple(CONTROLLERS))
     comparison = Comparison(robot.name, settings, meta=machine(), task=checked_task.name)
     for experiment in experiments:
         for cost in costs:
             for name in controllers:
                 label = f"{experiment} / {cost.name} / {name}"
-                only = CONTROLLER_EXPERIMENTS.get(name)
+                cls = controller_class(name)
                 try:
-                    repeated = repeats(name, cost, snac)
+                    repeated = cls.duplicate_of(cost, critics)
                 except ExperimentNotApplicable as exc:
                     comparison.skipped.append(f"{label}: {exc}")
                     if progress is not None:
                         progress(label)
                     continue
-                if only is not None and experiment not in only:
-                    comparison.skipped.append(f"{label}: {name} runs only in {', '.join(only)}")
+                if cls.learns_online and experiment not in MEASURING_EXPERIMENTS:
+                    comparison.skipped.append(
+                        f"{label}: {name} runs only in {', '.join(MEASURING_EXPERIMENTS)}"
+                    )
                 elif repeated is not None:
                     comparison.skipped.append(f"{label}: {repeated}")
                 else:
@@ -301,15 +297,15 @@ def run_comparison(
                     rows = [("paper", None)] + ([("tuned", tuned)] if tuned is not None else [])
                     for kind, params in rows:
                         try:
-                            controller = build_controller(
-                                name, robot, cost, snac, params=params, task=checked_task
+                            controller = make_controller(
+                                name, robot, cost, task=checked_task, critics=critics, params=params
                             )
                             result = registry[experiment](controller, cost, settings)
                         except (ExperimentNotApplicable, PeerDependencyError) as exc:
                             where = label if kind == "paper" else f"{label} [tuned]"
                             comparison.skipped.append(f"{where}: {exc}")
                             continue
-                        used = controller_params(name, cost, params)
+                        used = cls.report_params(cost, params)
                         comparison.results.append(replace(result, settings=kind, params=used))
                 if progress is not None:
                     progress(label)

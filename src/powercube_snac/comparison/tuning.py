@@ -4,7 +4,7 @@ The paper runs every baseline at the quadratic SNAC's K = 0.5. A baseline at an
 untuned gain is a weak opponent, so the comparison also reports each baseline at
 its best setting, found by this documented search:
 
-* **Grid.** Every combination of :data:`GRIDS` for the baseline: the feedback gain
+* **Grid.** Every combination of the baseline's grid (:data:`GRIDS`): the feedback gain
   K (all of them), DLS damping, nullspace-gradient k0, QP regularisation.
 * **Tuning set.** Seed :data:`TUNING_SEED` (the reported comparison uses seed 0;
   the starts, targets and ellipse starts of the two seeds are different draws):
@@ -40,6 +40,7 @@ from typing import Any
 import numpy as np
 
 from ..cli import add_robot_choice, load_robot, other_arm
+from ..controllers import CONTROLLERS, controller_class, make_controller
 from ..costs import Cost
 from ..exceptions import InvalidInputError, UnknownNameError
 from ..experiments.records import ExperimentResult
@@ -47,7 +48,6 @@ from ..experiments.setup import Setup, paper_setup
 from ..files import write_text_atomically
 from ..robots.robot import Robot
 from ..robots.workspace import workspace_box
-from .controllers import PAPER_PARAMS, build_controller
 from .run import EXPERIMENTS, Settings
 
 #: Seed of the tuning set (the reported runs use seed 0).
@@ -58,16 +58,10 @@ TUNING_RUNS = 10
 TUNING_STEPS = 150
 #: Seeded ellipse starts in the tuning set.
 TUNING_ELLIPSE_STARTS = 4
-#: Feedback gains K tried for the baselines.
-GAINS = (0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
-#: The grid of each baseline: parameter -> values tried.
+#: The grid of each tuned controller (parameter -> values tried), as its class declares it
+#: (:attr:`Controller.tuning_grid <powercube_snac.Controller.tuning_grid>`).
 GRIDS: dict[str, dict[str, tuple[float, ...]]] = {
-    "minimum-norm": {"gain": GAINS},
-    "damped-least-squares": {"gain": GAINS, "damping": (0.01, 0.02, 0.05, 0.1)},
-    "nullspace-gradient": {"gain": GAINS, "k0": (0.001, 0.01, 0.1, 1.0)},
-    "weighted-least-norm": {"gain": GAINS},
-    # The QP is the slow one (~0.5 ms a step): fewer gains, regularisation up to 1.
-    "qp": {"gain": (0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 1.0), "regularization": (1e-3, 1e-2, 0.1, 0.3, 1.0)},
+    name: dict(cls.tuning_grid) for name, cls in CONTROLLERS.items() if cls.tuning_grid
 }
 #: Experiment each reported experiment is tuned on (the ellipse: seeded starts, not the
 #: paper-like start).
@@ -192,7 +186,7 @@ def tune(
     run = EXPERIMENTS[experiment]
 
     def score(params: Mapping[str, float]) -> Score:
-        return Score.of(run(build_controller(controller, robot, cost, params=params), cost, settings))
+        return Score.of(run(make_controller(controller, robot, cost, params=params), cost, settings))
 
     settings_tried = grid(controller)
     scores = [score(params) for params in settings_tried]
@@ -203,7 +197,7 @@ def tune(
         controller,
         settings_tried[best],
         scores[best],
-        score(PAPER_PARAMS[controller]),
+        score(controller_class(controller).paper_params),
         len(settings_tried),
     )
 

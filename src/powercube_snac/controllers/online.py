@@ -32,14 +32,17 @@ from __future__ import annotations
 
 import copy
 import math
+from collections.abc import Mapping
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from ..controller import Controller, CriticSource
 from ..costs import Cost
 from ..critic import FuzzyCritic
 from ..exceptions import InvalidInputError
 from ..robots.robot import Robot
+from ..tasks import Task
 from ..validation import as_vector
 from .snac import SNAC
 
@@ -71,6 +74,8 @@ class OnlineSNAC(SNAC):
     """
 
     name = "snac-online"
+    learns_online = True
+    reproduces_paper = False
 
     def __init__(
         self,
@@ -122,6 +127,19 @@ class OnlineSNAC(SNAC):
         self.updates = 0
         self.rejected = 0
         self.residuals: list[float] = []
+
+    @classmethod
+    def build(
+        cls,
+        robot: Robot,
+        cost: Cost,
+        *,
+        task: str | Task = "position",
+        critics: CriticSource | None = None,
+        params: Mapping[str, float] | None = None,
+    ) -> Controller:
+        """The online version of the critics' SNAC: it learns on a copy, the source is never changed."""
+        return cls.from_snac(cls.trained(cost, task, critics, params))
 
     @classmethod
     def from_snac(cls, snac: SNAC, **kwargs: float) -> OnlineSNAC:

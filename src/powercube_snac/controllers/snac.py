@@ -8,29 +8,19 @@ critic (6 x 6 zone weights) makes a controller whose ``step(q, T_d)`` takes a
 
 from __future__ import annotations
 
-from importlib import resources
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ..controller import Controller, CriticSource
 from ..costs import Cost, cost_from_params
 from ..critic import FuzzyCritic
-from ..exceptions import RobotMismatchError, UnknownNameError
-from ..robots.powercube import powercube
+from ..exceptions import InvalidInputError, RobotMismatchError
 from ..robots.robot import Robot
-from ..tasks import Task
-from .controller import Controller, LimitSafeguard
-
-#: Critics shipped with the package, trained with the paper's budget (name -> file).
-PRETRAINED = {
-    "quadratic": "quadratic.npz",
-    "joint-limit": "joint-limit.npz",
-    "joint-limit-paper": "joint-limit.npz",
-}
-#: Controller options of the shipped names: the joint-limit critic tracks any path in the
-#: cube only with the overshoot guard (README, "Tracking any path"); "-paper" is without it.
-PRETRAINED_OPTIONS: dict[str, dict[str, Any]] = {"joint-limit": {"overshoot_guard": True}}
+from ..safeguard import LimitSafeguard
+from ..tasks import Task, as_task
 
 
 class SNAC(Controller):
@@ -53,6 +43,8 @@ class SNAC(Controller):
     """
 
     name = "snac"
+    reproduces_paper = True
+    needs_critic = True
 
     def __init__(
         self,
@@ -109,26 +101,7 @@ class SNAC(Controller):
                 f"critic was trained for robot {critic.robot_name!r} (chain {critic.robot_identity}), "
                 f"not for {robot.name!r} (chain {robot.identity}); train a critic for this robot"
             )
-        if cost is None:
-            cost = cost_from_params(critic.cost["name"], robot.nq, critic.cost["params"])
-        if cost.nq != robot.nq:
-            raise RobotMismatchError(f"cost is for {cost.nq} joints, robot has {robot.nq}")
-        if critic.cost and critic.cost.get("name") != cost.name:
-            raise RobotMismatchError(
-                f"critic was trained for the {critic.cost.get('name')!r} cost, not {cost.name!r}; "
-                "load the matching critic"
-            )
-        # Rebuilt so that files saved before a parameter existed compare with its default.
-        trained = (
-            cost_from_params(cost.name, robot.nq, critic.cost["params"]).params() if critic.cost else None
-        )
-        differing = _differing_params(trained, cost.params())
-        if differing:
-            raise RobotMismatchError(
-                f"critic was trained for the {cost.name!r} cost with other parameters ("
-                + "; ".join(f"{key}: trained {a}, given {b}" for key, a, b in differing)
-                + "); load the critic trained for this cost, or pass cost=None to use the critic's own"
-            )
+        cost = _critic_cost(robot, critic, cost)
         self.critic = critic
         self.cost = cost
         self.overshoot_guard = bool(overshoot_guard)
@@ -153,6 +126,56 @@ class SNAC(Controller):
         self._ones = np.ones(robot.nq)
         self._cost_state: Any = None
         self.reset()
+
+    @classmethod
+    def trained(
+        cls,
+        cost: Cost,
+        task: str | Task,
+        critics: CriticSource | None,
+        params: Mapping[str, float] | None = None,
+    ) -> SNAC:
+        """The SNAC ``critics`` gives for ``cost``, checked to solve ``task``.
+
+        Raises:
+            InvalidInputError: No ``critics``, a gain (the SNAC's are its cost's), or a
+                SNAC of another task.
+        """
+        if params:
+            raise InvalidInputError(
+                f"{cls.name} takes no params (its gains are its cost's), got {dict(params)}"
+            )
+        if critics is None:
+            raise InvalidInputError(
+                f"{cls.name} needs trained critics: pass critics=, a function cost -> SNAC "
+                "(e.g. lambda cost: ps.pretrained(cost.name))"
+            )
+        shipped, wanted = critics(cost), as_task(task)
+        if shipped.task != wanted:
+            raise InvalidInputError(
+                f"the snac factory built a SNAC for the {shipped.task.name!r} task, but the "
+                f"{wanted.name!r} task was asked for; give a factory of critics trained for it"
+            )
+        return shipped
+
+    @classmethod
+    def build(
+        cls,
+        robot: Robot,
+        cost: Cost,
+        *,
+        task: str | Task = "position",
+        critics: CriticSource | None = None,
+        params: Mapping[str, float] | None = None,
+    ) -> Controller:
+        """The SNAC ``critics`` gives for ``cost`` (its gains are its cost's: no ``params``)."""
+        return cls.trained(cost, task, critics, params)
+
+    @classmethod
+    def report_params(cls, cost: Cost, params: Mapping[str, float] | None = None) -> dict[str, Any]:
+        """K and the cost's shape parameters (the joint bounds left out)."""
+        shape = {k: v for k, v in cost.params().items() if k not in ("lower", "upper", "feedback_gain")}
+        return {"K": cost.feedback_gain, **shape}
 
     def reset(self) -> None:
         """Forget the previous step (the joint-limit cost's |dH/dtheta| memory)."""
@@ -242,6 +265,65 @@ class SNAC(Controller):
         return cls(robot, critic, **kwargs)
 
 
+class PaperSNAC(SNAC):
+    """The shipped SNAC's critic run as the paper runs it (no overshoot guard), under its own name.
+
+    The shipped joint-limit SNAC has the overshoot guard (README, "Tracking any
+    path"); this row shows the same critic without it, beside it.
+    """
+
+    name = "snac-paper"
+    reproduces_paper = False
+
+    @classmethod
+    def build(
+        cls,
+        robot: Robot,
+        cost: Cost,
+        *,
+        task: str | Task = "position",
+        critics: CriticSource | None = None,
+        params: Mapping[str, float] | None = None,
+    ) -> Controller:
+        """The critics' SNAC's critic and cost, without the overshoot guard."""
+        shipped = cls.trained(cost, task, critics, params)
+        return cls(robot, shipped.critic, shipped.cost, safeguard=shipped.safeguard is not None)
+
+    @classmethod
+    def duplicate_of(cls, cost: Cost, critics: CriticSource | None) -> str | None:
+        """It is ``snac`` itself where the critics' SNAC has no overshoot guard."""
+        if critics is not None and not critics(cost).overshoot_guard:
+            return f"{cls.name} is the same controller as {SNAC.name} here"
+        return None
+
+
+def _critic_cost(robot: Robot, critic: FuzzyCritic, cost: Cost | None) -> Cost:
+    """The cost a SNAC weighs its step with: the critic's own, or ``cost`` if it is the same.
+
+    Raises:
+        RobotMismatchError: ``cost`` is for another arm, another cost, or other parameters.
+    """
+    if cost is None:
+        cost = cost_from_params(critic.cost["name"], robot.nq, critic.cost["params"])
+    if cost.nq != robot.nq:
+        raise RobotMismatchError(f"cost is for {cost.nq} joints, robot has {robot.nq}")
+    if critic.cost and critic.cost.get("name") != cost.name:
+        raise RobotMismatchError(
+            f"critic was trained for the {critic.cost.get('name')!r} cost, not {cost.name!r}; "
+            "load the matching critic"
+        )
+    # Rebuilt so that files saved before a parameter existed compare with its default.
+    trained = cost_from_params(cost.name, robot.nq, critic.cost["params"]).params() if critic.cost else None
+    differing = _differing_params(trained, cost.params())
+    if differing:
+        raise RobotMismatchError(
+            f"critic was trained for the {cost.name!r} cost with other parameters ("
+            + "; ".join(f"{key}: trained {a}, given {b}" for key, a, b in differing)
+            + "); load the critic trained for this cost, or pass cost=None to use the critic's own"
+        )
+    return cost
+
+
 def _descent_step(e: np.ndarray, J: np.ndarray, inverse_R: np.ndarray, dq: np.ndarray) -> np.ndarray:
     """The step alpha R^-1 J^T e, alpha = e^T J u / ||J u||^2 with u = R^-1 J^T e; ``dq`` if J^T e = 0."""
     u = (e @ J) * inverse_R
@@ -273,30 +355,3 @@ def _differing_params(
         if not same:
             out.append((key, a, b))
     return out
-
-
-def pretrained_path(name: str) -> Path:
-    """Path of a shipped critic (a name of :data:`PRETRAINED`)."""
-    if name not in PRETRAINED:
-        raise UnknownNameError("pretrained critic", name, PRETRAINED)
-    return Path(str(resources.files("powercube_snac") / "data" / PRETRAINED[name]))
-
-
-def pretrained(name: str, robot: Robot | None = None, *, kernel: str = "auto") -> SNAC:
-    """The shipped SNAC for the PowerCube, trained with the paper's budget.
-
-    Args:
-        name: ``"quadratic"`` (R = I, K = 0.5), ``"joint-limit"`` (R(theta) of
-            eq. 16 with theta_4 in (-1.25, 1.25), K = 0.1, with the overshoot
-            guard that makes it track any path in the cube), or
-            ``"joint-limit-paper"`` (the same critic without the guard, as
-            the paper runs it).
-        robot: The PowerCube model to attach (built if omitted).
-        kernel: Backend of the step (see :class:`SNAC`).
-
-    Regenerate the files with ``python -m powercube_snac.training --cost NAME --out ...``
-    (see the README); they are rebuilt bit for bit.
-    """
-    path = pretrained_path(name)
-    robot = robot if robot is not None else powercube()
-    return SNAC.load(path, robot, kernel=kernel, **PRETRAINED_OPTIONS.get(name, {}))

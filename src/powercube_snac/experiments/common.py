@@ -8,7 +8,7 @@ from functools import partial
 
 import numpy as np
 
-from ..controllers.controller import Controller
+from ..controller import Controller
 from ..exceptions import PowercubeSnacError, StepFailure
 from ..robots.robot import Robot
 from .records import Metrics, Trajectory, finite_or_none

@@ -14,7 +14,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from .. import paper
-from ..controllers.controller import Controller
+from ..controller import Controller
 from ..costs import Cost
 from ..exceptions import InvalidInputError, StepFailure, WorkspaceError
 from ..robots.robot import Robot

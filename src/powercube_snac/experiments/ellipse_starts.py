@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import paper
-from ..controllers.controller import Controller
+from ..controller import Controller
 from ..costs import Cost
 from ..exceptions import InvalidInputError, WorkspaceError
 from ..robots.robot import Robot

@@ -25,7 +25,7 @@ import numpy as np
 import pinocchio as pin
 
 from .. import paper
-from ..controllers.controller import Controller
+from ..controller import Controller
 from ..costs import Cost
 from ..exceptions import ExperimentNotApplicable, InvalidInputError, StepFailure, WorkspaceError
 from ..tasks import Task, pose_targets

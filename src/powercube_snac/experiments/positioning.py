@@ -7,7 +7,7 @@ from collections import Counter
 import numpy as np
 
 from .. import paper
-from ..controllers.controller import Controller
+from ..controller import Controller
 from ..costs import Cost
 from ..exceptions import InvalidInputError, StepFailure
 from ..validation import as_box, as_vector

@@ -17,7 +17,7 @@ import sys
 import numpy as np
 
 from .. import paper
-from ..controllers.snac import pretrained
+from ..controllers import pretrained
 from ..exceptions import WorkspaceError
 from ..robots.powercube import joint_limit_bounds, powercube
 from .ellipse import EllipsePath, run_ellipse

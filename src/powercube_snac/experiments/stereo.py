@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from .. import paper
-from ..controllers.controller import Controller
+from ..controller import Controller
 from ..controllers.online import OnlineLearner
 from ..costs import Cost
 from ..exceptions import ExperimentNotApplicable, PowercubeSnacError, StepFailure, UnknownNameError

@@ -17,8 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..controllers import pretrained
 from ..controllers.online import DEFAULT_LEARNING_RATE, OnlineSNAC
-from ..controllers.snac import pretrained
 from ..exceptions import PowercubeSnacError
 from ..robots.powercube import powercube
 from ..robots.real_arm import DEFAULT_KINEMATIC_ERROR

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import paper
-from ..controllers.controller import Controller
+from ..controller import Controller
 from ..costs import Cost
 from ..exceptions import InvalidInputError, WorkspaceError
 from ..robots.robot import Robot

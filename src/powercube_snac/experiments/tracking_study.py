@@ -25,7 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..controllers.snac import SNAC, pretrained_path
+from ..controllers.shipped import pretrained_path
+from ..controllers.snac import SNAC
 from ..costs import Cost
 from ..exceptions import PowercubeSnacError, WorkspaceError
 from ..robots.powercube import powercube

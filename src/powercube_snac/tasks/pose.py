@@ -23,7 +23,7 @@ entries of ``x``, so a critic can keep its zones over it.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -233,6 +233,21 @@ class PoseTask(Task):
             G[i, :3] = J6[:3]
             G[i, 3:] = self.length * (pin.Jlog3(relative) @ J6[3:])
         return E, G
+
+    # -- what a frame-task peer asks ---------------------------------------------------
+    def frame_costs(self) -> tuple[float, float]:
+        """Position cost 1 and orientation cost l: the peer's weighted error is the task's."""
+        return 1.0, self.length
+
+    def frame_target(self, target: object, placement: Callable[[], pin.SE3]) -> pin.SE3:
+        """The checked placement itself."""
+        return target
+
+    def target_from_values(self, robot: Robot, q: np.ndarray, x_d: np.ndarray) -> pin.SE3:
+        """The placement ``[p_d, R_d]`` with ``R_d = exp3(x_d[3:] / l) R(q)``."""
+        placement, _ = robot.pose_kinematics(q, check=False)
+        rotation = pin.exp3(x_d[3:] / self.length) @ placement.rotation
+        return pin.SE3(rotation, x_d[:3].copy())
 
     # -- errors, metrics, columns -----------------------------------------------------
     def errors(self, robot: Robot, q: object, target: object) -> dict[str, float]:

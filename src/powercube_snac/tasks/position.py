@@ -7,10 +7,11 @@ curriculum's ball, as in the paper (:class:`PositionSpace`).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import pinocchio as pin
 
 from ..columns import Column, Figure, Paper
 from ..validation import as_box, as_vector
@@ -78,6 +79,18 @@ class PositionTask(Task):
             return x, J, checked
 
         return step_inputs
+
+    def frame_costs(self) -> tuple[float, float]:
+        """Position cost 1, orientation cost 0 (a frame task whose target keeps the current orientation)."""
+        return 1.0, 0.0
+
+    def frame_target(self, target: object, placement: Callable[[], pin.SE3]) -> pin.SE3:
+        """The target position with the tool's current orientation."""
+        return pin.SE3(placement().rotation, target)
+
+    def target_from_values(self, robot: Robot, q: np.ndarray, x_d: np.ndarray) -> np.ndarray:
+        """``x_d`` itself."""
+        return x_d
 
     def errors(self, robot: Robot, q: object, target: object) -> dict[str, float]:
         """``{"position": ||x_d - x||}`` [m]."""

@@ -20,9 +20,11 @@ from collections.abc import Callable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any, ClassVar, NamedTuple
 
 import numpy as np
+import pinocchio as pin
 
 from .. import paper
 from ..columns import Column, Figure
+from ..exceptions import ExperimentNotApplicable
 
 if TYPE_CHECKING:
     from ..kernels import Kernel
@@ -147,6 +149,27 @@ class Task(abc.ABC):
             return kinematics(robot, q, check(target))
 
         return step_inputs
+
+    # -- what a frame-task peer (Pink, mink) asks --------------------------------------
+    def frame_costs(self) -> tuple[float, float] | None:
+        """The (position, orientation) costs of a tool-frame task equal to this task; ``None``: none is."""
+        return None
+
+    def frame_target(self, target: object, placement: Callable[[], pin.SE3]) -> pin.SE3:
+        """The tool-frame target of the checked ``target``; ``placement()`` gives the tool's, if needed.
+
+        Raises:
+            ExperimentNotApplicable: No frame task is this task (:meth:`frame_costs` is ``None``).
+        """
+        raise ExperimentNotApplicable(f"no tool-frame task of Pink or mink is the {self.name!r} task")
+
+    def target_from_values(self, robot: Robot, q: np.ndarray, x_d: np.ndarray) -> object:
+        """The checked target whose task value at ``q`` is ``x_d`` (what :meth:`kinematics` inverts).
+
+        Raises:
+            ExperimentNotApplicable: The task cannot rebuild it.
+        """
+        raise ExperimentNotApplicable(f"the {self.name!r} task cannot rebuild a target from its values")
 
     # -- errors -------------------------------------------------------------------
     @abc.abstractmethod

@@ -15,7 +15,7 @@ import sys
 from collections.abc import Mapping, Sequence
 from typing import Any, NamedTuple
 
-from ..controllers.snac import pretrained
+from ..controllers import pretrained
 
 
 class Ball(NamedTuple):

@@ -1,16 +1,31 @@
-"""The interface every redundancy-resolution controller shares: ``step(q, x_d) -> dtheta``."""
+"""The interface every redundancy-resolution controller shares: ``step(q, x_d) -> dtheta``.
+
+Besides the step, a controller class declares what generic code needs to
+build and report it (:meth:`Controller.build`, :attr:`Controller.paper_params`,
+:attr:`Controller.tuning_grid`, ...), so that the comparison, the tuning and
+the commands find every controller through one registry
+(:data:`powercube_snac.controllers.CONTROLLERS`) and never ask which one they hold.
+"""
 
 from __future__ import annotations
 
 import abc
-from typing import ClassVar
+from collections.abc import Callable, Mapping
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
-from ..exceptions import InvalidInputError
-from ..kernels import get_kernel
-from ..robots.robot import Robot
-from ..tasks import Task, as_task
+from .exceptions import InvalidInputError
+from .kernels import get_kernel
+from .robots.robot import Robot
+from .tasks import Task, as_task
+
+if TYPE_CHECKING:
+    from .controllers.snac import SNAC
+    from .costs import Cost
+
+#: Builds the SNAC (a controller with a trained critic) for a cost: the comparison's critics.
+CriticSource = Callable[["Cost"], "SNAC"]
 
 
 class Controller(abc.ABC):
@@ -30,8 +45,24 @@ class Controller(abc.ABC):
             checks and, for the controllers that use it, of the law.
     """
 
-    #: Name of the controller in reports ("snac", "minimum-norm", ...).
+    #: Name of the controller in reports and the registry ("snac", "minimum-norm", ...).
     name: ClassVar[str]
+    #: The paper's setting of the controller's gains, what its ``paper`` rows run (K = 0.5,
+    #: the quadratic SNAC's); empty for controllers whose gains are their cost's.
+    paper_params: ClassVar[Mapping[str, float]] = {}
+    #: The gains the tuning search tries (parameter -> values); empty: not tuned.
+    tuning_grid: ClassVar[Mapping[str, tuple[float, ...]]] = {}
+    #: Built with the cost's joint bounds (``lower``, ``upper``): the limit-aware controllers.
+    keeps_joint_bounds: ClassVar[bool] = False
+    #: Learns from measured transitions: runs only in experiments that feed it measurements.
+    learns_online: ClassVar[bool] = False
+    #: A peer library's controller (Pink, mink): in a comparison by default only where the
+    #: task asks for the peers (``Task.peers_by_default``).
+    peer: ClassVar[bool] = False
+    #: Its rows stand for the paper's method: the reports put the paper's figures beside them.
+    reproduces_paper: ClassVar[bool] = False
+    #: Built from trained critics (the SNAC family), not from gains.
+    needs_critic: ClassVar[bool] = False
 
     def __init__(self, robot: Robot, *, kernel: str = "auto", task: str | Task = "position") -> None:
         """Attach the controller to a robot model.
@@ -65,6 +96,58 @@ class Controller(abc.ABC):
         self._nq = robot.nq
         self._inputs = self.task.stepper(robot, self.kernel)
 
+    # -- what the registry asks ----------------------------------------------------
+    @classmethod
+    def available(cls) -> bool:
+        """Whether the controller's dependencies are installed (the peers' are optional)."""
+        return True
+
+    @classmethod
+    def gains(cls, params: Mapping[str, float] | None = None) -> dict[str, float]:
+        """:attr:`paper_params` updated by ``params``.
+
+        Raises:
+            InvalidInputError: ``params`` names a gain the controller does not have.
+        """
+        unknown = set(params or {}) - set(cls.paper_params)
+        if unknown:
+            raise InvalidInputError(
+                f"{cls.name} has no gain(s) {sorted(unknown)}; it takes {sorted(cls.paper_params)}"
+            )
+        return {**cls.paper_params, **(params or {})}
+
+    @classmethod
+    def build(
+        cls,
+        robot: Robot,
+        cost: Cost,
+        *,
+        task: str | Task = "position",
+        critics: CriticSource | None = None,
+        params: Mapping[str, float] | None = None,
+    ) -> Controller:
+        """The controller for ``robot`` under ``cost`` on ``task``: its paper setting updated by ``params``.
+
+        ``critics`` serves the controllers that need a trained critic; the others
+        ignore it. Limit-aware controllers get the cost's joint bounds.
+
+        Raises:
+            InvalidInputError: A gain the controller does not have.
+        """
+        bounds = dict(zip(("lower", "upper"), cost.joint_bounds(robot))) if cls.keeps_joint_bounds else {}
+        return cls(robot, task=task, **bounds, **cls.gains(params))  # type: ignore[arg-type]
+
+    @classmethod
+    def report_params(cls, cost: Cost, params: Mapping[str, float] | None = None) -> dict[str, Any]:
+        """The gains a controller built by :meth:`build` runs with (for the report)."""
+        return cls.gains(params)
+
+    @classmethod
+    def duplicate_of(cls, cost: Cost, critics: CriticSource | None) -> str | None:
+        """Why its run under ``cost`` would repeat another controller's, else ``None``."""
+        return None
+
+    # -- the step -----------------------------------------------------------------
     def reset(self) -> None:  # noqa: B027 - a hook: stateless controllers keep nothing
         """Forget what previous steps left behind (call before each new run)."""
 
@@ -105,63 +188,3 @@ class Controller(abc.ABC):
         """Show the controller and its robot."""
         task = "" if self.task == as_task() else f", task={self.task.name!r}"
         return f"{type(self).__name__}(robot={self.robot.name!r}{task})"
-
-
-class LimitSafeguard:
-    """Clip each joint's step to ``fraction`` of its remaining way to a bound.
-
-    A joint can then approach a bound but never reach it, while the other
-    joints keep the step the law gave them. Joint-limit methods whose
-    weighting can let one step through (the first step after a joint turns
-    back toward a limit, or a large gradient step) use it.
-
-    Attributes:
-        lower: Lower joint bounds plus the margin [rad].
-        upper: Upper joint bounds minus the margin [rad].
-        bounds: ``lower`` and ``upper`` stacked, ``(2, nq)`` (what the kernels read).
-        fraction: Share of the remaining distance a step may cover, in (0, 1).
-        kernel: The hot-path backend that clips (``powercube_snac.kernels``).
-        activations: Steps it had to clip so far.
-    """
-
-    def __init__(
-        self,
-        lower: np.ndarray,
-        upper: np.ndarray,
-        fraction: float = 0.5,
-        margin: float = 1e-3,
-        *,
-        kernel: str = "auto",
-    ) -> None:
-        """Create the safeguard for the bounds ``lower + margin < q < upper - margin``.
-
-        Args:
-            lower: Lower joint bounds [rad].
-            upper: Upper joint bounds [rad].
-            fraction: Share of the remaining way a step may cover, in (0, 1).
-            margin: Clearance kept from the bounds [rad], so that a joint that
-                keeps pressing never touches a bound in floating point.
-            kernel: Backend name (``"auto"``: the compiled one if built).
-        """
-        if not 0.0 < fraction < 1.0 or margin < 0.0:
-            raise InvalidInputError(f"need 0 < fraction < 1 and margin >= 0, got {fraction}, {margin}")
-        self.lower = np.asarray(lower, dtype=float) + margin
-        self.upper = np.asarray(upper, dtype=float) - margin
-        if not np.all(self.lower < self.upper):
-            raise InvalidInputError("the safeguard's margin leaves no room between the bounds")
-        self.bounds = np.stack([self.lower, self.upper])
-        self.bounds.setflags(write=False)
-        self.fraction = float(fraction)
-        self.kernel = get_kernel(kernel)
-        self._clip = self.kernel.clip_step
-        self.activations = 0
-
-    def __call__(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-        """Return ``dq``, or a clipped copy that keeps ``q + dq`` strictly inside the bounds.
-
-        A joint already outside may only move back inside.
-        """
-        out = self._clip(self.bounds, self.fraction, q, dq)
-        if out is not dq:
-            self.activations += 1
-        return out
