@@ -32,6 +32,5 @@ for controller in (snac, baseline):
     for _ in range(60):
         q = np.clip(q + controller.step(q, T_d), robot.lower, robot.upper)
     errors = PoseTask().errors(robot, q, T_d)
-    print(
-        f"{controller.name} after 60 steps: {1e3 * errors['position']:.3f} mm, {1e3 * errors['orientation']:.3f} mrad"
-    )
+    position, angle = 1e3 * errors["position"], 1e3 * errors["orientation"]
+    print(f"{controller.name} after 60 steps: {position:.3f} mm, {angle:.3f} mrad")
