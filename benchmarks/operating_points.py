@@ -18,7 +18,7 @@ import numpy as np
 import powercube_snac as ps
 from powercube_snac.controller import Controller
 from powercube_snac.controllers import make_controller
-from powercube_snac.experiments.ellipse import EllipsePath, ellipse_start, run_ellipse
+from powercube_snac.experiments import EllipsePath, ellipse_start, run_ellipse
 
 #: 100 cycles of the paper's ellipse, 126 instants each (SPEC section 6).
 CYCLES = 100

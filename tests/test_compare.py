@@ -105,7 +105,12 @@ def test_tables_name_the_paper(quick_run: tuple[dict, Path, str]) -> None:
 def test_plots_are_written(quick_run: tuple[dict, Path, str]) -> None:
     _, plots, _ = quick_run
     names = {p.name for p in plots.iterdir()}
-    assert {"fixed-target_quadratic.png", "ellipse_joint-limit.png", "theta4.png", "step_time.png"} <= names
+    assert {
+        "fixed-target_quadratic.png",
+        "ellipse_joint-limit.png",
+        "theta4_ellipse.png",
+        "step_time.png",
+    } <= names
     assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in plots.iterdir())
 
 

@@ -7,8 +7,8 @@ import pytest
 
 import powercube_snac as ps
 from powercube_snac.controllers import make_controller
-from powercube_snac.experiments import EllipsePath
-from powercube_snac.experiments.ellipse_starts import ellipse_from_starts, ellipse_starts
+from powercube_snac.experiments import EllipsePath, ellipse_from_starts
+from powercube_snac.experiments.paths import ellipse_starts
 
 
 def test_starts_are_on_the_ellipse_inside_the_bounds(robot: ps.Robot, joint_limit: ps.JointLimitCost) -> None:

@@ -20,7 +20,8 @@ from hypothesis.extra import numpy as hnp
 import powercube_snac as ps
 from fuzzing import call, fuzz
 from powercube_snac.controllers.shipped import pretrained_path
-from powercube_snac.critic import REQUIRED_FIELDS, FuzzyCritic
+from powercube_snac.critic import FuzzyCritic
+from powercube_snac.critic_file import REQUIRED_FIELDS
 
 GOOD = pretrained_path("quadratic").read_bytes()
 ORIGINAL = FuzzyCritic.load(pretrained_path("quadratic"))

@@ -23,8 +23,7 @@ import pytest
 import powercube_snac as ps
 from powercube_snac import kernels
 from powercube_snac.baselines import DampedLeastSquares, MinimumNorm, NullspaceGradient, WeightedLeastNorm
-from powercube_snac.experiments import paper_setup
-from powercube_snac.experiments.ellipse import ellipse_start, run_ellipse
+from powercube_snac.experiments import ellipse_start, paper_setup, run_ellipse
 from powercube_snac.kernels import numpy_
 from powercube_snac.kernels.numpy_pinv import pinv_solve
 

@@ -11,8 +11,7 @@ import pytest
 import powercube_snac as ps
 from powercube_snac import kernels
 from powercube_snac.critic import FuzzyCritic
-from powercube_snac.experiments import paper_setup
-from powercube_snac.experiments.ellipse import ellipse_start
+from powercube_snac.experiments import ellipse_start, paper_setup
 from powercube_snac.kernels import numpy_
 
 compiled_only = pytest.mark.skipif(

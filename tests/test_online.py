@@ -7,7 +7,7 @@ import pytest
 
 import powercube_snac as ps
 from powercube_snac.controllers.online import DEFAULT_ERROR_FLOOR, OnlineLearner, OnlineSNAC
-from powercube_snac.training.loop import held_out_episodes, held_out_set
+from powercube_snac.training.episodes import held_out_episodes, held_out_set
 
 X_D = np.array([0.4, 0.1, 0.2])
 

@@ -10,10 +10,10 @@ import scipy.optimize
 
 import powercube_snac as ps
 from powercube_snac import paper
-from powercube_snac.comparison.run import Settings, run_comparison
+from powercube_snac.comparison.run import run_comparison
 from powercube_snac.controllers import default_controllers, make_controller, pretrained
 from powercube_snac.costs import Cost
-from powercube_snac.experiments import fixed_target, random_targets, run_positioning
+from powercube_snac.experiments import Settings, fixed_target, random_targets, run_positioning
 from powercube_snac.optimal import (
     PESSIMISTIC,
     RELAXED,
@@ -316,3 +316,23 @@ def test_no_controller_beats_the_controller_free_reference_over_many_runs(
         reference = optimal_run(robot, cost, t.q[0], t.x_d[0], horizon=150)
         for name, result in runs.items():
             assert result.trajectories[i].cost >= reference.cost * (1 - TOLERANCE), (name, i)
+
+
+def test_riccati_cost_is_scipys_and_stays_finite_where_the_jacobian_loses_rank(robot: ps.Robot) -> None:
+    """The local LQR start must not fail at a singular pose Jacobian (a default pose compare did)."""
+    from powercube_snac.optimal.reference import riccati_cost
+
+    rng = np.random.default_rng(3)
+    J, R = rng.normal(size=(6, 7)), rng.uniform(1.0, 3.0, size=7)
+    closed = riccati_cost(J, R)
+    np.testing.assert_allclose(closed, scipy.linalg.solve_discrete_are(np.eye(6), -J, np.eye(6), np.diag(R)))
+    singular = J.copy()
+    singular[5] = 0.0  # a task direction no joint moves: rank 5
+    with pytest.raises(np.linalg.LinAlgError):
+        scipy.linalg.solve_discrete_are(np.eye(6), -singular, np.eye(6), np.diag(R))
+    P = riccati_cost(singular, R)
+    assert np.isfinite(P).all() and np.allclose(P, P.T)
+    # Where J moves the task, the closed form meets the Riccati equation: P J (R + J^T P J)^-1 J^T P = I.
+    U = np.linalg.svd(singular)[0][:, :5]
+    gain = P @ singular @ np.linalg.solve(np.diag(R) + singular.T @ P @ singular, singular.T @ P)
+    np.testing.assert_allclose(U.T @ gain @ U, np.eye(5), atol=1e-6)

@@ -9,9 +9,9 @@ import pytest
 
 import powercube_snac as ps
 from powercube_snac import paper
-from powercube_snac.comparison.run import Comparison, Settings
+from powercube_snac.comparison.run import Comparison
 from powercube_snac.controller import Controller
-from powercube_snac.experiments import pose_random_targets
+from powercube_snac.experiments import Settings, random_targets
 from powercube_snac.optimal import (
     PESSIMISTIC,
     RELAXED,
@@ -98,7 +98,7 @@ def test_pose_banded_matrix_is_gauss_newton(robot: ps.Robot, rng: np.random.Gene
 
 def test_pose_true_cost_is_the_runs_cost(robot: ps.Robot, quadratic: ps.QuadraticCost) -> None:
     controller = PoseMinimumNorm(robot)
-    result = pose_random_targets(controller, quadratic, runs=2, steps=20, seed=4)
+    result = random_targets(controller, quadratic, runs=2, steps=20, seed=4)
     for t in result.trajectories:
         problem = positioning_problem(robot, quadratic, t.q[0], t.target, 20, task="pose")
         assert true_cost(problem, t.q) == pytest.approx(t.cost, rel=1e-12)
@@ -110,7 +110,7 @@ def test_no_pose_controller_beats_the_controller_free_reference(
 ) -> None:
     cost = request.getfixturevalue(cost_name)
     controller = PoseMinimumNorm(robot)
-    result = pose_random_targets(controller, cost, runs=3, steps=40, seed=2)
+    result = random_targets(controller, cost, runs=3, steps=40, seed=2)
     for t in result.trajectories:
         reference = optimal_run(robot, cost, t.q[0], t.target, horizon=40, task="pose")
         assert np.isfinite(reference.cost)
@@ -122,20 +122,18 @@ def test_no_pose_controller_beats_the_controller_free_reference(
 def test_pose_comparison_gets_an_optimal_row(robot: ps.Robot, quadratic: ps.QuadraticCost) -> None:
     controller = PoseMinimumNorm(robot)
     comparison = Comparison(robot.name, Settings(runs=3, steps=30), task="pose")
-    comparison.results.append(pose_random_targets(controller, quadratic, runs=3, steps=30, seed=1))
+    comparison.results.append(random_targets(controller, quadratic, runs=3, steps=30, seed=1))
     add_optimal_reference(comparison, robot, [quadratic])
     mn, optimal = comparison.results
     assert optimal.controller == "optimal" and optimal.task.name == "pose"
-    assert all(
-        t.orientation_error is not None and t.orientation_error.shape == (31,) for t in optimal.trajectories
-    )
+    assert all(t.task_errors["orientation"].shape == (31,) for t in optimal.trajectories)
     ratios = np.array([a.cost / b.cost for a, b in zip(mn.trajectories, optimal.trajectories)])
     assert mn.metrics.cost_ratio_to_optimal_mean == pytest.approx(ratios.mean())
     assert mn.metrics.cost_ratio_to_optimal_min >= 1.0 - TOLERANCE  # type: ignore[operator]
     row = json.loads(json.dumps(optimal.to_json()))
     assert row["task"] == "pose" and row["task_params"] == {"length": 1.0}
     assert row["metrics"]["orientation_error_after_30_steps_mrad_median"] == pytest.approx(
-        1e3 * np.median([t.orientation_error[30] for t in optimal.trajectories])  # type: ignore[index]
+        1e3 * np.median([t.task_errors["orientation"][30] for t in optimal.trajectories])
     )
 
 

@@ -20,8 +20,14 @@ import pytest
 
 import powercube_snac as ps
 from powercube_snac.comparison.labels import reached
-from powercube_snac.experiments import ExperimentResult, ellipse, fixed_target, paper_setup, random_targets
-from powercube_snac.experiments.ellipse_starts import ellipse_from_starts
+from powercube_snac.experiments import (
+    ExperimentResult,
+    ellipse,
+    ellipse_from_starts,
+    fixed_target,
+    paper_setup,
+    random_targets,
+)
 from powercube_snac.training.start import initial_critic
 
 pytestmark = pytest.mark.slow
@@ -86,7 +92,7 @@ def test_untrained_critic_misses_what_the_trained_one_reaches(results: dict) -> 
     after = results["fixed-target", "quadratic"].metrics
     # The Riccati start is K = 0.5 times too timid: it never gets near 0.1 mm in 20 (or 40) steps.
     assert before.steps_to_accuracy_median is None or before.steps_to_accuracy_median > 40
-    assert before.error_after_20_steps_mm_median > 10 * after.error_after_20_steps_mm_median
+    assert before["error_after_20_steps_mm_median"] > 10 * after["error_after_20_steps_mm_median"]
     assert after.integral_cost < before.integral_cost
 
 
@@ -126,7 +132,7 @@ def test_random_targets_joint_limit_within_50_steps(results: dict) -> None:
 @pytest.mark.xfail(strict=True, reason=f"measured ~5 mm median after 10 steps; {OPTIMUM_IS_SLOWER}")
 def test_random_targets_below_1_mm_after_10_steps(results: dict) -> None:
     m = results["random-targets", "quadratic"].metrics
-    assert reached(m.error_after_10_steps_mm_median, 1.0)
+    assert reached(m["error_after_10_steps_mm_median"], 1.0)
 
 
 def test_ellipse_quadratic_iterations(results: dict) -> None:

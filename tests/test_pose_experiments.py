@@ -12,18 +12,34 @@ import powercube_snac as ps
 from powercube_snac import paper
 from powercube_snac.compare import main
 from powercube_snac.comparison.report import render
-from powercube_snac.comparison.run import POSE_EXPERIMENTS, Comparison, Settings, run_comparison
+from powercube_snac.comparison.run import Comparison, run_comparison
 from powercube_snac.controller import Controller
 from powercube_snac.controllers import make_controller
 from powercube_snac.experiments import (
     EllipsePath,
-    pose_ellipse,
-    pose_fixed_target,
-    pose_random_targets,
+    Settings,
+    available_experiments,
+    ellipse,
+    find_experiment,
+    fixed_target,
     random_targets,
 )
-from powercube_snac.experiments.pose import ORIENTATION_ACCURACY, ellipse_poses, fixed_pose
-from powercube_snac.tasks import PoseTask
+from powercube_snac.tasks import ORIENTATION, POSITION, PoseTask
+from powercube_snac.tasks.task import steps_within
+
+
+def fixed_pose(controller: Controller, cost: ps.Cost, position: object) -> np.ndarray:
+    """The pose task's fixed target at ``position``, inside the cost's bounds, tips in the paper's cube."""
+    robot = controller.robot
+    return PoseTask().fixed_target(
+        robot, position, cost.joint_bounds(robot), (paper.CUBE_LOWER, paper.CUBE_UPPER)
+    )
+
+
+def ellipse_poses(path: EllipsePath, robot: ps.Robot, q0: np.ndarray, turn: float) -> list[pin.SE3]:
+    """The pose task's targets along the path's first cycle, turned by ``turn`` over it."""
+    k = np.arange(path.instants_per_cycle + 1)
+    return PoseTask().path_targets(robot, path.point(k), q0, turn * k / path.instants_per_cycle)
 
 
 class PoseMinimumNorm(Controller):
@@ -47,30 +63,32 @@ def controller(robot: ps.Robot) -> PoseMinimumNorm:
 def test_random_pose_targets_are_reached_and_measured(
     controller: PoseMinimumNorm, quadratic: ps.QuadraticCost
 ) -> None:
-    result = pose_random_targets(controller, quadratic, runs=4, steps=60, seed=3)
-    again = pose_random_targets(controller, quadratic, runs=4, steps=60, seed=3)
+    result = random_targets(controller, quadratic, runs=4, steps=60, seed=3)
+    again = random_targets(controller, quadratic, runs=4, steps=60, seed=3)
     assert [t.cost for t in result.trajectories] == [t.cost for t in again.trajectories]
     assert result.experiment == "pose-random-targets" and result.task == PoseTask()
     m = result.metrics
     for t in result.trajectories:
-        assert t.orientation_error is not None and t.orientation_error.shape == (61,)
+        assert t.task_errors["orientation"].shape == (61,)
         goal = pin.SE3(t.target[:3, :3], t.target[:3, 3])
         # The recorded errors are the task's, instant by instant.
         errors = PoseTask().errors(controller.robot, t.q[30], goal)
         assert (errors["position"], errors["orientation"]) == pytest.approx(
-            (t.error_norm[30], t.orientation_error[30]), rel=1e-12
+            (t.error_norm[30], t.task_errors["orientation"][30]), rel=1e-12
         )
         assert np.all(t.target[:3, 3] >= paper.CUBE_LOWER) and np.all(t.target[:3, 3] <= paper.CUBE_UPPER)
-    reached = [t.first_step_within(paper.ACCURACY, ORIENTATION_ACCURACY) for t in result.trajectories]
+    reached = [steps_within(t, (POSITION, ORIENTATION)) for t in result.trajectories]
     assert m.success_rate == np.mean([r is not None for r in reached]) and m.success_rate > 0
-    assert m.steps_to_pose_tolerance_median == np.median([np.inf if r is None else r for r in reached])
-    rotation30 = [t.orientation_error[30] * 1e3 for t in result.trajectories]  # type: ignore[index]
-    assert m.orientation_error_after_30_steps_mrad_max == pytest.approx(max(rotation30))
-    assert m.orientation_error_after_60_steps_mrad_median < m.orientation_error_after_30_steps_mrad_median  # type: ignore[operator]
+    assert m["steps_to_0.1mm_0.1mrad_median"] == np.median([np.inf if r is None else r for r in reached])
+    rotation30 = [t.task_errors["orientation"][30] * 1e3 for t in result.trajectories]
+    assert m["orientation_error_after_30_steps_mrad_max"] == pytest.approx(max(rotation30))
+    assert (
+        m["orientation_error_after_60_steps_mrad_median"] < m["orientation_error_after_30_steps_mrad_median"]
+    )
     row = result.to_json()
     assert (
         row["task"] == "pose"
-        and row["metrics"]["steps_to_0.1mm_0.1mrad_max"] == m.steps_to_pose_tolerance_max
+        and row["metrics"]["steps_to_0.1mm_0.1mrad_max"] == m["steps_to_0.1mm_0.1mrad_max"]
     )
     # The integral cost charges the 6-D error of every step taken.
     t = result.trajectories[0]
@@ -88,20 +106,26 @@ def test_fixed_pose_is_reachable_and_shared(
 ) -> None:
     target = fixed_pose(controller, joint_limit, paper.FIXED_TARGET)
     np.testing.assert_allclose(target[:3, 3], paper.FIXED_TARGET, atol=1e-9)
-    result = pose_fixed_target(controller, joint_limit, starts=3, steps=30, seed=1)
+    result = fixed_target(controller, joint_limit, starts=3, steps=30, seed=1)
     assert {t.target.tobytes() for t in result.trajectories} == {target.tobytes()}
     lower, upper = joint_limit.joint_bounds(controller.robot)
     assert all(np.all((lower < t.q[0]) & (t.q[0] < upper)) for t in result.trajectories)
-    assert result.metrics.position_error_after_30_steps_mm_median is not None
-    shifted = pose_fixed_target(controller, joint_limit, position=[0.4, 0.15, 0.2], starts=1, steps=2)
+    assert result.experiment == "pose-fixed-target"
+    assert result.metrics["position_error_after_30_steps_mm_median"] is not None
+    shifted = fixed_target(controller, joint_limit, position=[0.4, 0.15, 0.2], starts=1, steps=2)
     np.testing.assert_allclose(shifted.trajectories[0].target[:3, 3], [0.4, 0.15, 0.2], atol=1e-9)
 
 
-def test_position_controllers_are_refused_with_a_hint(robot: ps.Robot, quadratic: ps.QuadraticCost) -> None:
-    position = make_controller("minimum-norm", robot, quadratic)
-    for experiment in (pose_random_targets, pose_fixed_target, pose_ellipse):
-        with pytest.raises(ps.ExperimentNotApplicable, match="built with task='pose'"):
-            experiment(position, quadratic)
+def test_an_experiment_runs_the_controllers_task_and_says_which_it_runs_for() -> None:
+    assert available_experiments("pose") == [
+        "pose-fixed-target",
+        "pose-random-targets",
+        "pose-ellipse",
+        "pose-ellipse-turning",
+    ]
+    assert find_experiment("pose-ellipse", "pose") is find_experiment("ellipse", "pose")
+    with pytest.raises(ps.UnknownNameError, match="pose-fixed-target"):
+        find_experiment("stereo-ellipse", "pose")
 
 
 def test_position_rows_carry_their_task_and_no_pose_fields(
@@ -117,42 +141,46 @@ def test_pose_ellipse_holds_or_turns_the_orientation(
     controller: PoseMinimumNorm, quadratic: ps.QuadraticCost
 ) -> None:
     path = EllipsePath()
-    start = pin.SE3(pin.exp3(np.array([0.1, -0.2, 0.3])), np.zeros(3))
-    poses = ellipse_poses(path, start, path.instants_per_cycle, turn=np.pi / 2)
+    q0 = ps.experiments.ellipse_start(controller.robot)
+    start = controller.robot.pose_kinematics(q0)[0]
+    poses = ellipse_poses(path, controller.robot, q0, turn=np.pi / 2)
     relative = poses[-1].rotation @ start.rotation.T
     np.testing.assert_allclose(pin.log3(relative), [0.0, 0.0, np.pi / 2], atol=1e-12)
     np.testing.assert_allclose([p.translation for p in poses], path.point(np.arange(len(poses))))
     # The first 12 instants of the paper's ellipse (the arm leaves theta_4's range later on).
     short = EllipsePath(instants_per_cycle=12)
-    held = pose_ellipse(controller, quadratic, path=short)
-    turning = pose_ellipse(controller, quadratic, path=short, turn=0.5)
+    held = ellipse(controller, quadratic, path=short)
+    turning = ellipse(controller, quadratic, path=short, turn=0.5)
     assert (held.experiment, turning.experiment) == ("pose-ellipse", "pose-ellipse-turning")
     for result in (held, turning):
         t = result.trajectories[0]
-        assert t.orientation_error[0] < 1e-12 and len(t.q) == 13  # type: ignore[index]
+        assert t.task_errors["orientation"][0] < 1e-12 and len(t.q) == 13
         m = result.metrics
-        assert m.success_rate == 1.0 and m.tracking_error_mm_max < 10.0  # type: ignore[operator]
-        assert m.tracking_orientation_error_mrad_max == pytest.approx(1e3 * t.orientation_error[1:].max())  # type: ignore[index]
-        assert m.tracking_error_mm_max == pytest.approx(1e3 * t.error_norm[1:].max())
+        assert m.success_rate == 1.0 and m["tracking_error_mm_max"] < 10.0
+        assert m["tracking_orientation_error_mrad_max"] == pytest.approx(
+            1e3 * t.task_errors["orientation"][1:].max()
+        )
+        assert m["tracking_error_mm_max"] == pytest.approx(1e3 * t.error_norm[1:].max())
         assert result.to_json()["task"] == "pose"
     # Turning, the tool's orientation lags behind its target by more than when held.
     assert (
-        turning.metrics.tracking_orientation_error_mrad_max > held.metrics.tracking_orientation_error_mrad_max
-    )  # type: ignore[operator]
+        turning.metrics["tracking_orientation_error_mrad_max"]
+        > held.metrics["tracking_orientation_error_mrad_max"]
+    )
     with pytest.raises(ps.InvalidInputError, match="turn must be finite"):
-        pose_ellipse(controller, quadratic, turn=np.nan)
+        ellipse(controller, quadratic, turn=np.nan)
 
 
 def test_report_puts_mrad_beside_mm(controller: PoseMinimumNorm, quadratic: ps.QuadraticCost) -> None:
     comparison = Comparison(controller.robot.name, Settings(runs=2, steps=30), task="pose")
-    comparison.results.append(pose_random_targets(controller, quadratic, runs=2, steps=30))
+    comparison.results.append(random_targets(controller, quadratic, runs=2, steps=30))
     text = render(comparison)
     assert "task pose" in text.splitlines()[0]
     assert "pos @30 [mm] med/max" in text and "rot @30 [mrad] med/max" in text
     m = comparison.results[0].metrics
     median, worst = (
-        m.orientation_error_after_30_steps_mrad_median,
-        m.orientation_error_after_30_steps_mrad_max,
+        m["orientation_error_after_30_steps_mrad_median"],
+        m["orientation_error_after_30_steps_mrad_max"],
     )
     assert f"{median:.3f} / {worst:.3f}" in text
 
@@ -169,10 +197,10 @@ def test_pose_comparison_builds_pose_controllers_or_says_why(
         task="pose",
     )
     assert comparison.task == "pose"
-    assert [r.experiment for r in comparison.results] == list(POSE_EXPERIMENTS)
+    assert [r.experiment for r in comparison.results] == available_experiments("pose")
     assert all(r.task.name == "pose" for r in comparison.results)
-    with pytest.raises(ps.UnknownNameError, match="fixed-target"):
-        run_comparison(robot, [quadratic], critics=None, experiments=["ellipse"], task="pose")
+    with pytest.raises(ps.UnknownNameError, match="pose-fixed-target"):
+        run_comparison(robot, [quadratic], critics=None, experiments=["stereo-ellipse"], task="pose")
 
 
 def test_compare_task_pose_command(tmp_path, capsys: pytest.CaptureFixture[str]) -> None:  # type: ignore[no-untyped-def]
@@ -211,8 +239,8 @@ def test_compare_task_pose_command(tmp_path, capsys: pytest.CaptureFixture[str])
     text = capsys.readouterr().out
     assert "task pose" in text
     assert {row["controller"] for row in document["results"]} >= {"snac", "minimum-norm"}
-    assert main([*argv, "--experiments", "fixed-target"]) != 0
-    assert "belong to another task than --task pose" in capsys.readouterr().err
+    assert main([*argv, "--experiments", "stereo-ellipse"]) != 0
+    assert "do not run for --task pose" in capsys.readouterr().err
 
 
 def test_the_pose_task_never_moves_the_powercube_elbow(robot: ps.Robot) -> None:
@@ -224,7 +252,7 @@ def test_the_pose_task_never_moves_the_powercube_elbow(robot: ps.Robot) -> None:
         assert abs(null[3]) < 1e-9 and np.abs(J6 @ null).max() < 1e-9
         assert np.abs(null).max() > 0.1
     start = ps.experiments.ellipse_start(robot)
-    goals = ellipse_poses(EllipsePath(), robot.pose_kinematics(start)[0], 126, turn=0.0)
+    goals = ellipse_poses(EllipsePath(), robot, start, turn=0.0)
     # The pose IK along the path (limits ignored) needs theta_4 beyond its hardware limit.
     task, q, theta4 = PoseTask(), start.copy(), []
     for goal in goals[1:]:

@@ -9,7 +9,7 @@ import pinocchio as pin
 import pytest
 
 import powercube_snac as ps
-from powercube_snac.experiments.ellipse import ellipse_start
+from powercube_snac.experiments import ellipse_start
 from powercube_snac.robots.powercube import POWERCUBE_DH
 from powercube_snac.robots.real_arm import (
     DEFAULT_KINEMATIC_ERROR,

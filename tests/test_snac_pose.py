@@ -14,11 +14,12 @@ import scipy.linalg
 import powercube_snac as ps
 from powercube_snac.controllers.online import OnlineSNAC
 from powercube_snac.critic import FuzzyCritic, riccati_weights
+from powercube_snac.critic_file import file_checksum
 from powercube_snac.kernels import numpy_ as numpy_kernel
 from powercube_snac.tasks import pose_targets
 from powercube_snac.training.command import main
 from powercube_snac.training.config import TrainingReport
-from powercube_snac.training.loop import held_out_episodes, held_out_set
+from powercube_snac.training.episodes import held_out_episodes, held_out_set
 
 #: A budget that trains in seconds (the held-out measure runs twice over held_out episodes).
 SMALL = {"targets": 600, "held_out": 100, "targets_per_pass": 200, "seed": 0}
@@ -163,7 +164,7 @@ def test_a_file_without_a_task_is_a_position_critic(tmp_path: Path) -> None:
     path = FuzzyCritic(weights).save(tmp_path / "c.npz")
     with np.load(path) as npz:
         fields = {k: v for k, v in npz.items() if k != "task"}
-    fields["checksum"] = np.array(ps.critic.file_checksum(fields))
+    fields["checksum"] = np.array(file_checksum(fields))
     np.savez(tmp_path / "old.npz", **fields)
     old = FuzzyCritic.load(tmp_path / "old.npz", task="position")
     assert old.task == ps.PositionTask() and old.weights.tobytes() == weights.tobytes()

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 import powercube_snac as ps
-from powercube_snac.comparison.run import EXPERIMENTS, Settings, run_comparison
+from powercube_snac.comparison.run import run_comparison
 from powercube_snac.controllers.online import OnlineSNAC
-from powercube_snac.experiments import ExperimentResult, ellipse
+from powercube_snac.experiments import EXPERIMENTS, ExperimentResult, Settings, ellipse
 from powercube_snac.experiments.stereo import StereoSetup, StereoTrajectory, stereo_ellipse
 from powercube_snac.robots.real_arm import KinematicError
 from powercube_snac.vision import PinholeCamera, StereoRig, default_rig

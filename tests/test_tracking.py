@@ -7,16 +7,11 @@ import pytest
 
 import powercube_snac as ps
 from powercube_snac.comparison.report import experiment_table
-from powercube_snac.comparison.run import EXPERIMENTS, Settings, run_comparison
+from powercube_snac.comparison.run import run_comparison
 from powercube_snac.controller import Controller
-from powercube_snac.experiments.tracking import (
-    KINDS,
-    STEP_LENGTH,
-    TrackedPath,
-    path_family,
-    track_path,
-    tracking_family,
-)
+from powercube_snac.experiments import EXPERIMENTS, Settings
+from powercube_snac.experiments.families import track_path, tracking_family
+from powercube_snac.experiments.paths import KINDS, STEP_LENGTH, TrackedPath, path_family
 
 
 def test_the_family_is_seeded_mixed_and_inside_the_box() -> None:

@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 import powercube_snac as ps
-from powercube_snac.comparison.run import Settings
 from powercube_snac.comparison.tuning import (
     GRIDS,
     TUNED_ON,
@@ -20,7 +19,7 @@ from powercube_snac.comparison.tuning import (
     tune,
 )
 from powercube_snac.controllers import controller_class, make_controller
-from powercube_snac.experiments import fixed_target
+from powercube_snac.experiments import Settings, fixed_target
 from powercube_snac.robots.examples import example_robot
 
 

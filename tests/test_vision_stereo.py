@@ -7,7 +7,7 @@ import pytest
 
 from powercube_snac import paper
 from powercube_snac.exceptions import VisionError
-from powercube_snac.experiments.ellipse import EllipsePath
+from powercube_snac.experiments import EllipsePath
 from powercube_snac.vision import PinholeCamera, StereoRig, default_rig
 
 CENTRE = np.array([0.45, 0.0, 0.15])

@@ -37,25 +37,18 @@ from .cli import (
 )
 from .comparison.plots import write_plots
 from .comparison.report import render
-from .comparison.run import (
-    EXPERIMENTS,
-    POSE_EXPERIMENTS,
-    TASK_EXPERIMENTS,
-    Comparison,
-    Settings,
-    run_comparison,
-)
+from .comparison.run import Comparison, run_comparison
 from .comparison.tuning import load_tuned
 from .controller import CriticSource
-from .controllers import CONTROLLERS, SNAC, controller_class, default_controllers, pretrained
+from .controllers import CONTROLLERS, SNAC, controller_class, default_controllers, pretrained, shipped_for
 from .costs import COSTS, Cost
 from .critic import FuzzyCritic
 from .exceptions import InvalidInputError, NotRedundantError, PowercubeSnacError
-from .experiments import Setup, paper_setup
+from .experiments import EXPERIMENTS, Settings, Setup, available_experiments, find_experiment, paper_setup
 from .files import write_text_atomically
-from .optimal import POSITIONING
 from .robots.robot import Robot
 from .robots.workspace import workspace_box
+from .tasks import TASKS, as_task
 from .training.loop import train
 
 
@@ -76,14 +69,14 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--task",
         default="position",
-        choices=list(TASK_EXPERIMENTS),
+        choices=list(TASKS),
         help="what the tool must do: reach a tip position (the paper's, the default) or a pose "
         "(position and orientation; the pose experiments, orientation errors in mrad)",
     )
     parser.add_argument(
         "--experiments",
         nargs="+",
-        choices=[*EXPERIMENTS, *POSE_EXPERIMENTS],
+        choices=sorted({*EXPERIMENTS, *(n for task in TASKS for n in available_experiments(task))}),
         help="experiments of the task [all of them]",
     )
     parser.add_argument("--costs", nargs="+", default=list(COSTS), choices=list(COSTS))
@@ -183,21 +176,21 @@ def snac_factory(robot: Robot, args: argparse.Namespace) -> tuple[CriticSource, 
     if box is not None and (another or not all(map(np.array_equal, box, setup.box))):
         setup = Setup.fitted(*box)
     trained: dict[str, SNAC] = {}
-    task = getattr(args, "task", "position")
+    task = as_task(getattr(args, "task", "position"))
+    shipped = [] if another else shipped_for(robot, task)
 
     def factory(cost: Cost) -> SNAC:
-        if task != "position":
-            return _task_snac(robot, cost, args, task, loaded, trained, box or setup.box)
         if cost.name in loaded:
             # The critic's own cost: a joint-limit critic trained with another --rule keeps it.
             return SNAC(robot, _fresh(loaded[cost.name].critic), overshoot_guard=args.overshoot_guard)
-        if not another:
-            return pretrained(cost.name, robot)
+        if cost.name in shipped:
+            return pretrained(cost.name, robot, task=task)
         if cost.name not in trained:
             trained[cost.name] = train(
                 robot,
                 cost,
-                cube=box,
+                task=task,
+                cube=box if box is not None else setup.box,
                 targets=args.train_targets,
                 seed=args.seed,
                 progress=not args.no_progress,
@@ -205,38 +198,6 @@ def snac_factory(robot: Robot, args: argparse.Namespace) -> tuple[CriticSource, 
         return SNAC(robot, _fresh(trained[cost.name].critic), cost, overshoot_guard=args.overshoot_guard)
 
     return factory, setup
-
-
-def _task_snac(
-    robot: Robot,
-    cost: Cost,
-    args: argparse.Namespace,
-    task: str,
-    loaded: dict[str, SNAC],
-    trained: dict[str, SNAC],
-    box: tuple[np.ndarray, np.ndarray],
-) -> SNAC:
-    """The SNAC of another task than the position: a ``--critic`` file, else trained here in ``box``."""
-    if cost.name in loaded:
-        return _fresh_snac(loaded[cost.name])
-    if cost.name not in trained:
-        trained[cost.name] = train(
-            robot,
-            cost,
-            task=task,
-            cube=box,
-            targets=args.train_targets,
-            seed=args.seed,
-            progress=not args.no_progress,
-        )
-    return _fresh_snac(trained[cost.name])
-
-
-def _fresh_snac(snac: SNAC) -> SNAC:
-    """A copy of ``snac`` (its task, cost and guard kept) with its critic's clamp counter at zero."""
-    copy = deepcopy(snac)
-    copy.critic.clamped_count = 0
-    return copy
 
 
 def _fresh(critic: FuzzyCritic) -> FuzzyCritic:
@@ -247,21 +208,23 @@ def _fresh(critic: FuzzyCritic) -> FuzzyCritic:
 
 
 def _experiments(args: argparse.Namespace) -> list[str]:
-    """The ``--experiments`` of the ``--task`` (all of its experiments by default).
+    """The row names of the ``--experiments`` (all of the task's by default).
 
     Raises:
-        InvalidInputError: An experiment of another task.
+        InvalidInputError: An experiment that does not run for the ``--task``.
     """
-    own = TASK_EXPERIMENTS[args.task]
+    task = as_task(args.task)
+    own = available_experiments(task)
     if args.experiments is None:
-        return list(own)
-    other = [name for name in args.experiments if name not in own]
+        return own
+    other = [name for name in args.experiments if name not in own and name not in EXPERIMENTS]
+    other += [n for n in args.experiments if n in EXPERIMENTS and not EXPERIMENTS[n].runs_for(task)]
     if other:
         raise InvalidInputError(
-            f"--experiments {' '.join(other)} belong to another task than --task {args.task}; "
+            f"--experiments {' '.join(other)} do not run for --task {args.task}; "
             f"the {args.task} task runs {', '.join(own)}"
         )
-    return list(args.experiments)
+    return [find_experiment(name, task).row_name(task) for name in args.experiments]
 
 
 @warnings_as_lines()
@@ -279,7 +242,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         experiments = _experiments(args)
         total = len(experiments) * len(costs) * len(args.controllers)
         if settings.optimal:
-            total += sum(e in POSITIONING for e in experiments) * len(costs)
+            total += sum(find_experiment(e, args.task).optimal for e in experiments) * len(costs)
         bar = tqdm(total=total, disable=args.no_progress, unit="run", desc="compare")
 
         def step(label: str) -> None:

@@ -10,16 +10,13 @@ Each zone holds an m x m matrix W_i, m the dimension of the critic's task
 pose, whose error ``e = [p_d - p, l log3(R_d R^T)]`` the zones weigh while they
 stay over the tip position (the first three entries of the task value x).
 
-Saved critics carry a SHA-256 checksum of every field (:func:`file_checksum`),
-verified on load together with shapes, dtypes, finiteness and identity.
+Saved critics carry a SHA-256 checksum of every field, verified on load together
+with shapes, dtypes, finiteness and identity (:mod:`powercube_snac.critic_file`).
 """
 
 from __future__ import annotations
 
-import hashlib
 import json
-import math
-from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -28,6 +25,7 @@ import numpy as np
 import scipy.linalg
 
 from . import paper
+from .critic_file import critic_arguments, read_fields, write_fields
 from .exceptions import (
     CriticFileError,
     InvalidInputError,
@@ -35,23 +33,14 @@ from .exceptions import (
     TaskMismatchError,
     UnknownNameError,
 )
-from .files import write_atomically
 from .kernels import numpy_ as numpy_kernel
 from .tasks import Task, as_task
 from .validation import as_box
 
-FORMAT = "powercube-snac-critic/1"
 #: sigma = spacing / this keeps a zone's membership at its neighbour's centre just under 5 %.
 WIDTH_DIVISOR = 2.45
 #: Corner offsets of the 8 firing rules, in the order weights are laid out.
 CORNERS = np.array([[a, b, c] for a in (0, 1) for b in (0, 1) for c in (0, 1)])
-#: Fields every critic file holds, besides the optional ``robot_name``, ``info`` and
-#: ``task`` (files written before pose tasks have none: they are position critics).
-REQUIRED_FIELDS = frozenset(
-    {"format", "weights", "lower", "upper", "width", "feedback_gain", "cost", "robot_identity"}
-)
-_FLOAT_FIELDS = ("weights", "lower", "upper", "width", "feedback_gain")
-_TEXT_FIELDS = ("format", "cost", "robot_identity", "robot_name", "info", "task")
 
 
 @dataclass(frozen=True)
@@ -305,7 +294,6 @@ class FuzzyCritic:
             The path written.
         """
         payload = {
-            "format": np.array(FORMAT),
             "weights": self.weights,
             "lower": self.lower,
             "upper": self.upper,
@@ -317,8 +305,7 @@ class FuzzyCritic:
             "info": np.array(json.dumps(self.info, sort_keys=True)),
             "task": np.array(json.dumps(self.task.params(), sort_keys=True)),
         }
-        payload["checksum"] = np.array(file_checksum(payload))
-        return write_atomically(path, lambda stream: np.savez(stream, **payload))
+        return write_fields(path, payload)
 
     @classmethod
     def load(
@@ -331,11 +318,12 @@ class FuzzyCritic:
     ) -> FuzzyCritic:
         """Read a critic written by :meth:`save`, validating every field.
 
-        Checks, in order: a readable ``.npz``, the fields and the format, each
-        field's dtype and shape, the contents (finite weights, a box, K in
-        (0, 1], cost, info and task as JSON objects, weights of the task's
-        shape), the SHA-256 checksum, the robot identity and the task. A file
-        without a ``task`` field (written before pose tasks) is a position critic.
+        Checks, in order (:mod:`powercube_snac.critic_file`): a readable ``.npz``,
+        the fields and the format, each field's dtype and shape, the SHA-256
+        checksum, then the contents (cost, info and task as JSON objects, finite
+        weights of the task's shape, a box, K in (0, 1]), the robot identity and
+        the task. A file without a ``task`` field (written before pose tasks) is a
+        position critic.
 
         Args:
             path: The ``.npz`` file.
@@ -351,25 +339,11 @@ class FuzzyCritic:
             TaskMismatchError: Trained for another task than ``task``.
         """
         path = Path(path)
-        if not path.is_file():
-            raise CriticFileError(
-                str(path), "no such file; train one with `python -m powercube_snac.training`"
-            )
+        fields = read_fields(path, require_checksum=require_checksum)
         try:
-            with np.load(path, allow_pickle=False) as npz:
-                fields = {key: npz[key] for key in npz.files}
-        except Exception as exc:  # numpy's header parser alone raises ValueError, SyntaxError, ...
-            raise CriticFileError(
-                str(path), f"not a readable .npz file ({exc}); retrain or re-download it"
-            ) from exc
-        missing = REQUIRED_FIELDS - set(fields)
-        if missing:
-            raise CriticFileError(str(path), f"missing fields {sorted(missing)}; not a powercube-snac critic")
-        _check_field_types(path, fields)
-        if str(fields["format"]) != FORMAT:
-            raise CriticFileError(str(path), f"format {str(fields['format'])!r}, expected {FORMAT!r}")
-        critic = _critic_from_fields(cls, path, fields)
-        _check_checksum(path, fields, require_checksum)
+            critic = cls(**critic_arguments(path, fields))
+        except (InvalidInputError, UnknownNameError) as exc:
+            raise CriticFileError(str(path), f"invalid contents ({exc}); retrain it") from exc
         if robot_identity is not None and critic.robot_identity != robot_identity:
             raise RobotMismatchError(
                 f"critic {path} was trained for robot {critic.robot_name!r} (chain {critic.robot_identity}), "
@@ -390,73 +364,6 @@ class FuzzyCritic:
         wanted = as_task(task)
         if wanted != self.task:
             raise TaskMismatchError(repr(self.task), repr(wanted), source)
-
-
-def file_checksum(fields: Mapping[str, np.ndarray]) -> str:
-    """SHA-256 (hex) over every field of a critic file but ``checksum``: name, dtype, shape, bytes."""
-    digest = hashlib.sha256()
-    for key in sorted(set(fields) - {"checksum"}):
-        array = np.ascontiguousarray(fields[key])
-        digest.update(f"{key}|{array.dtype.str}|{array.shape}|".encode())
-        digest.update(array.tobytes())
-    return digest.hexdigest()
-
-
-def _check_field_types(path: Path, fields: Mapping[str, np.ndarray]) -> None:
-    """Every known field has the dtype kind and rank :meth:`FuzzyCritic.save` writes."""
-    for key in _FLOAT_FIELDS:
-        if fields[key].dtype != np.float64:
-            raise CriticFileError(str(path), f"field {key!r} has dtype {fields[key].dtype}, expected float64")
-    for key in (*_TEXT_FIELDS, "checksum"):
-        if key in fields and (fields[key].dtype.kind != "U" or fields[key].shape != ()):
-            raise CriticFileError(
-                str(path),
-                f"field {key!r} is {fields[key].dtype} of shape {fields[key].shape}, expected one string",
-            )
-    shapes = {"lower": (3,), "upper": (3,), "width": (3,), "feedback_gain": ()}
-    for key, shape in shapes.items():
-        if fields[key].shape != shape:
-            raise CriticFileError(str(path), f"field {key!r} has shape {fields[key].shape}, expected {shape}")
-
-
-def _critic_from_fields(cls: type[FuzzyCritic], path: Path, fields: Mapping[str, np.ndarray]) -> FuzzyCritic:
-    try:
-        cost = json.loads(str(fields["cost"]))
-        info = json.loads(str(fields.get("info", "{}")))
-        task = json.loads(str(fields.get("task", '{"name": "position"}')))
-        if not isinstance(cost, dict) or not isinstance(info, dict) or not isinstance(task, dict):
-            raise ValueError("cost, info and task must be JSON objects")
-        if cost and not (isinstance(cost.get("name"), str) and isinstance(cost.get("params"), dict)):
-            raise ValueError('cost must be {"name": str, "params": {...}}')
-        return cls(
-            fields["weights"],
-            fields["lower"],
-            fields["upper"],
-            width=fields["width"],
-            feedback_gain=float(fields["feedback_gain"]),
-            cost=cost,
-            robot_identity=str(fields["robot_identity"]),
-            robot_name=str(fields.get("robot_name", "")),
-            info=info,
-            task=task,
-        )
-    except (InvalidInputError, UnknownNameError, ValueError, TypeError) as exc:
-        raise CriticFileError(str(path), f"invalid contents ({exc}); retrain it") from exc
-
-
-def _check_checksum(path: Path, fields: Mapping[str, np.ndarray], required: bool) -> None:
-    if "checksum" not in fields:
-        if required:
-            raise CriticFileError(
-                str(path),
-                "has no checksum (written before checksums were added); if you trust it, load it once "
-                "with FuzzyCritic.load(path, require_checksum=False) and save it again",
-            )
-        return
-    if str(fields["checksum"]) != file_checksum(fields):
-        raise CriticFileError(
-            str(path), "checksum mismatch: the file is corrupt or was edited; retrain or re-download it"
-        )
 
 
 def riccati_weights(J: np.ndarray, R: np.ndarray, Q: np.ndarray | None = None) -> np.ndarray:
@@ -486,8 +393,3 @@ def riccati_weights(J: np.ndarray, R: np.ndarray, Q: np.ndarray | None = None) -
 def membership_at_neighbour(critic: FuzzyCritic) -> np.ndarray:
     """Membership of each axis' Gaussian at the neighbouring centre (< 0.05 by default)."""
     return np.exp(-critic._exponent)
-
-
-def width_for(spacing: float, neighbour_membership: float = paper.NEIGHBOUR_MEMBERSHIP) -> float:
-    """Largest sigma whose membership at a centre ``spacing`` away is ``neighbour_membership``."""
-    return spacing / math.sqrt(2.0 * math.log(1.0 / neighbour_membership))

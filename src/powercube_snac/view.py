@@ -18,10 +18,11 @@ from pathlib import Path
 
 from .cli import add_robot_options, load_robot, robot_urdf
 from .compare import settings_from_args, snac_factory
-from .comparison.run import EXPERIMENTS, check_names, run_comparison
+from .comparison.run import check_names, run_comparison
 from .controllers import CONTROLLERS
 from .costs import COSTS
 from .exceptions import InvalidInputError, PowercubeSnacError
+from .experiments import available_experiments
 from .files import write_text_atomically
 from .viewer.geometry import GEOMETRY_KINDS, arm_geometry
 from .viewer.page import render_page, serve
@@ -34,7 +35,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="python -m powercube_snac.view",
         description="Replay an experiment's runs in 3-D in the browser, one arm per controller.",
     )
-    parser.add_argument("--experiment", default="ellipse", choices=list(EXPERIMENTS), help="[ellipse]")
+    parser.add_argument("--experiment", default="ellipse", choices=available_experiments(), help="[ellipse]")
     parser.add_argument("--cost", default="quadratic", choices=list(COSTS), help="[quadratic]")
     parser.add_argument(
         "--controllers",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
-from .run import EXPERIMENTS, Comparison, Settings, run_comparison
+from ..experiments import Settings
+from .run import Comparison, run_comparison
 
-__all__ = ["EXPERIMENTS", "Comparison", "Settings", "run_comparison"]
+__all__ = ["Comparison", "Settings", "run_comparison"]

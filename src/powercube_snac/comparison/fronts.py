@@ -39,7 +39,7 @@ from ..robots.powercube import powercube
 from ..robots.robot import Robot
 from ..training.loop import train
 from .labels import reached
-from .plots import _save, _subplots
+from .plots import save_figure, subplots
 
 #: Targets each retrained SNAC critic gets (the shipped ones: 500 000).
 TRAIN_TARGETS = 20_000
@@ -94,7 +94,7 @@ def _point(
     result = random_targets(controller, cost, runs=runs, seed=seed)
     error, motion = integrals(result)
     return FrontPoint(
-        name, parameter, value, error, motion, result.metrics.steps_to_accuracy_median, paper_setting
+        name, parameter, value, error, motion, result.metrics["steps_to_0.1mm_median"], paper_setting
     )
 
 
@@ -182,7 +182,7 @@ def reading(points: Sequence[FrontPoint]) -> list[str]:
 
 def plot(points: Sequence[FrontPoint], path: Path) -> Path:
     """The fronts (left) and the SNAC's steps to 0.1 mm against R_gain (right), as a PNG."""
-    fig, (ax, ax2) = _subplots(1, 2, figsize=(12, 4.8))
+    fig, (ax, ax2) = subplots(1, 2, figsize=(12, 4.8))
     for name in dict.fromkeys(p.controller for p in points):
         mine = sorted((p for p in points if p.controller == name), key=lambda p: p.motion_integral)
         if name == "snac":  # the shipped critic: one point
@@ -213,7 +213,7 @@ def plot(points: Sequence[FrontPoint], path: Path) -> Path:
     ax2.minorticks_off()
     ax2.legend(fontsize=7)
     ax2.grid(True, which="both", alpha=0.3)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def to_json(points: Sequence[FrontPoint], runs: int, seed: int) -> dict[str, Any]:

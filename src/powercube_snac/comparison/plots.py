@@ -1,27 +1,34 @@
-"""Figures of a comparison (matplotlib, written as PNG files)."""
+"""Figures of a comparison (matplotlib, written as PNG files).
+
+Each experiment names its figures (:attr:`Experiment.plots
+<powercube_snac.experiments.Experiment.plots>`); :data:`PLOTS` draws them by name.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
 
-from ..experiments.records import ExperimentResult
+from ..controllers import CONTROLLERS
+from ..experiments import ExperimentResult, find_experiment
 from ..files import write_atomically
 from ..optimal import NAME
 from ..optimal import cost_ratios as ratios_of
 from .run import Comparison
 
 
-def _subplots(*grid: int, figsize: tuple[float, float], **kwargs: Any) -> tuple[Figure, Any]:
+def subplots(*grid: int, figsize: tuple[float, float], **kwargs: Any) -> tuple[Figure, Any]:
     """A figure and its axes, without pyplot: no global backend or figure registry is touched."""
     fig = Figure(figsize=figsize)
     return fig, fig.subplots(*grid, **kwargs)
 
 
-def _save(fig: Any, path: Path) -> Path:
+def save_figure(fig: Any, path: Path) -> Path:
+    """Write ``fig`` to ``path`` as a PNG, atomically."""
     write_atomically(path, lambda stream: fig.savefig(stream, format="png", dpi=120, bbox_inches="tight"))
     return path
 
@@ -31,7 +38,7 @@ def positioning_errors(comparison: Comparison, experiment: str, cost: str, path:
     results = [r for r in comparison.results if (r.experiment, r.cost) == (experiment, cost)]
     if not results:
         return None
-    fig, ax = _subplots(figsize=(7, 4.5))
+    fig, ax = subplots(figsize=(7, 4.5))
     for result in results:
         length = min(len(t.error_norm) for t in result.trajectories)
         errors = np.array([t.error_norm[:length] for t in result.trajectories]) * 1e3
@@ -46,12 +53,10 @@ def positioning_errors(comparison: Comparison, experiment: str, cost: str, path:
     ax.set_ylim(1e-4, None)
     ax.legend(fontsize=8)
     ax.grid(True, which="both", alpha=0.3)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
-def ellipse_tracking(
-    comparison: Comparison, cost: str, path: Path, experiment: str = "ellipse"
-) -> Path | None:
+def ellipse_tracking(comparison: Comparison, experiment: str, cost: str, path: Path) -> Path | None:
     """The ellipse in 3-D and the tracking error over time (paper Figs. 7, 8, 15, 16)."""
     results = [r for r in comparison.results if (r.experiment, r.cost) == (experiment, cost)]
     if not results:
@@ -70,28 +75,31 @@ def ellipse_tracking(
     ax.set(xlabel="instant k", ylabel="tracking error [mm]", title="tracking error")
     ax.legend(fontsize=8)
     ax.grid(True, alpha=0.3)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
-def theta4(
-    comparison: Comparison, path: Path, experiment: str = "ellipse", bound: float = 1.25
-) -> Path | None:
-    """theta_4 on the ellipse with and without joint-limit avoidance (paper Fig. 19)."""
+def watched_joint(comparison: Comparison, path: Path, experiment: str = "ellipse") -> Path | None:
+    """The setup's watched joint (the paper's theta_4) along the experiment's first run, per row (Fig. 19)."""
+    watched = comparison.settings.watched_joint
     results = [r for r in comparison.results if r.experiment == experiment]
-    if not results:
+    if not results or watched is None:
         return None
-    fig, ax = _subplots(figsize=(7, 4.5))
+    fig, ax = subplots(figsize=(7, 4.5))
     for result in results:
-        style = "-" if result.controller == "snac" else ":"
-        ax.plot(result.trajectories[0].q[:, 3], style, lw=1.2, label=f"{result.label} ({result.cost})")
+        cls = CONTROLLERS.get(result.controller)
+        style = "-" if cls is not None and cls.reproduces_paper else ":"
+        q = result.trajectories[0].q
+        ax.plot(q[:, watched.joint], style, lw=1.2, label=f"{result.label} ({result.cost})")
     for sign in (1, -1):
-        ax.axhline(sign * bound, color="r", lw=0.8, ls="--")
+        ax.axhline(sign * watched.bound, color="r", lw=0.8, ls="--")
     ax.set(
-        xlabel="instant k", ylabel="theta_4 [rad]", title=f"theta_4 on the {experiment} (bound +-{bound} rad)"
+        xlabel="instant k",
+        ylabel=f"{watched.label} [rad]",
+        title=f"{watched.label} on the {experiment} (bound +-{watched.bound} rad)",
     )
     ax.legend(fontsize=7)
     ax.grid(True, alpha=0.3)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def step_times(comparison: Comparison, path: Path) -> Path | None:
@@ -103,7 +111,7 @@ def step_times(comparison: Comparison, path: Path) -> Path | None:
     controllers = list(
         dict.fromkeys(r.controller for r in comparison.results if any(t.step_us.size for t in r.trajectories))
     )
-    fig, ax = _subplots(figsize=(8, 4.5))
+    fig, ax = subplots(figsize=(8, 4.5))
     width = 0.8 / len(costs)
     for i, cost in enumerate(costs):
         medians = []
@@ -120,7 +128,7 @@ def step_times(comparison: Comparison, path: Path) -> Path | None:
     ax.set(ylabel="median step time [us]", yscale="log", title="time per controller step (this run)")
     ax.legend()
     ax.grid(True, axis="y", alpha=0.3)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _stereo_results(comparison: Comparison, experiment: str, cost: str, field: str) -> list[ExperimentResult]:
@@ -132,14 +140,12 @@ def _stereo_results(comparison: Comparison, experiment: str, cost: str, field: s
     ]
 
 
-def vision_space(
-    comparison: Comparison, cost: str, path: Path, experiment: str = "stereo-ellipse"
-) -> Path | None:
+def vision_space(comparison: Comparison, experiment: str, cost: str, path: Path) -> Path | None:
     """The tip's measured centroids in both images, desired path dashed (paper Figs. 24, 29)."""
     results = _stereo_results(comparison, experiment, cost, "pixels")
     if not results:
         return None
-    fig, axes = _subplots(1, 2, figsize=(12, 4.8))
+    fig, axes = subplots(1, 2, figsize=(12, 4.8))
     desired = results[0].trajectories[0].desired_pixels  # type: ignore[attr-defined]
     for camera, ax in enumerate(axes):
         ax.plot(desired[:, camera, 0], desired[:, camera, 1], "k--", lw=1, label="desired")
@@ -154,17 +160,15 @@ def vision_space(
         ax.set_aspect("equal", adjustable="datalim")
         ax.grid(True, alpha=0.3)
     axes[0].legend(fontsize=7)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
-def stereo_errors(
-    comparison: Comparison, cost: str, path: Path, experiment: str = "stereo-ellipse"
-) -> Path | None:
+def stereo_errors(comparison: Comparison, experiment: str, cost: str, path: Path) -> Path | None:
     """Tracking error over time against the true tip and as the cameras see it (paper Figs. 21, 25)."""
     results = _stereo_results(comparison, experiment, cost, "measured")
     if not results:
         return None
-    fig, axes = _subplots(1, 2, figsize=(12, 4.5), sharey=True)
+    fig, axes = subplots(1, 2, figsize=(12, 4.5), sharey=True)
     for result in results:
         t = result.trajectories[0]
         k = np.arange(1, len(t.error_norm))
@@ -175,7 +179,7 @@ def stereo_errors(
     for ax in axes:
         ax.grid(True, alpha=0.3)
     axes[0].legend(fontsize=7)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def cost_ratios(comparison: Comparison, path: Path) -> Path | None:
@@ -183,7 +187,7 @@ def cost_ratios(comparison: Comparison, path: Path) -> Path | None:
     pairs = [(r.experiment, r.cost) for r in comparison.results if r.controller == NAME]
     if not pairs:
         return None
-    fig, axes = _subplots(1, len(pairs), figsize=(4.2 * len(pairs), 4.5), squeeze=False)
+    fig, axes = subplots(1, len(pairs), figsize=(4.2 * len(pairs), 4.5), squeeze=False)
     for ax, (experiment, cost) in zip(axes[0], pairs):
         ratios = ratios_of(comparison, experiment, cost)
         names = list(ratios)
@@ -198,26 +202,39 @@ def cost_ratios(comparison: Comparison, path: Path) -> Path | None:
         ax.set(yscale="log", title=f"{experiment}, {cost}", ylabel="cost / optimal cost (per run)")
         ax.grid(True, which="both", axis="y", alpha=0.3)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
+
+
+#: A figure of one experiment row x cost: ``(comparison, experiment, cost, path) -> path or None``.
+Plot = Callable[[Comparison, str, str, Path], "Path | None"]
+
+#: The figures an experiment may name, by name, with the suffix of their file names.
+PLOTS: dict[str, tuple[Plot, str]] = {
+    "positioning-errors": (positioning_errors, ""),
+    "ellipse-tracking": (ellipse_tracking, ""),
+    "stereo-vision": (vision_space, "_vision"),
+    "stereo-errors": (stereo_errors, "_error"),
+}
 
 
 def write_plots(comparison: Comparison, directory: str | Path) -> list[Path]:
-    """Every figure the comparison supports, into ``directory``."""
+    """Every figure the comparison's experiments name, into ``directory``, and the comparison's own."""
     directory = Path(directory)
     written: list[Path | None] = []
-    pairs = dict.fromkeys((r.experiment, r.cost) for r in comparison.results)
-    for experiment, cost in pairs:
-        if experiment in ("fixed-target", "random-targets"):
+    pairs = dict.fromkeys((r.experiment, r.cost, r.task) for r in comparison.results)
+    for experiment, cost, task in pairs:
+        for name in find_experiment(experiment, task).plots:
+            if name in PLOTS:
+                plot, suffix = PLOTS[name]
+                written.append(
+                    plot(comparison, experiment, cost, directory / f"{experiment}{suffix}_{cost}.png")
+                )
+    watched = comparison.settings.watched_joint
+    for experiment, task in dict.fromkeys((r.experiment, r.task) for r in comparison.results):
+        if watched is not None and "watched-joint" in find_experiment(experiment, task).plots:
             written.append(
-                positioning_errors(comparison, experiment, cost, directory / f"{experiment}_{cost}.png")
+                watched_joint(comparison, directory / f"{watched.label}_{experiment}.png", experiment)
             )
-        elif experiment == "ellipse":
-            written.append(ellipse_tracking(comparison, cost, directory / f"ellipse_{cost}.png"))
-        elif experiment == "stereo-ellipse":
-            written.append(vision_space(comparison, cost, directory / f"stereo-ellipse_vision_{cost}.png"))
-            written.append(stereo_errors(comparison, cost, directory / f"stereo-ellipse_error_{cost}.png"))
-    written.append(theta4(comparison, directory / "theta4.png"))
-    written.append(theta4(comparison, directory / "theta4_stereo-ellipse.png", experiment="stereo-ellipse"))
     written.append(step_times(comparison, directory / "step_time.png"))
     written.append(cost_ratios(comparison, directory / "cost_ratio.png"))
     return [p for p in written if p is not None]

@@ -2,154 +2,21 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
-from .. import paper
-from ..controller import Controller, CriticSource
+from ..controller import CriticSource
 from ..controllers import CONTROLLERS, controller_class, default_controllers, make_controller
 from ..costs import Cost
 from ..environment import describe_environment
 from ..exceptions import ExperimentNotApplicable, PeerDependencyError, UnknownNameError
-from ..experiments import EllipsePath, ExperimentResult, ellipse, fixed_target, random_targets
-from ..experiments.ellipse_starts import STARTS as ELLIPSE_STARTS
-from ..experiments.ellipse_starts import ellipse_from_starts
-from ..experiments.pose import pose_ellipse, pose_fixed_target, pose_random_targets
-from ..experiments.setup import Setup
-from ..experiments.stereo import StereoSetup, stereo_ellipse
-from ..experiments.tracking import tracking_family
+from ..experiments import EXPERIMENTS, Experiment, ExperimentResult, Settings, find_experiment
 from ..optimal import add_optimal_reference
 from ..robots.robot import Robot
 from ..tasks import Task, as_task
-
-
-@dataclass(frozen=True)
-class Settings:
-    """What the experiments are run with.
-
-    Attributes:
-        seed: Seed of every random start and target.
-        runs: Random starts (fixed target), start-target pairs (random targets) and
-            paths (tracking).
-        steps: Steps of a positioning run.
-        cycles: Ellipse cycles.
-        box: Box of starts and targets [m] (the critic's box).
-        fixed_target: Target of the fixed-target experiment [m].
-        ellipse: The ellipse.
-        ellipse_start: Start configuration of the ellipse (``None``: IK, see ``ellipse_start``).
-        stereo: Rig, real arm and prediction of the stereo-ellipse experiment.
-        optimal: Add the ``optimal`` reference row (the optimum of the integral cost, run by
-            run) and the controllers' cost ratios to it after the positioning experiments
-            (:mod:`powercube_snac.optimal`).
-        ellipse_starts: Seeded starts of the ``ellipse-starts`` experiment.
-        tuned: Tuned gains by (experiment, cost, baseline) (:func:`.tuning.load_tuned`); each
-            entry adds a ``tuned`` row beside the baseline's ``paper`` row. ``None``: none.
-    """
-
-    seed: int = 0
-    runs: int = 50
-    steps: int = 150
-    cycles: int = 1
-    box: tuple[np.ndarray, np.ndarray] = (paper.CUBE_LOWER, paper.CUBE_UPPER)
-    fixed_target: np.ndarray = field(default_factory=lambda: paper.FIXED_TARGET.copy())
-    ellipse: EllipsePath = field(default_factory=EllipsePath)
-    ellipse_start: np.ndarray | None = None
-    stereo: StereoSetup = field(default_factory=StereoSetup)
-    optimal: bool = True
-    ellipse_starts: int = ELLIPSE_STARTS
-    tuned: Mapping[tuple[str, str, str], Mapping[str, float]] | None = None
-
-    @classmethod
-    def of(cls, setup: Setup, **run: Any) -> Settings:
-        """Settings placing the experiments by ``setup`` (box, fixed target, ellipse); ``run``: the rest."""
-        return cls(box=setup.box, fixed_target=setup.fixed_target, ellipse=setup.ellipse, **run)
-
-
-#: An experiment: (controller, cost, settings) -> result.
-Experiment = Callable[[Controller, Cost, Settings], ExperimentResult]
-
-
-def _fixed(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult:
-    return fixed_target(
-        controller, cost, target=s.fixed_target, starts=s.runs, steps=s.steps, seed=s.seed, box=s.box
-    )
-
-
-def _random(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult:
-    return random_targets(controller, cost, runs=s.runs, steps=s.steps, seed=s.seed, box=s.box)
-
-
-def _ellipse(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult:
-    return ellipse(controller, cost, path=s.ellipse, start=s.ellipse_start, cycles=s.cycles)
-
-
-def _ellipse_starts(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult:
-    return ellipse_from_starts(
-        controller, cost, path=s.ellipse, starts=s.ellipse_starts, seed=s.seed, cycles=s.cycles
-    )
-
-
-def _stereo(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult:
-    return stereo_ellipse(
-        controller, cost, setup=s.stereo, seed=s.seed, path=s.ellipse, start=s.ellipse_start, cycles=s.cycles
-    )
-
-
-def _tracking(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult:
-    return tracking_family(controller, cost, paths=s.runs, seed=s.seed, box=s.box)
-
-
-#: Experiments by name, in report order. Other modules may register more.
-EXPERIMENTS: dict[str, Experiment] = {
-    "fixed-target": _fixed,
-    "random-targets": _random,
-    "ellipse": _ellipse,
-    "ellipse-starts": _ellipse_starts,
-    "stereo-ellipse": _stereo,
-    "tracking": _tracking,
-}
-
-#: Turn of the turning pose ellipse about the vertical over one cycle [rad] (a quarter turn).
-POSE_ELLIPSE_TURN = 0.5 * np.pi
-
-
-def _pose_fixed(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult:
-    return pose_fixed_target(
-        controller, cost, position=s.fixed_target, starts=s.runs, steps=s.steps, seed=s.seed, box=s.box
-    )
-
-
-def _pose_random(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult:
-    return pose_random_targets(controller, cost, runs=s.runs, steps=s.steps, seed=s.seed, box=s.box)
-
-
-def _pose_ellipse(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult:
-    return pose_ellipse(controller, cost, path=s.ellipse, start=s.ellipse_start, cycles=s.cycles)
-
-
-def _pose_ellipse_turning(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult:
-    return pose_ellipse(
-        controller, cost, path=s.ellipse, start=s.ellipse_start, cycles=s.cycles, turn=POSE_ELLIPSE_TURN
-    )
-
-
-#: Experiments of the pose task by name, in report order (``compare --task pose``).
-POSE_EXPERIMENTS: dict[str, Experiment] = {
-    "pose-fixed-target": _pose_fixed,
-    "pose-random-targets": _pose_random,
-    "pose-ellipse": _pose_ellipse,
-    "pose-ellipse-turning": _pose_ellipse_turning,
-}
-
-#: The experiments of each task.
-TASK_EXPERIMENTS: dict[str, dict[str, Experiment]] = {"position": EXPERIMENTS, "pose": POSE_EXPERIMENTS}
-
-#: Experiments that feed a controller measured transitions: the only ones a controller that
-#: learns online (snac-online) runs in; elsewhere it would be the frozen snac under another name.
-MEASURING_EXPERIMENTS: tuple[str, ...] = ("stereo-ellipse",)
 
 
 @dataclass
@@ -175,7 +42,7 @@ class Comparison:
     def find(
         self, experiment: str, cost: str, controller: str, settings: str | None = "paper"
     ) -> ExperimentResult | None:
-        """The result of one experiment x cost x controller (``paper`` or ``tuned`` row), if run.
+        """The result of one experiment row x cost x controller (``paper`` or ``tuned`` row), if run.
 
         The optimal reference row is found under any ``settings``.
         """
@@ -207,7 +74,8 @@ class Comparison:
             },
             "skipped": self.skipped,
             "paper": [
-                {"experiment": e, "cost": c, "figures": figures} for (e, c), figures in paper.FIGURES.items()
+                {"experiment": e, "cost": c, "figures": dict(figures)}
+                for (e, c), figures in self.settings.figures.items()
             ],
             "meta": self.meta,
         }
@@ -226,16 +94,46 @@ def machine() -> dict[str, Any]:
     return dict(describe_environment())
 
 
-def task_experiments(task: str | Task = "position") -> dict[str, Experiment]:
-    """The experiments of a task (:data:`TASK_EXPERIMENTS`), by name in report order.
+def _skip_reason(
+    experiment: Experiment, task: Task, name: str, cost: Cost, critics: CriticSource | None
+) -> str | None:
+    """Why ``name`` does not run in ``experiment`` under ``cost``, or ``None`` if it does.
 
-    Raises:
-        UnknownNameError: A task without experiments.
+    A controller that learns online runs only where the experiment feeds it
+    measurements; one whose run would repeat another controller's is left out.
     """
-    name = as_task(task).name
-    if name not in TASK_EXPERIMENTS:
-        raise UnknownNameError("task", name, TASK_EXPERIMENTS)
-    return TASK_EXPERIMENTS[name]
+    cls = controller_class(name)
+    if cls.learns_online and not experiment.measures:
+        measuring = [e.row_name(task) for e in EXPERIMENTS.values() if e.measures and e.runs_for(task)]
+        return f"{name} runs only in {', '.join(measuring)}"
+    try:
+        return cls.duplicate_of(cost, critics)
+    except ExperimentNotApplicable as exc:
+        return str(exc)
+
+
+def _run_rows(
+    comparison: Comparison,
+    experiment: Experiment,
+    task: Task,
+    robot: Robot,
+    cost: Cost,
+    name: str,
+    critics: CriticSource | None,
+) -> None:
+    """The ``paper`` row of one controller and, where it has tuned gains, its ``tuned`` row."""
+    settings, row = comparison.settings, experiment.row_name(task)
+    label = f"{row} / {cost.name} / {name}"
+    tuned = (settings.tuned or {}).get((row, cost.name, name))
+    for kind, params in [("paper", None)] + ([("tuned", tuned)] if tuned is not None else []):
+        try:
+            controller = make_controller(name, robot, cost, task=task, critics=critics, params=params)
+            result = experiment.run(controller, cost, settings)
+        except (ExperimentNotApplicable, PeerDependencyError) as exc:
+            comparison.skipped.append(f"{label if kind == 'paper' else label + ' [tuned]'}: {exc}")
+            continue
+        used = controller_class(name).report_params(cost, params)
+        comparison.results.append(replace(result, settings=kind, params=used))
 
 
 def run_comparison(
@@ -245,7 +143,7 @@ def run_comparison(
     critics: CriticSource | None,
     experiments: Sequence[str] | None = None,
     controllers: Sequence[str] | None = None,
-    settings: Settings = Settings(),
+    settings: Settings | None = None,
     progress: Callable[[str], None] | None = None,
     task: str | Task = "position",
 ) -> Comparison:
@@ -256,59 +154,42 @@ def run_comparison(
         costs: The costs (each gives its own SNAC and the baselines' bounds).
         critics: Builds the SNAC for a cost (``None`` to run baselines only); for the pose
             task, SNACs of the pose task.
-        experiments: Names in the task's experiments (:func:`task_experiments`); all of
-            them by default.
+        experiments: Names of experiments that run for the task (registry or row names,
+            :func:`~powercube_snac.experiments.available_experiments`); all of them by default.
         controllers: Names in :data:`~powercube_snac.controllers.CONTROLLERS` (a peer
             that is not installed is skipped with the reason); by default the task's
             (:func:`~powercube_snac.controllers.default_controllers`).
-        settings: Runs, seed, box, ellipse, and whether to add the optimal reference.
+        settings: Runs, seed, box, ellipse, and whether to add the optimal reference
+            (:class:`~powercube_snac.experiments.Settings` defaults: the paper's setup).
         progress: Called with a label after each run.
-        task: ``"position"`` (:data:`EXPERIMENTS`) or ``"pose"`` (:data:`POSE_EXPERIMENTS`):
-            every controller is built for it. A controller that cannot be is skipped with
-            the reason.
+        task: The task every controller is built for (:mod:`powercube_snac.tasks`). A
+            controller that cannot be is skipped with the reason.
+
+    Raises:
+        UnknownNameError: An experiment that does not run for the task, or an unknown controller.
     """
+    settings = Settings() if settings is None else settings
     checked_task = as_task(task)
-    registry = task_experiments(checked_task)
-    experiments = list(registry) if experiments is None else experiments
-    check_names("experiment", experiments, tuple(registry))
+    chosen = (
+        [e for e in EXPERIMENTS.values() if e.runs_for(checked_task)]
+        if experiments is None
+        else [find_experiment(name, checked_task) for name in experiments]
+    )
     controllers = default_controllers(checked_task) if controllers is None else controllers
     check_names("controller", controllers, tuple(CONTROLLERS))
     comparison = Comparison(robot.name, settings, meta=machine(), task=checked_task.name)
-    for experiment in experiments:
+    for experiment in chosen:
         for cost in costs:
             for name in controllers:
-                label = f"{experiment} / {cost.name} / {name}"
-                cls = controller_class(name)
-                try:
-                    repeated = cls.duplicate_of(cost, critics)
-                except ExperimentNotApplicable as exc:
-                    comparison.skipped.append(f"{label}: {exc}")
-                    if progress is not None:
-                        progress(label)
-                    continue
-                if cls.learns_online and experiment not in MEASURING_EXPERIMENTS:
+                reason = _skip_reason(experiment, checked_task, name, cost, critics)
+                if reason is not None:
                     comparison.skipped.append(
-                        f"{label}: {name} runs only in {', '.join(MEASURING_EXPERIMENTS)}"
+                        f"{experiment.row_name(checked_task)} / {cost.name} / {name}: {reason}"
                     )
-                elif repeated is not None:
-                    comparison.skipped.append(f"{label}: {repeated}")
                 else:
-                    tuned = (settings.tuned or {}).get((experiment, cost.name, name))
-                    rows = [("paper", None)] + ([("tuned", tuned)] if tuned is not None else [])
-                    for kind, params in rows:
-                        try:
-                            controller = make_controller(
-                                name, robot, cost, task=checked_task, critics=critics, params=params
-                            )
-                            result = registry[experiment](controller, cost, settings)
-                        except (ExperimentNotApplicable, PeerDependencyError) as exc:
-                            where = label if kind == "paper" else f"{label} [tuned]"
-                            comparison.skipped.append(f"{where}: {exc}")
-                            continue
-                        used = cls.report_params(cost, params)
-                        comparison.results.append(replace(result, settings=kind, params=used))
+                    _run_rows(comparison, experiment, checked_task, robot, cost, name, critics)
                 if progress is not None:
-                    progress(label)
+                    progress(f"{experiment.row_name(checked_task)} / {cost.name} / {name}")
     if settings.optimal:
         add_optimal_reference(comparison, robot, costs, progress=progress)
     return comparison

@@ -43,12 +43,10 @@ from ..cli import add_robot_choice, load_robot, other_arm
 from ..controllers import CONTROLLERS, controller_class, make_controller
 from ..costs import Cost
 from ..exceptions import InvalidInputError, UnknownNameError
-from ..experiments.records import ExperimentResult
-from ..experiments.setup import Setup, paper_setup
+from ..experiments import EXPERIMENTS, ExperimentResult, Settings, Setup, find_experiment, paper_setup
 from ..files import write_text_atomically
 from ..robots.robot import Robot
 from ..robots.workspace import workspace_box
-from .run import EXPERIMENTS, Settings
 
 #: Seed of the tuning set (the reported runs use seed 0).
 TUNING_SEED = 1000
@@ -63,14 +61,9 @@ TUNING_ELLIPSE_STARTS = 4
 GRIDS: dict[str, dict[str, tuple[float, ...]]] = {
     name: dict(cls.tuning_grid) for name, cls in CONTROLLERS.items() if cls.tuning_grid
 }
-#: Experiment each reported experiment is tuned on (the ellipse: seeded starts, not the
-#: paper-like start).
-TUNED_ON = {
-    "fixed-target": "fixed-target",
-    "random-targets": "random-targets",
-    "ellipse": "ellipse-starts",
-    "ellipse-starts": "ellipse-starts",
-}
+#: Experiment each reported experiment is tuned on, as its record declares it (the ellipse:
+#: seeded starts, not the paper-like start).
+TUNED_ON = {name: e.tuned_on for name, e in EXPERIMENTS.items() if e.tuned_on is not None}
 #: The committed choice.
 TUNED_FILE = "tuned.json"
 
@@ -177,13 +170,11 @@ def tune(
         robot: The robot.
         cost: The cost (scored, and its bounds for the limit-aware baselines).
         controller: A name in :data:`GRIDS`.
-        experiment: A name in :data:`EXPERIMENTS`.
+        experiment: A name in :data:`~powercube_snac.experiments.EXPERIMENTS`.
         settings: The tuning set (:func:`tuning_settings` of the paper's setup by default).
     """
-    if experiment not in EXPERIMENTS:
-        raise UnknownNameError("experiment", experiment, tuple(EXPERIMENTS))
     settings = settings or tuning_settings()
-    run = EXPERIMENTS[experiment]
+    run = find_experiment(experiment).run
 
     def score(params: Mapping[str, float]) -> Score:
         return Score.of(run(make_controller(controller, robot, cost, params=params), cost, settings))

@@ -11,7 +11,7 @@ import numpy as np
 from ..controller import Controller
 from ..exceptions import PowercubeSnacError, StepFailure
 from ..robots.robot import Robot
-from .records import Metrics, Trajectory, finite_or_none
+from .records import Trajectory, finite_or_none
 
 
 def timed_call(call: Callable[[], np.ndarray], times: list[float]) -> np.ndarray:
@@ -32,7 +32,7 @@ def timed_call(call: Callable[[], np.ndarray], times: list[float]) -> np.ndarray
     return dq
 
 
-def timed_step(controller: Controller, q: np.ndarray, x_d: np.ndarray, times: list[float]) -> np.ndarray:
+def timed_step(controller: Controller, q: np.ndarray, x_d: object, times: list[float]) -> np.ndarray:
     """``controller.step(q, x_d)`` through :func:`timed_call`."""
     return timed_call(partial(controller.step, q, x_d), times)
 
@@ -76,8 +76,3 @@ def common_metrics(
         "critic_clamped_steps": int(getattr(critic, "clamped_count", 0)),
         "notes": notes,
     }
-
-
-def make_metrics(**values: object) -> Metrics:
-    """Build :class:`Metrics` from keyword values (a thin, typed constructor)."""
-    return Metrics(**values)  # type: ignore[arg-type]

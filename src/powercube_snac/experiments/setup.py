@@ -1,11 +1,12 @@
 """Where a robot's experiments take place: the task box, the fixed target, the ellipse, the costs.
 
 The paper's PowerCube setup (its cube, the fixed target (0.4, 0.1, 0.2) m, the
-ellipse of eq. 18 with its documented start, and theta_4 in (-1.25, 1.25) for
-the joint-limit cost, eq. 20) is one value of :class:`Setup`,
-:func:`paper_setup`; any other arm gets the same experiments placed at the
-same relative positions in its own box (:meth:`Setup.fitted`). Generic code
-takes a setup; it never asks which robot it runs.
+ellipse of eq. 18 with its documented start, theta_4 in (-1.25, 1.25) for
+the joint-limit cost, eq. 20, theta_4 as the joint the tables watch, and the
+paper's figures) is one value of :class:`Setup`, :func:`paper_setup`; any other
+arm gets the same experiments placed at the same relative positions in its own
+box (:meth:`Setup.fitted`), with no watched joint and no paper figures. Generic
+code takes a setup; it never asks which robot it runs.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import lru_cache
 from types import MappingProxyType
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -23,7 +24,21 @@ from ..costs import Cost, make_cost
 from ..robots.powercube import joint_limit_bounds, powercube
 from ..robots.robot import Robot
 from ..validation import as_box
-from .ellipse import EllipsePath
+from .paths import EllipsePath
+
+
+class WatchedJoint(NamedTuple):
+    """The joint whose range the tables and figures show (the paper's theta_4).
+
+    Attributes:
+        joint: Its index in the configuration.
+        label: Its name in headers (``"theta4"``).
+        bound: The bound drawn beside it [rad] (the joint-limit runs keep it inside +-bound).
+    """
+
+    joint: int
+    label: str
+    bound: float
 
 
 @dataclass(frozen=True)
@@ -32,16 +47,21 @@ class Setup:
 
     Attributes:
         box: Box of starts, targets and critic zones [m], ``(lower, upper)``.
-        fixed_target: Target of the fixed-target experiment [m].
+        fixed_target: Target position of the fixed-target experiment [m].
         ellipse: The ellipse (with the IK seed of its start, if it has one).
         cost_params: Per cost name, the parameters that differ from the defaults
             of :func:`powercube_snac.costs.make_cost` (e.g. the joint-limit bounds).
+        watched_joint: The joint the tables and figures watch; ``None``: none.
+        figures: The paper's figures of these experiments by (experiment, cost); empty
+            for a setup the paper did not run.
     """
 
     box: tuple[np.ndarray, np.ndarray]
     fixed_target: np.ndarray
     ellipse: EllipsePath
     cost_params: Mapping[str, Mapping[str, Any]] = field(default_factory=lambda: MappingProxyType({}))
+    watched_joint: WatchedJoint | None = None
+    figures: Mapping[tuple[str, str], Mapping[str, Any]] = field(default_factory=lambda: MappingProxyType({}))
 
     @classmethod
     def fitted(cls, lower: object, upper: object) -> Setup:
@@ -62,6 +82,10 @@ class Setup:
         return make_cost(robot, name, **dict(self.cost_params.get(name, {})))
 
 
+#: theta_4, the joint of eq. (20): its range in the tables, its bound in the figures.
+THETA4 = WatchedJoint(3, "theta4", paper.THETA4_LIMIT)
+
+
 @lru_cache(maxsize=1)
 def _paper_setup() -> Setup:
     lower, upper = joint_limit_bounds(powercube())
@@ -70,6 +94,8 @@ def _paper_setup() -> Setup:
         fixed_target=paper.FIXED_TARGET.copy(),
         ellipse=EllipsePath(),
         cost_params=MappingProxyType({"joint-limit": MappingProxyType({"lower": lower, "upper": upper})}),
+        watched_joint=THETA4,
+        figures=MappingProxyType(paper.FIGURES),
     )
 
 

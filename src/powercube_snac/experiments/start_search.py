@@ -20,8 +20,9 @@ from .. import paper
 from ..controllers import pretrained
 from ..exceptions import WorkspaceError
 from ..robots.powercube import joint_limit_bounds, powercube
-from .ellipse import EllipsePath, run_ellipse
+from .paths import EllipsePath
 from .setup import paper_setup
+from .tracking import run_ellipse
 
 #: theta_4 range of the quadratic run in the paper (Fig. 19) [rad].
 PAPER_THETA4_RANGE = (1.04, 1.53)

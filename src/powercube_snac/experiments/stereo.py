@@ -17,8 +17,8 @@ Per 200 ms instant t_k (Section VI-A, steps 1-5, as in the paper's experiment):
      its successors lie on one prediction.
 
 3. The accumulated dtheta(t_k) = theta(k) - theta(0) is sent to the real arm
-   (:mod:`powercube_snac.real_arm`), which moves by it (clipped at its limits).
-4. A controller that learns online (:class:`~powercube_snac.online.OnlineLearner`)
+   (:mod:`powercube_snac.robots.real_arm`), which moves by it (clipped at its limits).
+4. A controller that learns online (:class:`~powercube_snac.controllers.OnlineLearner`)
    is told the new measurement and the target it pursues next, x_d(t_{k+2}).
 
 The tracking error is measured against the real arm's TRUE tip; the error the
@@ -29,11 +29,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import lru_cache, partial
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .. import paper
+from ..columns import Column, Figure
 from ..controller import Controller
 from ..controllers.online import OnlineLearner
 from ..costs import Cost
@@ -43,19 +44,23 @@ from ..robots.real_arm import DEFAULT_KINEMATIC_ERROR, KinematicError, real_powe
 from ..robots.robot import Robot
 from ..vision import StereoRig, default_rig
 from .common import move, timed_call
-from .ellipse import (
-    EllipsePath,
+from .experiment import Experiment
+from .metrics import StereoMetrics
+from .paths import PAPER_ELLIPSE, EllipsePath, ellipse_start
+from .records import ExperimentResult, Trajectory
+from .tracking import (
     check_tracking,
-    ellipse_start,
     max_or_none,
     rms_or_none,
-    tracking_metrics,
+    tracking_columns,
     tracking_record,
+    tracking_values,
 )
-from .records import ExperimentResult, Metrics, Trajectory
 
-#: The ellipse of eq. (18).
-PAPER_ELLIPSE = EllipsePath()
+if TYPE_CHECKING:
+    from ..tasks import Task
+    from .settings import Settings
+
 #: What x_hat is during the iteration (module docstring).
 PREDICTIONS = ("model", "corrected")
 #: Which target an online learner's e(k+1) uses: the next instant's (what it acts on next) or the same.
@@ -151,29 +156,6 @@ class StereoTrajectory(Trajectory):
         return np.linalg.norm(self.x_d - self.measured, axis=1)
 
 
-@dataclass(frozen=True)
-class StereoMetrics(Metrics):
-    """SPEC section 8 metrics (tracking against the TRUE tip) plus the camera's view.
-
-    Attributes:
-        camera_tracking_error_mm_max: Max ||x_d - x_m|| over the instants [mm].
-        camera_tracking_error_mm_rms: Its rms [mm].
-        vision_error_mm_rms: rms of ||x_m - x_true||, the stereo measurement error [mm].
-        model_error_mm_max: Max ||x_true - FK(theta)|| along the run, the model's error [mm].
-        prediction: How the measurement entered the iteration.
-        online_updates: Critic updates of an online learner (0 for the others).
-        online_rejected: Its updates refused to keep every W_i monotone (see ``OnlineSNAC.observe``).
-    """
-
-    camera_tracking_error_mm_max: float | None = None
-    camera_tracking_error_mm_rms: float | None = None
-    vision_error_mm_rms: float | None = None
-    model_error_mm_max: float | None = None
-    prediction: str = ""
-    online_updates: int = 0
-    online_rejected: int = 0
-
-
 def iterate_measured(
     controller: Controller,
     q: np.ndarray,
@@ -209,7 +191,7 @@ def iterate_measured(
             x_hat = x_model + offset
         law = partial(controller.control_law, theta, x_hat, J, x_desired)
         theta = move(robot, theta, timed_call(law, times))
-        if float(np.linalg.norm(x_desired - robot._position(theta) - offset)) < epsilon_max:
+        if float(np.linalg.norm(x_desired - robot.position(theta, check=False) - offset)) < epsilon_max:
             return theta, iteration, True
     return theta, max_iterations, False
 
@@ -254,14 +236,9 @@ def run_stereo_ellipse(
     q = np.array(q0, dtype=float)
     x_true = real.position(q)
     seen = rig.measure(x_true, rng)
-    Q, X, M, P, F = [q], [x_true], [seen.position], [seen.pixels], [model.position(q)]
-    DQ: list[np.ndarray] = []
-    iterations: list[int] = []
-    converged: list[bool] = []
-    times: list[float] = []
-    failure = None
+    log = _StereoLog(q, x_true, seen.position, seen.pixels, model.position(q))
     for k in range(instants):
-        offset = seen.position - F[-1] if setup.prediction == "corrected" else np.zeros(3)
+        offset = seen.position - log.model_x[-1] if setup.prediction == "corrected" else np.zeros(3)
         try:
             theta, count, ok = iterate_measured(
                 controller,
@@ -271,38 +248,71 @@ def run_stereo_ellipse(
                 offset,
                 epsilon_max=epsilon_max,
                 max_iterations=max_iterations,
-                times=times,
+                times=log.times,
             )
         except StepFailure as exc:
-            failure = str(exc)
+            log.failure = str(exc)
             break
         q_next = move(real, q, theta - q)
         x_true = real.position(q_next)
         try:
             seen = rig.measure(x_true, rng)
         except PowercubeSnacError as exc:  # the marker left an image
-            failure = f"{type(exc).__name__}: {exc}"
+            log.failure = f"{type(exc).__name__}: {exc}"
             break
         if learner is not None:
             learner.observe(seen.position, x_d[k + 2] if setup.learning_target == "next" else x_d[k + 1])
-        DQ.append(q_next - q)
+        log.add(q, q_next, x_true, seen.position, seen.pixels, model.position(q_next), count, ok)
         q = q_next
-        Q.append(q)
-        X.append(x_true)
-        M.append(seen.position)
-        P.append(seen.pixels)
-        F.append(model.position(q))
-        iterations.append(count)
-        converged.append(ok)
-    record = tracking_record(cost, Q, X, DQ, x_d, times, iterations, failure)
-    trajectory = StereoTrajectory(
-        **record,
-        measured=np.array(M),
-        pixels=np.array(P),
-        desired_pixels=np.array([rig.project(x) for x in record["x_d"]]),
-        model_x=np.array(F),
-    )
-    return trajectory, np.array(converged, dtype=bool)
+    return log.trajectory(cost, x_d, rig), np.array(log.converged, dtype=bool)
+
+
+class _StereoLog:
+    """What a stereo run records instant by instant: encoders, true, measured and model tips."""
+
+    def __init__(
+        self, q: np.ndarray, x_true: np.ndarray, measured: np.ndarray, pixels: np.ndarray, model_x: np.ndarray
+    ) -> None:
+        self.Q, self.X, self.M, self.P, self.model_x = [q], [x_true], [measured], [pixels], [model_x]
+        self.DQ: list[np.ndarray] = []
+        self.iterations: list[int] = []
+        self.converged: list[bool] = []
+        self.times: list[float] = []
+        self.failure: str | None = None
+
+    def add(
+        self,
+        q: np.ndarray,
+        q_next: np.ndarray,
+        x_true: np.ndarray,
+        measured: np.ndarray,
+        pixels: np.ndarray,
+        model_x: np.ndarray,
+        iterations: int,
+        converged: bool,
+    ) -> None:
+        """One instant: the arm moved from ``q`` to ``q_next`` and was seen at ``measured``."""
+        self.DQ.append(q_next - q)
+        self.Q.append(q_next)
+        self.X.append(x_true)
+        self.M.append(measured)
+        self.P.append(pixels)
+        self.model_x.append(model_x)
+        self.iterations.append(iterations)
+        self.converged.append(converged)
+
+    def trajectory(self, cost: Cost, x_d: np.ndarray, rig: StereoRig) -> StereoTrajectory:
+        """The run as a :class:`StereoTrajectory`, charged for its steps against the true tip."""
+        record = tracking_record(
+            cost, self.Q, self.X, self.DQ, x_d, self.times, self.iterations, self.failure
+        )
+        return StereoTrajectory(
+            **record,
+            measured=np.array(self.M),
+            pixels=np.array(self.P),
+            desired_pixels=np.array([rig.project(x) for x in record["x_d"]]),
+            model_x=np.array(self.model_x),
+        )
 
 
 def stereo_ellipse(
@@ -365,6 +375,35 @@ def stereo_ellipse(
         prediction=setup.prediction,
         online_updates=int(getattr(controller, "updates", 0)),
         online_rejected=int(getattr(controller, "rejected", 0)),
-        **tracking_metrics(controller, cost, trajectory, converged, max_iterations),  # type: ignore[arg-type]
+        **tracking_values(controller, cost, trajectory, converged, max_iterations),
     )
     return ExperimentResult("stereo-ellipse", cost.name, controller.name, (trajectory,), metrics)
+
+
+def stereo_columns(task: Task) -> list[Column]:
+    """Tracking against the true tip, then what the cameras saw and the model's error."""
+    tracking = tracking_columns(task)
+    return [
+        *tracking[:3],
+        Figure("camera rms [mm]", "camera_tracking_error_mm_rms"),
+        Figure("vision rms [mm]", "vision_error_mm_rms"),
+        Figure("model error max [mm]", "model_error_mm_max"),
+        *tracking[3:],
+    ]
+
+
+def _run_stereo(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult:
+    return stereo_ellipse(
+        controller, cost, setup=s.stereo, seed=s.seed, path=s.ellipse, start=s.ellipse_start, cycles=s.cycles
+    )
+
+
+#: Section VII in simulation: the ellipse through stereo vision, with a mis-modelled arm.
+STEREO_ELLIPSE = Experiment(
+    "stereo-ellipse",
+    _run_stereo,
+    stereo_columns,
+    tasks=("position",),
+    plots=("stereo-vision", "stereo-errors", "watched-joint"),
+    measures=True,
+)

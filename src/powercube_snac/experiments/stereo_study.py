@@ -25,7 +25,7 @@ from ..robots.real_arm import DEFAULT_KINEMATIC_ERROR
 from ..vision import default_rig
 from ..vision.stereo import DEFAULT_NOISE_PX
 from .records import ExperimentResult
-from .setup import paper_setup
+from .setup import THETA4, paper_setup
 from .stereo import LEARNING_TARGETS, PREDICTIONS, StereoSetup, stereo_ellipse
 
 
@@ -41,8 +41,8 @@ class Pair:
     @property
     def reduction(self) -> float:
         """1 - rms(online) / rms(frozen) of the tracking error."""
-        return 1.0 - float(self.online.metrics.tracking_error_mm_rms or 0.0) / float(
-            self.frozen.metrics.tracking_error_mm_rms or 1.0
+        return 1.0 - float(self.online.metrics["tracking_error_mm_rms"] or 0.0) / float(
+            self.frozen.metrics["tracking_error_mm_rms"] or 1.0
         )
 
 
@@ -71,16 +71,20 @@ def study(
 def render(pairs: Sequence[Pair], cycles: int) -> str:
     """One line per cost and seed, then the range of reductions per cost."""
     lines = []
+    watched = THETA4
     for p in pairs:
         f, o = p.frozen.metrics, p.online.metrics
         laps = "/".join(f"{v:.2f}" for v in lap_rms_mm(p.online, cycles))
+        joint = watched.joint
         lines.append(
-            f"{p.cost:11s} seed {p.seed}: frozen max {f.tracking_error_mm_max:5.1f}"
-            f" rms {f.tracking_error_mm_rms:5.2f}"
-            f" | online max {o.tracking_error_mm_max:5.1f} rms {o.tracking_error_mm_rms:5.2f} (laps {laps})"
+            f"{p.cost:11s} seed {p.seed}: frozen max {f['tracking_error_mm_max']:5.1f}"
+            f" rms {f['tracking_error_mm_rms']:5.2f}"
+            f" | online max {o['tracking_error_mm_max']:5.1f} rms {o['tracking_error_mm_rms']:5.2f}"
+            f" (laps {laps})"
             f" | reduction {100 * p.reduction:4.0f} %"
-            f" | theta4 ({o.joint_min_rad[3]:.3f}, {o.joint_max_rad[3]:.3f}) violations {o.limit_violations}"
-            f" | updates {getattr(o, 'online_updates', 0)} refused {getattr(o, 'online_rejected', 0)}"
+            f" | {watched.label} ({o.joint_min_rad[joint]:.3f}, {o.joint_max_rad[joint]:.3f})"
+            f" violations {o.limit_violations}"
+            f" | updates {o.get('online_updates', 0)} refused {o.get('online_rejected', 0)}"
         )
     for cost in dict.fromkeys(p.cost for p in pairs):
         values = [100 * p.reduction for p in pairs if p.cost == cost]

@@ -1,357 +1,389 @@
-"""Tracking a seeded family of paths in the box with the Section VI-A rule.
+"""The tracking kind: follow a path with the per-instant iteration of Section VI-A, for any task.
 
-The paper tracks one ellipse. This experiment tracks many paths anywhere in
-the critic's box: ellipses of random centre, semi-axes, height and tilt,
-straight segments out and back, and splines through random waypoints. Every
-path advances a fixed arc length per instant (the paper's ellipse: 7.5 mm).
-Each instant is iterated on the model as on the ellipse (``iterate_instant``),
-and the experiment also watches the predicted error *within* an instant: an
-instant where it grows from one iteration to the next is one where the
-controller oscillates instead of converging.
+At each instant t_k the target is fixed at the path's target of t_{k+1}; the
+controller is iterated on the kinematic model from theta(t_k) until the
+predicted errors are below their tolerances (at least one iteration: the
+position's epsilon_max, and each other measure's of the task), and the
+accumulated dtheta(t_k) = theta(k) - theta(0) is applied to the arm. The task
+turns the path's tip positions into its targets (:meth:`Task.path_targets
+<powercube_snac.tasks.Task.path_targets>`: the pose task holds the start's
+orientation, or turns it about the vertical).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
 from .. import paper
+from ..columns import Column, Figure, JointRange, Paper
 from ..controller import Controller
 from ..costs import Cost
-from ..exceptions import InvalidInputError, WorkspaceError
-from ..robots.robot import Robot
-from ..validation import as_box
-from .common import common_metrics, make_metrics
-from .ellipse import check_tracking, track_points
+from ..exceptions import InvalidInputError, StepFailure
+from ..tasks import Task
+from .common import common_metrics, move, timed_step
+from .experiment import Experiment, row_name
+from .metrics import TrackingMetrics
+from .paths import PAPER_ELLIPSE, EllipsePath, ellipse_start
 from .records import ExperimentResult, Trajectory
 
-#: Kinds of path in the family, in the order they are dealt out.
-KINDS = ("ellipse", "segment", "spline")
-#: Arc length per instant [m]: the paper's ellipse, 0.15 m x 0.05 rad.
-STEP_LENGTH = paper.ELLIPSE_RADIUS * paper.ELLIPSE_RATE
-#: An instant's error "grew" if one iteration ends this much further than the one before [m].
-GROWTH_TOLERANCE = 1e-6
-#: The issue's bar on a path's largest tracking error [mm].
-MAX_ERROR_BAR_MM = 12.0
+if TYPE_CHECKING:
+    from .settings import Settings
+
+#: Turn of the turning ellipse's orientation about the vertical over one cycle [rad] (a quarter turn).
+ELLIPSE_TURN = 0.5 * np.pi
 
 
-@dataclass(frozen=True)
-class TrackedPath:
-    """One path of the family: its desired tip positions instant by instant.
-
-    Attributes:
-        kind: ``"ellipse"``, ``"segment"`` or ``"spline"``.
-        points: x_d(t_0), ..., x_d(t_T) [m], ``(T + 1, 3)``.
-    """
-
-    kind: str
-    points: np.ndarray
-
-    @property
-    def instants(self) -> int:
-        """Instants to track (the start point excluded)."""
-        return len(self.points) - 1
-
-
-def _resample(dense: np.ndarray, step: float, instants: int) -> np.ndarray:
-    """Points every ``step`` [m] of arc length along a dense polyline, at most ``instants + 1``."""
-    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=1))])
-    s = np.arange(0.0, arc[-1] + 1e-12, step)[: instants + 1]
-    return np.stack([np.interp(s, arc, dense[:, j]) for j in range(3)], axis=1)
-
-
-def _rotation(axis: np.ndarray, angle: float) -> np.ndarray:
-    """Rotation matrix about a unit ``axis`` by ``angle`` [rad] (Rodrigues)."""
-    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
-    return np.eye(3) + np.sin(angle) * k + (1.0 - np.cos(angle)) * k @ k
-
-
-def _ellipse(rng: np.random.Generator, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """A dense closed ellipse: random semi-axes, yaw, tilt up to 30 deg, centre in the box."""
-    a, b = rng.uniform(0.05, 0.15, size=2)
-    yaw, tilt = rng.uniform(0.0, np.pi), rng.uniform(0.0, np.pi / 6.0)
-    heading = rng.uniform(0.0, 2.0 * np.pi)
-    tilt_axis = np.array([np.cos(heading), np.sin(heading), 0.0])
-    rotation = _rotation(tilt_axis, tilt) @ _rotation(np.array([0.0, 0.0, 1.0]), yaw)
-    angle = np.linspace(0.0, 2.0 * np.pi, 2001)
-    local = np.stack([a * np.cos(angle), b * np.sin(angle), np.zeros_like(angle)], axis=1) @ rotation.T
-    reach = np.abs(local).max(axis=0)
-    centre = rng.uniform(lo + reach, np.maximum(hi - reach, lo + reach))
-    return centre + local
-
-
-def _segment(rng: np.random.Generator, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """A straight segment at least 0.15 m long, out and back (a reversal mid-path)."""
-    while True:
-        a, b = rng.uniform(lo, hi, size=(2, 3))
-        if np.linalg.norm(b - a) >= 0.15:
-            t = np.linspace(0.0, 1.0, 1001)[:, None]
-            return np.concatenate([a + t * (b - a), b + t[1:] * (a - b)])
-
-
-def _spline(rng: np.random.Generator, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """A Catmull-Rom spline through 5 random waypoints in the box (clipped to it)."""
-    waypoints = rng.uniform(lo, hi, size=(5, 3))
-    padded = np.concatenate([waypoints[:1], waypoints, waypoints[-1:]])
-    t = np.linspace(0.0, 1.0, 401)[:-1, None]
-    pieces = []
-    for p0, p1, p2, p3 in zip(padded, padded[1:], padded[2:], padded[3:]):
-        pieces.append(
-            0.5
-            * (
-                2.0 * p1
-                + (p2 - p0) * t
-                + (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3) * t**2
-                + (3.0 * p1 - p0 - 3.0 * p2 + p3) * t**3
-            )
-        )
-    return np.clip(np.concatenate([*pieces, waypoints[-1:]]), lo, hi)
-
-
-_MAKERS = {"ellipse": _ellipse, "segment": _segment, "spline": _spline}
-
-
-def path_family(
-    count: int = 50,
+def iterate_instant(
+    controller: Controller,
+    q: np.ndarray,
+    target: object,
     *,
-    seed: int = 0,
-    box: tuple[object, object] = (paper.CUBE_LOWER, paper.CUBE_UPPER),
-    margin: float = 0.02,
-    step: float = STEP_LENGTH,
-    instants: int = paper.INSTANTS_PER_CYCLE,
-    accept: Callable[[TrackedPath], bool] | None = None,
-) -> list[TrackedPath]:
-    """``count`` seeded paths inside ``box`` shrunk by ``margin`` [m], kinds dealt in turn.
+    epsilon_max: float,
+    max_iterations: int,
+    times: list[float],
+    errors: list[float] | None = None,
+) -> tuple[np.ndarray, int, bool]:
+    """Steps 1-3 of Section VI-A: iterate on the model from ``q`` toward the checked ``target``.
 
-    Args:
-        count: Number of paths (ellipses, segments and splines in turn).
-        seed: Seed of every draw; the same seed gives the same family.
-        box: ``(lower, upper)`` corners [m].
-        margin: Clearance from the box faces [m].
-        step: Arc length per instant [m].
-        instants: Cap of instants per path (one paper cycle by default).
-        accept: Keeps a drawn path if it returns true (e.g. the arm can follow it);
-            a refused path is drawn again.
+    The iteration stops once every predicted error of the task is below its
+    tolerance (:meth:`Task.tracking_tolerances
+    <powercube_snac.tasks.Task.tracking_tolerances>`: ``epsilon_max`` [m] for the
+    tip position). ``errors``, if given, gets the predicted tip position error [m]
+    after every iteration appended.
+
+    Returns:
+        ``(theta, iterations, converged)``: the configuration to apply, the
+        iterations it took, and whether the errors fell below their tolerances
+        within ``max_iterations``.
+    """
+    robot, task = controller.robot, controller.task
+    tolerances = task.tracking_tolerances(epsilon_max)
+    stepped = task.step_target(target)
+    theta = q
+    for iteration in range(1, max_iterations + 1):
+        theta = move(robot, theta, timed_step(controller, theta, stepped, times))
+        predicted = task.errors(robot, theta, target)
+        if errors is not None:
+            errors.append(predicted["position"])
+        if all(predicted[name] < tolerance for name, tolerance in tolerances.items()):
+            return theta, iteration, True
+    return theta, max_iterations, False
+
+
+def check_tracking(cycles: int, epsilon_max: float, max_iterations: int) -> None:
+    """Refuse tracking settings that make no run: cycles and the cap >= 1, a positive tolerance.
 
     Raises:
-        InvalidInputError: A non-positive count, step or cap, or a margin that empties the box.
-        WorkspaceError: ``accept`` refused 20 paths for every one asked.
+        InvalidInputError: Naming what to change.
     """
-    lo, hi = as_box(*box)
-    lo, hi = lo + margin, hi - margin
-    if int(count) != count or count < 1 or not step > 0.0 or int(instants) != instants or instants < 1:
+    if int(cycles) != cycles or cycles < 1 or max_iterations < 1 or not epsilon_max > 0.0:
         raise InvalidInputError(
-            f"count and instants must be positive integers and step positive; got {count!r}, "
-            f"{instants!r}, {step!r}"
+            f"cycles and max_iterations must be positive integers, epsilon_max positive; got "
+            f"cycles={cycles!r}, max_iterations={max_iterations!r}, epsilon_max={epsilon_max!r}"
         )
-    if not np.all(lo < hi):
-        raise InvalidInputError(f"a margin of {margin} m leaves no room in the box; use a smaller one")
-    rng = np.random.default_rng(seed)
-    out: list[TrackedPath] = []
-    for _ in range(20 * int(count)):
-        kind = KINDS[len(out) % len(KINDS)]
-        path = TrackedPath(kind, _resample(_MAKERS[kind](rng, lo, hi), step, int(instants)))
-        if accept is None or accept(path):
-            out.append(path)
-            if len(out) == count:
-                return out
-    raise WorkspaceError(
-        f"only {len(out)} of {20 * int(count)} drawn paths were accepted; the box "
-        f"{lo.tolist()} .. {hi.tolist()} [m] is largely out of reach: shrink or move it"
-    )
 
 
-def _solution_inside(
-    robot: Robot,
-    point: np.ndarray,
-    pool: np.ndarray,
-    tips: np.ndarray,
-    lower: np.ndarray,
-    upper: np.ndarray,
-    attempts: int,
-) -> np.ndarray | None:
-    """Newton steps to ``point`` from the ``attempts`` pool configurations nearest it; the first inside."""
-    for index in np.argsort(np.linalg.norm(tips - point, axis=1), kind="stable")[:attempts]:
-        try:
-            q = robot.solve_position(point, pool[index])
-        except WorkspaceError:
-            continue
-        if np.all((q > lower) & (q < upper)):
-            return q
-    return None
-
-
-def path_start(
-    robot: Robot,
-    path: TrackedPath,
-    pool: np.ndarray,
-    lower: np.ndarray,
-    upper: np.ndarray,
-    *,
-    clearance: float = 0.02,
-) -> np.ndarray | None:
-    """A start on the path's first point, if the whole path is in reach inside the bounds.
-
-    The start is a Newton solution (``Robot.solve_position``) from one of the
-    32 pool configurations nearest the first point, with every joint
-    ``clearance`` of its range inside ``(lower, upper)``. The path is in reach
-    if every 5th point has a solution strictly inside the bounds from one of
-    the 8 pool configurations nearest it, each point on its own: no
-    controller and no continuation decides which paths are kept.
-    ``None`` if either fails.
-    """
-    tips = robot.positions(pool)
-    span = upper - lower
-    start = _solution_inside(
-        robot, path.points[0], pool, tips, lower + clearance * span, upper - clearance * span, 32
-    )
-    if start is None:
-        return None
-    for point in path.points[5::5]:
-        if _solution_inside(robot, point, pool, tips, lower, upper, 8) is None:
-            return None
-    return start
-
-
-@dataclass(frozen=True)
-class PathRun:
-    """One tracked path: the trajectory and what happened inside each instant.
+class TrackedRun(NamedTuple):
+    """A tracking run and what happened inside each instant.
 
     Attributes:
-        path: The path.
         trajectory: One row per instant.
-        converged: Per instant, whether the predicted error fell below epsilon_max.
-        grew: Per instant, whether the predicted error grew between two iterations.
-        largest_increase: Per instant, the largest growth between two iterations [m].
+        converged: Per instant, whether the predicted errors fell below their tolerances.
+        grew: Per instant, whether the predicted tip error grew by more than
+            ``growth_tolerance`` from one iteration to the next (the first
+            compared with the error before iterating).
+        largest_increase: Per instant, the largest such growth [m] (0 if none).
     """
 
-    path: TrackedPath
     trajectory: Trajectory
     converged: np.ndarray
     grew: np.ndarray
     largest_increase: np.ndarray
 
-    @property
-    def tracking_error_mm(self) -> np.ndarray:
-        """||x_d(t_k) - x(t_k)|| after each instant [mm]."""
-        return self.trajectory.error_norm[1:] * 1e3
 
-
-def track_path(
+def track_targets(
     controller: Controller,
     cost: Cost,
-    path: TrackedPath,
     q0: np.ndarray,
+    targets: Sequence[object],
     *,
-    epsilon_max: float = paper.EPSILON_MAX,
-    max_iterations: int = 50,
-) -> PathRun:
-    """Track ``path`` from ``q0``, iterating each instant on the model (Section VI-A)."""
-    check_tracking(1, epsilon_max, max_iterations)
-    run = track_points(
-        controller,
-        cost,
-        q0,
-        path.points,
-        epsilon_max=epsilon_max,
-        max_iterations=max_iterations,
-        growth_tolerance=GROWTH_TOLERANCE,
+    epsilon_max: float,
+    max_iterations: int,
+    growth_tolerance: float = 1e-6,
+) -> TrackedRun:
+    """Track the checked task ``targets`` (row k: instant t_k) from ``q0``, at ``targets[0]``.
+
+    Each instant is iterated on the model toward ``targets[k + 1]`` (steps 1-5 of
+    Section VI-A) and the arm ends where the model predicted.
+    """
+    robot, task = controller.robot, controller.task
+    controller.reset()
+    q = np.array(q0, dtype=float)
+    Q, X = [q], [robot.position(q)]
+    DQ: list[np.ndarray] = []
+    iterations: list[int] = []
+    converged: list[bool] = []
+    increase: list[float] = []
+    times: list[float] = []
+    failure = None
+    for target in targets[1:]:
+        errors = [float(np.linalg.norm(task.target_position(target) - X[-1]))]
+        try:
+            theta, count, ok = iterate_instant(
+                controller,
+                q,
+                target,
+                epsilon_max=epsilon_max,
+                max_iterations=max_iterations,
+                times=times,
+                errors=errors,
+            )
+        except StepFailure as exc:
+            failure = str(exc)
+            break
+        DQ.append(theta - q)
+        q = theta  # the model is exact here, so the arm ends where the model predicted
+        Q.append(q)
+        X.append(robot.position(q))
+        iterations.append(count)
+        converged.append(ok)
+        increase.append(max(0.0, float(np.max(np.diff(errors)))))
+    trajectory = Trajectory(
+        **task_tracking_record(controller, cost, Q, X, DQ, targets, times, iterations, failure)
     )
-    return PathRun(path, *run)
+    largest = np.array(increase)
+    return TrackedRun(trajectory, np.array(converged, dtype=bool), largest > growth_tolerance, largest)
 
 
-def _quantiles(values: np.ndarray) -> dict[str, float]:
+def tracking_record(
+    cost: Cost,
+    Q: list[np.ndarray],
+    X: list[np.ndarray],
+    DQ: list[np.ndarray],
+    x_d: np.ndarray,
+    times: list[float],
+    iterations: list[int],
+    failure: str | None,
+    acted_on: np.ndarray | None = None,
+) -> dict[str, Any]:
+    """The :class:`Trajectory` fields of a tracking run, one row per instant.
+
+    The integral cost charges each instant's applied step with the error it
+    corrects: ``acted_on`` (the task's error at theta(t_k) toward the target of
+    t_{k+1}), by default the tip's, x_d(t_{k+1}) - x(t_k).
+    """
+    q_arr, x_arr = np.array(Q), np.array(X)
+    dq_arr = np.array(DQ).reshape(-1, q_arr.shape[1])
+    steps = len(dq_arr)
+    if acted_on is None:
+        acted_on = x_d[1 : steps + 1] - x_arr[:steps]
     return {
-        "min": float(values.min()),
-        "median": float(np.median(values)),
-        "p95": float(np.quantile(values, 0.95)),
-        "max": float(values.max()),
+        "q": q_arr,
+        "x": x_arr,
+        "x_d": x_d[: steps + 1],
+        "dq": dq_arr,
+        "step_us": np.array(times),
+        "cost": cost.trajectory_cost(q_arr[:steps], acted_on, dq_arr),
+        "iterations": np.array(iterations, dtype=int),
+        "failure": failure,
     }
 
 
-def tracking_family_metrics(controller: Controller, cost: Cost, runs: list[PathRun]) -> dict[str, object]:
-    """SPEC section 8 tracking metrics over the family, and per-path distributions.
+def task_tracking_record(
+    controller: Controller,
+    cost: Cost,
+    Q: list[np.ndarray],
+    X: list[np.ndarray],
+    DQ: list[np.ndarray],
+    targets: Sequence[object],
+    times: list[float],
+    iterations: list[int],
+    failure: str | None,
+) -> dict[str, Any]:
+    """:func:`tracking_record` charged with the task's errors, with the task's other measures per instant."""
+    robot, task = controller.robot, controller.task
+    steps = len(DQ)
+    acted_on = np.array([task.error_batch(robot, Q[k][None], targets[k + 1])[0] for k in range(steps)])
+    x_d = np.array([task.target_position(target) for target in targets[: steps + 1]])
+    record = tracking_record(
+        cost, Q, X, DQ, x_d, times, iterations, failure, acted_on.reshape(steps, task.dim)
+    )
+    if len(task.measures) > 1:
+        rows = [task.errors(robot, q, target) for q, target in zip(Q, targets)]
+        record["task_errors"] = {m.name: np.array([row[m.name] for row in rows]) for m in task.measures[1:]}
+    return record
 
-    ``tracking_error_mm_max`` and ``_rms`` pool every instant of every path;
-    ``path_max_error_mm`` and ``path_rms_error_mm`` are the distributions
-    (min, median, 95th percentile, max) of each path's own max and rms.
-    """
-    per_max = np.array([r.tracking_error_mm.max() if r.tracking_error_mm.size else np.inf for r in runs])
-    per_rms = np.array([np.sqrt(np.mean(r.tracking_error_mm**2)) if r.grew.size else np.inf for r in runs])
-    errors = np.concatenate([r.tracking_error_mm for r in runs])
-    iterations = np.concatenate([np.asarray(r.trajectory.iterations, dtype=float) for r in runs])
-    converged = np.concatenate([r.converged for r in runs])
+
+def max_or_none(values: np.ndarray) -> float | None:
+    """The largest value, None for none."""
+    return float(values.max()) if values.size else None
+
+
+def rms_or_none(values: np.ndarray) -> float | None:
+    """The root mean square, None for no values."""
+    return float(np.sqrt(np.mean(values**2))) if values.size else None
+
+
+def tracking_values(
+    controller: Controller, cost: Cost, trajectory: Trajectory, converged: np.ndarray, max_iterations: int
+) -> dict[str, Any]:
+    """Metrics of a tracking run: error to the true tip [mm], iterations, the task's, the common ones."""
+    tracking = trajectory.error_norm[1:] * 1e3
+    iterations = (
+        np.zeros(0) if trajectory.iterations is None else np.asarray(trajectory.iterations, dtype=float)
+    )
     lower, upper = cost.joint_bounds(controller.robot)
     return {
-        "tracking_error_mm_max": float(errors.max()) if errors.size else None,
-        "tracking_error_mm_rms": float(np.sqrt(np.mean(errors**2))) if errors.size else None,
+        "tracking_error_mm_max": max_or_none(tracking),
+        "tracking_error_mm_rms": rms_or_none(tracking),
         "iterations_per_instant_mean": float(iterations.mean()) if iterations.size else None,
-        "iterations_per_instant_max": int(iterations.max()) if iterations.size else None,
         "success_rate": float(converged.mean()) if converged.size else 0.0,
-        "paths": len(runs),
-        "paths_within_12mm": float(np.mean(per_max <= MAX_ERROR_BAR_MM)),
-        "path_max_error_mm": _quantiles(per_max),
-        "path_rms_error_mm": _quantiles(per_rms),
-        "instants_error_grew": int(sum(int(r.grew.sum()) for r in runs)),
-        "paths_error_grew": int(sum(bool(r.grew.any()) for r in runs)),
-        **common_metrics([r.trajectory for r in runs], lower, upper, controller),
+        "steps_budget": max_iterations,
+        "task_fields": controller.task.tracking_fields(trajectory),
+        **common_metrics([trajectory], lower, upper, controller),
     }
 
 
-def family_starts(
-    robot: Robot,
+def run_ellipse(
+    controller: Controller,
     cost: Cost,
+    q0: np.ndarray,
     *,
-    paths: int = 50,
-    seed: int = 0,
-    box: tuple[object, object] = (paper.CUBE_LOWER, paper.CUBE_UPPER),
-) -> list[tuple[TrackedPath, np.ndarray]]:
-    """The family's paths in reach under the cost's joint bounds, each with its start (:func:`path_start`)."""
-    lower, upper = cost.joint_bounds(robot)
-    pool = robot.sample_configurations(512, *box, seed=seed, joint_lower=lower, joint_upper=upper)
-    starts: dict[int, np.ndarray] = {}
+    path: EllipsePath = PAPER_ELLIPSE,
+    cycles: int = 1,
+    turn: float = 0.0,
+    epsilon_max: float = paper.EPSILON_MAX,
+    max_iterations: int = 50,
+) -> tuple[Trajectory, np.ndarray]:
+    """Track ``cycles`` cycles of the ellipse from ``q0``, the task's targets along it.
 
-    def reachable(path: TrackedPath) -> bool:
-        start = path_start(robot, path, pool, lower, upper)
-        if start is not None:
-            starts[id(path)] = start
-        return start is not None
+    ``turn`` [rad per cycle] turns what the task asks besides the tip (the pose's
+    orientation) about the vertical, in proportion to the instant.
 
-    return [(path, starts[id(path)]) for path in path_family(paths, seed=seed, box=box, accept=reachable)]
+    Returns:
+        The trajectory (one row per instant) and, per instant, whether the
+        iteration converged.
+    """
+    check_tracking(cycles, epsilon_max, max_iterations)
+    if not np.isfinite(turn):
+        raise InvalidInputError(f"turn must be finite [rad], got {turn!r}")
+    instants = int(cycles) * path.instants_per_cycle
+    angles = turn * np.arange(instants + 1) / path.instants_per_cycle
+    points = path.point(np.arange(instants + 1))
+    task = controller.task
+    targets = [task.check_target(t) for t in task.path_targets(controller.robot, points, q0, angles)]
+    run = track_targets(controller, cost, q0, targets, epsilon_max=epsilon_max, max_iterations=max_iterations)
+    return run.trajectory, run.converged
 
 
-def tracking_family(
+def ellipse(
     controller: Controller,
     cost: Cost,
     *,
-    paths: int = 50,
-    seed: int = 0,
-    box: tuple[object, object] = (paper.CUBE_LOWER, paper.CUBE_UPPER),
+    path: EllipsePath = PAPER_ELLIPSE,
+    start: object = None,
+    cycles: int = 1,
+    turn: float = 0.0,
     epsilon_max: float = paper.EPSILON_MAX,
     max_iterations: int = 50,
 ) -> ExperimentResult:
-    """The tracking experiment: every path of :func:`path_family` from a seeded start.
+    """The ellipse experiment (Figs. 7-10, 15-19): its row is ``ellipse``, or ``ellipse-turning`` with a turn.
 
-    Starts respect the cost's joint bounds (theta_4 in (-1.25, 1.25) for the
-    paper's joint-limit cost) and are the same for every controller.
+    On the PowerCube no controller can track the paper's ellipse with the pose
+    held: the pose task's one degree of redundancy never moves theta_4 (the
+    elbow angle is set by the shoulder-wrist distance, tested), and from the
+    paper's start the held-orientation path needs theta_4 up to about 2.2 rad,
+    past the 1.57 rad hardware limit, from instant 25 on. The rows measure what
+    each controller does there; pass a smaller ``path`` to track one within reach.
 
     Args:
         controller: Any controller.
-        cost: Cost of the runs (its bounds also bound the starts).
-        paths: Paths in the family.
-        seed: Seed of the paths and of the starts.
-        box: Box the paths lie in [m].
-        epsilon_max: Predicted-error tolerance of the iteration [m].
+        cost: Cost of the run.
+        path: The ellipse, eq. (18) by default.
+        start: Start configuration (tip at x_d(t_0)); :func:`ellipse_start` by default.
+        cycles: Cycles of 126 instants.
+        turn: Turn about the world's vertical per cycle of what the task asks besides
+            the tip [rad] (the pose's orientation; 0: held at the start's).
+        epsilon_max: Predicted tip error tolerance of the iteration [m].
         max_iterations: Cap of iterations per instant.
     """
-    family = family_starts(controller.robot, cost, paths=paths, seed=seed, box=box)
-    runs = [
-        track_path(controller, cost, path, q0, epsilon_max=epsilon_max, max_iterations=max_iterations)
-        for path, q0 in family
-    ]
-    metrics = make_metrics(**tracking_family_metrics(controller, cost, runs))
-    return ExperimentResult(
-        "tracking", cost.name, controller.name, tuple(r.trajectory for r in runs), metrics
+    robot = controller.robot
+    q0 = ellipse_start(robot, path) if start is None else robot.check_configuration(start)
+    trajectory, converged = run_ellipse(
+        controller,
+        cost,
+        q0,
+        path=path,
+        cycles=cycles,
+        turn=turn,
+        epsilon_max=epsilon_max,
+        max_iterations=max_iterations,
     )
+    metrics = TrackingMetrics(**tracking_values(controller, cost, trajectory, converged, max_iterations))
+    name = "ellipse" if turn == 0.0 else "ellipse-turning"
+    return ExperimentResult(
+        row_name(controller.task, name),
+        cost.name,
+        controller.name,
+        (trajectory,),
+        metrics,
+        task=controller.task,
+    )
+
+
+def tracking_columns(task: Task) -> list[Column]:
+    """The tip's tracking error beside the paper's, the task's, iterations, the watched joint."""
+    return [
+        Figure("tracking max [mm]", "tracking_error_mm_max", 2),
+        Paper("paper", "tracking_error_mm_max", 1),
+        Figure("rms [mm]", "tracking_error_mm_rms", 2),
+        *task.tracking_columns(),
+        Figure("iterations/instant", "iterations_per_instant_mean", 3),
+        Paper("paper", "iterations_per_instant_mean", 3),
+        Figure("converged", "success_rate", 2),
+        JointRange("{joint} range [rad]"),
+        Paper("paper", "theta4_range_rad"),
+        Figure("violations", "limit_violations"),
+        Figure("integral cost", "integral_cost", 4),
+        Figure("step [us]", "step_us_median", 1),
+    ]
+
+
+def _run_ellipse(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult:
+    return ellipse(controller, cost, path=s.ellipse, start=s.ellipse_start, cycles=s.cycles)
+
+
+def _run_turning(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult:
+    return ellipse(
+        controller, cost, path=s.ellipse, start=s.ellipse_start, cycles=s.cycles, turn=ELLIPSE_TURN
+    )
+
+
+#: The ellipse of eq. (18) (Figs. 7-10, 15-19); the pose task holds the start's orientation.
+ELLIPSE = Experiment(
+    "ellipse",
+    _run_ellipse,
+    tracking_columns,
+    captions={
+        "position": "from the paper-like start (chosen on the quadratic SNAC's theta_4 range: SNAC's "
+        "ground; see ellipse-starts for seeded starts)",
+        "pose": "the ellipse with the tool's orientation held at the start's; each instant iterated until "
+        "the predicted errors are below 10 mm and 10 mrad; on the PowerCube the pose fixes theta_4, "
+        "which this path drives past its hardware limit (experiments.tracking.ellipse)",
+    },
+    plots=("ellipse-tracking", "watched-joint"),
+    tuned_on="ellipse-starts",
+)
+#: The ellipse with the orientation turning a quarter turn about the vertical over the cycle.
+ELLIPSE_TURNING = Experiment(
+    "ellipse-turning",
+    _run_turning,
+    tracking_columns,
+    tasks=("pose",),
+    captions={
+        "pose": "as pose-ellipse, the orientation turning about the vertical by a quarter turn over the cycle"
+    },
+)

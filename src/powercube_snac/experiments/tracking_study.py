@@ -31,15 +31,16 @@ from ..costs import Cost
 from ..exceptions import PowercubeSnacError, WorkspaceError
 from ..robots.powercube import powercube
 from ..robots.robot import Robot
+from .families import track_path
+from .paths import family_starts
 from .setup import paper_setup
-from .tracking import family_starts, track_path
 
 
 def growth_report(snac: SNAC, cost: Cost, paths: int, seed: int) -> str:
     """Instants whose predicted error grows, their largest growth, and capped instants."""
     runs = [
         track_path(snac, cost, path, q0)
-        for path, q0 in family_starts(snac.robot, cost, paths=paths, seed=seed)
+        for path, q0 in family_starts(snac.robot, cost.joint_bounds(snac.robot), paths=paths, seed=seed)
     ]
     grew = np.concatenate([r.grew for r in runs])
     increase = np.concatenate([r.largest_increase for r in runs]) * 1e3

@@ -19,13 +19,12 @@ from __future__ import annotations
 from ..costs.joint_limit import PESSIMISTIC, RELAXED
 from .problem import PositioningProblem, evaluate, positioning_problem, true_cost, value
 from .reference import OptimalRun, optimal_run, riccati_rollout, zigzag
-from .rows import NAME, POSITIONING, TOLERANCE, add_optimal_reference, cost_ratios
+from .rows import NAME, TOLERANCE, add_optimal_reference, cost_ratios
 from .solver import SolverResult, solve
 
 __all__ = [
     "NAME",
     "PESSIMISTIC",
-    "POSITIONING",
     "RELAXED",
     "TOLERANCE",
     "OptimalRun",

@@ -106,12 +106,35 @@ def riccati_rollout(problem: PositioningProblem, *, linear_below: float = 1e-6) 
         R = np.asarray(R, dtype=float)
         error = float(np.linalg.norm(e))
         if error >= linear_below or k == 0:
-            P = scipy.linalg.solve_discrete_are(np.eye(m), -J, np.eye(m), np.diag(R))
+            P = riccati_cost(J, R)
         if error > 1e-13:
             step = np.linalg.solve(np.diag(R) + J.T @ P @ J, J.T @ P @ e)
             q = np.clip(q + step, problem.lower, problem.upper)
         Q[k + 1] = q
     return Q
+
+
+#: Smallest eigenvalue of J R^-1 J^T, relative to the largest, the closed-form Riccati cost keeps.
+_SINGULAR_FLOOR = 1e-12
+
+
+def riccati_cost(J: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """P of the DARE for A = I, B = -J, Q = I and R = diag(``R``), the cost-to-go of the linearised task.
+
+    ``scipy.linalg.solve_discrete_are``; where J loses rank (a singular pose
+    Jacobian: the task has a direction no joint moves, so no stabilising P exists
+    and scipy fails), the closed form instead: P commutes with M = J R^-1 J^T and
+    has the eigenvalue p = (1 + sqrt(1 + 4 / mu)) / 2 for each eigenvalue mu of M,
+    mu floored at :data:`_SINGULAR_FLOOR` times the largest (a finite, steep cost
+    in the direction nothing reduces).
+    """
+    m = J.shape[0]
+    try:
+        return scipy.linalg.solve_discrete_are(np.eye(m), -J, np.eye(m), np.diag(R))
+    except (np.linalg.LinAlgError, ValueError):
+        mu, V = np.linalg.eigh((J / R) @ J.T)
+        mu = np.maximum(mu, _SINGULAR_FLOOR * max(float(mu.max()), 1e-300))
+        return (V * (0.5 * (1.0 + np.sqrt(1.0 + 4.0 / mu)))) @ V.T
 
 
 def _linearisation(problem: PositioningProblem, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -123,10 +146,8 @@ def _linearisation(problem: PositioningProblem, q: np.ndarray) -> tuple[np.ndarr
 def _tail(problem: PositioningProblem, q_end: np.ndarray) -> float:
     """1/2 e_H^T P e_H with P of the Riccati equation at theta_H (R pessimistic)."""
     e, J = _linearisation(problem, q_end)
-    m = problem.task.dim
     R = problem.cost.input_weights(q_end, None).R
-    P = scipy.linalg.solve_discrete_are(np.eye(m), -J, np.eye(m), np.diag(np.asarray(R, dtype=float)))
-    return 0.5 * float(e @ P @ e)
+    return 0.5 * float(e @ riccati_cost(J, np.asarray(R, dtype=float)) @ e)
 
 
 @dataclass
@@ -244,23 +265,7 @@ def optimal_run(
     problem = positioning_problem(robot, cost, q0, x_d, horizon, task=task)
     if not cold and not guesses:
         raise InvalidInputError("optimal_run needs a start: pass guesses or cold=True")
-    starts: dict[str, np.ndarray] = {}
-    lower_bound = None
-    riccati = riccati_rollout(problem)
-    relaxed_path = None
-    if cold:
-        starts["riccati"] = riccati
-    if cost.switching:
-        # R = 1 after the first step, inside the closed joint bounds: below every path's true cost.
-        cost_lower, cost_upper = cost.joint_bounds(robot)
-        closed = replace(
-            problem, lower=np.maximum(robot.lower, cost_lower), upper=np.minimum(robot.upper, cost_upper)
-        )
-        relaxed = solve(closed, riccati[1:], RELAXED)
-        lower_bound = relaxed.value
-        relaxed_path = closed.path(relaxed.z)
-        if cold:
-            starts["relaxed-optimum"] = relaxed_path
+    starts, relaxed_path, lower_bound = _cold_starts(problem, cold)
     cold_names = set(starts)
     for name, path in (guesses or {}).items():
         starts[name] = _padded(np.asarray(path, dtype=float), horizon)
@@ -293,6 +298,34 @@ def optimal_run(
         lower_bound=lower_bound,
         tail=_tail(problem, best.q[-1]),
     )
+
+
+def _cold_starts(
+    problem: PositioningProblem, cold: bool
+) -> tuple[dict[str, np.ndarray], np.ndarray | None, float | None]:
+    """The starts no controller gives, the relaxed optimum's path and its value (the lower bound).
+
+    The local LQR policy (:func:`riccati_rollout`) and, for a switching cost, the
+    optimum of the relaxed cost (R = 1 after the first step, inside the closed
+    joint bounds: below every path's true cost), solved from it. The relaxed
+    optimum is computed for the bound even when ``cold`` is false.
+    """
+    robot, cost = problem.robot, problem.cost
+    starts: dict[str, np.ndarray] = {}
+    riccati = riccati_rollout(problem)
+    if cold:
+        starts["riccati"] = riccati
+    if not cost.switching:
+        return starts, None, None
+    cost_lower, cost_upper = cost.joint_bounds(robot)
+    closed = replace(
+        problem, lower=np.maximum(robot.lower, cost_lower), upper=np.minimum(robot.upper, cost_upper)
+    )
+    relaxed = solve(closed, riccati[1:], RELAXED)
+    relaxed_path = closed.path(relaxed.z)
+    if cold:
+        starts["relaxed-optimum"] = relaxed_path
+    return starts, relaxed_path, relaxed.value
 
 
 def _padded(path: np.ndarray, horizon: int) -> np.ndarray:

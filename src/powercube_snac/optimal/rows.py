@@ -20,9 +20,10 @@ import numpy as np
 from .. import paper
 from ..costs import Cost
 from ..exceptions import InvalidInputError
-from ..experiments.pose import pose_metric_values
-from ..experiments.records import ExperimentResult, Metrics, Trajectory, finite_or_none
+from ..experiments import PositioningMetrics, find_experiment
+from ..experiments.records import ExperimentResult, Trajectory, finite_or_none
 from ..robots.robot import Robot
+from ..tasks import Task
 from .reference import OptimalRun, optimal_run
 
 
@@ -37,8 +38,6 @@ class Comparison(Protocol):
 
 #: Name of the reference row.
 NAME = "optimal"
-#: Experiments that get a reference row.
-POSITIONING = ("fixed-target", "random-targets", "pose-fixed-target", "pose-random-targets")
 #: Relative slack of "a controller beats the reference" (solver and round-off tolerance).
 TOLERANCE = 1e-9
 
@@ -133,9 +132,7 @@ def optimal_result(
             step_us=np.array([]),
             cost=run.cost,
             # The reference carries what the controllers' runs carry.
-            orientation_error=None
-            if source.orientation_error is None
-            else np.array([task.errors(robot, q, source.target)["orientation"] for q in run.q]),
+            task_errors=_task_errors(task, robot, run.q, source),
             target=source.target,
         )
         for run, source in zip(runs, results[0].trajectories)
@@ -147,18 +144,12 @@ def optimal_result(
     Q = np.concatenate([t.q for t in trajectories])
     costs = np.array([run.cost for run in runs])
     bounds = [run.lower_bound for run in runs if run.lower_bound is not None]
-    metrics = Metrics(
+    task_fields = task.positioning_fields(trajectories)
+    metrics = PositioningMetrics(
         steps_to_accuracy_median=finite_or_none(np.median(steps_to)),
         steps_to_accuracy_max=finite_or_none(steps_to.max()),
-        error_after_10_steps_mm_median=float(
-            np.median([t.error_norm[min(10, horizon)] for t in trajectories])
-        )
-        * 1e3,
-        error_after_20_steps_mm_median=float(
-            np.median([t.error_norm[min(20, horizon)] for t in trajectories])
-        )
-        * 1e3,
-        success_rate=float(np.isfinite(steps_to).mean()),
+        success_rate=task_fields.pop("success_rate"),
+        task_fields=task_fields,
         steps_budget=horizon,
         joint_min_rad=Q.min(axis=0).tolist(),
         joint_max_rad=Q.max(axis=0).tolist(),
@@ -173,10 +164,17 @@ def optimal_result(
         integral_cost_lower_bound=float(np.mean(bounds)) if bounds else None,
         notes=_notes(cost, runs, results),
     )
-    metrics = replace(metrics, **pose_metric_values(trajectories))
     return ExperimentResult(
         experiment, cost.name, NAME, tuple(trajectories), metrics, settings=None, task=task
     )
+
+
+def _task_errors(task: Task, robot: Robot, Q: np.ndarray, source: Trajectory) -> dict[str, np.ndarray]:
+    """The task's errors beside the tip's at every configuration of the reference path."""
+    if not source.task_errors:
+        return {}
+    table = task.error_table(robot, Q, task.check_target(source.task_target))
+    return {name: table[name] for name in source.task_errors}
 
 
 def _notes(cost: Cost, runs: Sequence[OptimalRun], results: Sequence[ExperimentResult]) -> list[str]:
@@ -235,8 +233,9 @@ def with_ratios(result: ExperimentResult, ratios: np.ndarray, bounds: np.ndarray
     if bounds is not None:
         costs = np.array([t.cost for t in result.trajectories])
         to_bound = _summary(costs / bounds)[0]
+    positioning: PositioningMetrics = result.metrics  # type: ignore[assignment]  # an optimal experiment's
     metrics = replace(
-        result.metrics,
+        positioning,
         cost_ratio_to_optimal_mean=mean,
         cost_ratio_to_optimal_median=median,
         cost_ratio_to_optimal_max=worst,
@@ -268,7 +267,7 @@ def add_optimal_reference(
     groups = dict.fromkeys(
         (r.experiment, r.cost)
         for r in comparison.results
-        if r.experiment in POSITIONING and r.controller != NAME
+        if r.controller != NAME and find_experiment(r.experiment, r.task).optimal
     )
     for experiment, cost_name in groups:
         indices = [

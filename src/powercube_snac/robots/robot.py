@@ -279,11 +279,14 @@ class Robot:
         J = pin.getFrameJacobian(model, data, frame_id, pin.LOCAL_WORLD_ALIGNED).copy()
         return placement, J
 
-    def position(self, q: object) -> np.ndarray:
-        """Tip position in the world frame [m] at configuration ``q`` [rad]."""
-        return self._position(self.check_configuration(q))
+    def position(self, q: object, *, check: bool = True) -> np.ndarray:
+        """Tip position in the world frame [m] at configuration ``q`` [rad].
 
-    def _position(self, q: np.ndarray) -> np.ndarray:
+        ``check=False`` skips the validation of ``q`` (a checked float vector, as in
+        :meth:`kinematics`).
+        """
+        if check:
+            q = self.check_configuration(q)
         data = self.data
         pin.forwardKinematics(self.model, data, q)
         return pin.updateFramePlacement(self.model, data, self._frame_id).translation.copy()
@@ -368,8 +371,8 @@ class Robot:
             q = np.clip(q + step, self.lower, self.upper)
         raise WorkspaceError(
             f"could not place the tip of {self.name} at {target.tolist()} [m] from the given seed "
-            f"(left {np.linalg.norm(target - self._position(q)):.2e} m away); the point is out of "
-            "reach or the seed is poor, try another"
+            f"(left {np.linalg.norm(target - self.position(q, check=False)):.2e} m away); the point is out "
+            "of reach or the seed is poor, try another"
         )
 
     # -- sampling -------------------------------------------------------------------
