@@ -11,6 +11,8 @@ import sys
 import numpy
 from setuptools import Extension, setup
 
+_KERNEL = "src/powercube_snac/kernels"
+
 # No fused multiply-add: the compiled kernel must round exactly like numpy.
 _FLAGS = [] if sys.platform == "win32" else ["-ffp-contract=off"]
 
@@ -18,8 +20,9 @@ setup(
     ext_modules=[
         Extension(
             "powercube_snac.kernels._snac",
-            ["src/powercube_snac/kernels/_snac.c"],
+            [f"{_KERNEL}/{name}.c" for name in ("_snac", "_snac_solve", "_snac_pose", "_snac_batch")],
             include_dirs=[numpy.get_include()],
+            depends=[f"{_KERNEL}/_snac.h"],
             extra_compile_args=_FLAGS,
             optional=True,
         )

@@ -2,11 +2,22 @@
 
 ``"numpy"`` is always there; ``"compiled"`` (a small C extension) when the
 package was built with a C compiler. ``"auto"`` picks the compiled one if it
-is built. Both give the same numbers to rounding (tests/test_kernels.py,
-tests/test_kernel_laws.py). Each kernel is one implementation tier of every
-law: the SNAC's, and the baselines' pseudoinverse, damped and weighted solves
-(``task_step``, ``nullspace_step``), which the numpy kernel hands to LAPACK
-and the compiled one solves itself, 3 x 3 at a time.
+is built. Both give the same numbers to rounding and make the same decisions
+(tests/test_kernels.py, tests/test_kernel_laws.py, tests/test_kernel_pose.py,
+tests/test_kernel_laws_pose.py, tests/test_kernel_batch.py). Each kernel is one
+implementation tier of:
+
+* every law, for a task of dimension m (the position's 3, the pose's 6): the
+  SNAC's (its costate with the 8-rule firing), and the baselines'
+  pseudoinverse, damped and weighted solves (``task_step``,
+  ``nullspace_step``), which the numpy kernel hands to LAPACK and the compiled
+  one solves itself, m x m at a time (Cholesky, one-sided Jacobi SVD);
+* the input checks (``check_vector``; ``check_pose`` for 4 x 4 pose targets)
+  and the pose task's inputs after one Pinocchio pass (``pose_inputs``,
+  ``log3``): written into the caller's buffers, nothing allocated;
+* training's batched work (``pose_inputs_batch``, ``costate_batch``,
+  ``update_batch``), which the numpy kernel does with the critic's own numpy
+  expressions and the compiled one row by row in the same order of operations.
 
 >>> from powercube_snac.kernels import available_kernels, get_kernel
 >>> "numpy" in available_kernels

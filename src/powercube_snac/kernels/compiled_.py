@@ -1,4 +1,4 @@
-"""The compiled backend: ``_snac.c``, built by ``pip install`` when a C compiler is present.
+"""The compiled backend: ``_snac*.c``, built by ``pip install`` when a C compiler is present.
 
 Importing this module raises ``ImportError`` when the extension was not built,
 or was built from an older ``_snac.c`` that lacks one of the kernel's functions
@@ -19,6 +19,12 @@ _FUNCTIONS = (
     "nullspace_step",
     "check_vector",
     "overshoot_guard",
+    "check_pose",
+    "log3",
+    "pose_inputs",
+    "pose_inputs_batch",
+    "costate_batch",
+    "update_batch",
 )
 
 _missing = [name for name in _FUNCTIONS if not hasattr(_snac, name)]

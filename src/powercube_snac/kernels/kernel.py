@@ -1,4 +1,9 @@
-"""The interface of a hot-path backend: functions of plain arrays."""
+"""The interface of a hot-path backend: functions of plain arrays.
+
+Every function checks nothing it need not: the arrays come from the objects
+that own them, already validated, and the compiled twins check only what
+would otherwise read or write out of bounds (shapes, dtypes, writable outputs).
+"""
 
 from __future__ import annotations
 
@@ -12,16 +17,30 @@ SnacLaw = Callable[
     [np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None, bool],
     tuple[np.ndarray, bool],
 ]
+#: ``pose_inputs(placement, J, target, length, x, x_d) -> None`` (and the batch, with a leading n).
+PoseInputs = Callable[[np.ndarray, np.ndarray, np.ndarray, float, np.ndarray, np.ndarray], None]
+#: ``costate_batch(params, weights, X, E, gain, zones, memberships, clamped, lam) -> None``.
+CostateBatch = Callable[
+    [np.ndarray, np.ndarray, np.ndarray, np.ndarray, float, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    None,
+]
+#: ``update_batch(weights, zones, memberships, E, residual, step, gain) -> None``.
+UpdateBatch = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float], None]
 
 
 @dataclass(frozen=True)
 class Kernel:
-    """One backend of the per-step work: the SNAC law and the shared joint-limit helpers.
+    """One backend of the per-step work: the controllers' laws, the task inputs, training's batches.
 
     Every backend computes the same numbers (to rounding) from the same
-    arrays; the arrays come from the objects that own them
-    (``FuzzyCritic.kernel_inputs``, ``JointLimitCost.kernel_table``,
-    ``LimitSafeguard.bounds``), so a backend holds no state.
+    arrays and makes the same decisions; the arrays come from the objects that
+    own them (``FuzzyCritic.kernel_inputs``, ``JointLimitCost.kernel_table``,
+    ``LimitSafeguard.bounds``), so a backend holds no state. The laws take a
+    task of dimension m (the length of ``x``; 3 for the tip position, 6 for
+    the pose, at most 6 in the compiled kernel) and an m x nq Jacobian.
+    Outputs named as arguments (``x``, ``x_d``, ``J``, ``zones``, ...) are
+    float64 (int64, bool) arrays the call writes into: nothing is allocated
+    for them, and they must be distinct, writable arrays.
 
     Attributes:
         name: Registry name (``"numpy"``, ``"compiled"``).
@@ -52,6 +71,36 @@ class Kernel:
         check_vector: ``(value, size) -> value`` if it is a float64 vector of
             that length with finite entries, else ``None`` (the fast path of
             ``Controller.step``'s input checks).
+        check_pose: ``(value, tolerance) -> value`` if it is a float64
+            ``(4, 4)`` array (any strides) with finite entries, a translation of
+            at most 1e150 m per axis, the last row exactly ``[0, 0, 0, 1]`` and
+            a rotation block R with ``max |R^T R - I|`` and ``|det R - 1|`` at
+            most ``tolerance`` (``tasks.ROTATION_TOLERANCE``); else ``None``, and
+            the caller's validator converts it (an SE3, a list) or says what is
+            wrong. Nothing is copied; the numpy twin decides as
+            ``PoseTask.check_target`` does, the compiled one alike except within
+            a few ulps of the tolerance (its det R is a cofactor expansion).
+        log3: ``(rotation) -> w``, the rotation vector of a 3 x 3 rotation:
+            Pinocchio's ``log3`` (the compiled twin implements its formulas,
+            branches near 0 and pi included, and agrees to about an ulp).
+        pose_inputs: ``(placement, J, target, length, x, x_d) -> None``, the
+            pose task's inputs after one Pinocchio pass, in place: from the
+            tool's 4 x 4 placement (``SE3.homogeneous``) and the checked 4 x 4
+            target, ``x = [p, 0, 0, 0]`` and ``x_d = [p_d, l log3(R_d R^T)]``
+            into the ``(6,)`` buffers, and the angular rows of the 6 x nq
+            world-aligned ``J`` scaled by ``l`` (``J = [J_v; l J_w]``).
+        pose_inputs_batch: ``(placements, J, goals, length, X, X_d) -> None``,
+            :attr:`pose_inputs` for ``(n, 4, 4)`` placements and goals,
+            ``(n, 6, nq)`` Jacobians and ``(n, 6)`` outputs (training).
+        costate_batch: ``(params, weights, X, E, gain, zones, memberships,
+            clamped, lam) -> None``: ``FuzzyCritic.firing`` at the tip
+            positions ``X[:, :3]`` (``zones`` and ``memberships`` ``(B, 8)``,
+            ``clamped`` ``(B,)``) and lambda_hat of eq. (12) for the errors
+            ``E`` ``(B, m)`` into ``lam`` ``(B, m)``; ``weights`` is the critic's
+            ``flat_weights`` ``(zones, m, m)``, ``gain`` its K.
+        update_batch: ``(weights, zones, memberships, E, residual, step, gain)
+            -> None``: ``FuzzyCritic.update`` in place on the C-contiguous
+            ``weights`` ``(zones, m, m)``.
         overshoot_guard: ``(x, x_d, J, dq) -> dq``, a copy scaled to the
             minimiser of the linearised error (the SNAC's overshoot guard), or
             ``None`` where ``dq`` does not reduce the linearised error at all.
@@ -71,3 +120,9 @@ class Kernel:
     ]
     check_vector: Callable[[object, int], np.ndarray | None]
     overshoot_guard: Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray | None]
+    check_pose: Callable[[object, float], np.ndarray | None]
+    log3: Callable[[np.ndarray], np.ndarray]
+    pose_inputs: PoseInputs
+    pose_inputs_batch: PoseInputs
+    costate_batch: CostateBatch
+    update_batch: UpdateBatch

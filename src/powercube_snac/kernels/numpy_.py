@@ -4,7 +4,9 @@ Single points use Python floats per axis (cheaper than numpy calls on
 3-vectors); the joint-limit helpers are numpy expressions that also take
 batches of configurations ``(..., nq)``. :func:`costate` and :func:`snac_law`
 serve a task of any dimension m (the position's 3, the pose's 6), with the tip
-position in the first three entries of the task value x.
+position in the first three entries of the task value x. The pose task's inputs
+are in :mod:`.numpy_pose`, training's batched critic work in :mod:`.numpy_batch`,
+the baselines' solves in :mod:`.numpy_pinv`.
 """
 
 from __future__ import annotations
@@ -14,7 +16,9 @@ import math
 import numpy as np
 
 from .kernel import Kernel
+from .numpy_batch import costate_batch, update_batch
 from .numpy_pinv import check_vector, task_solve, task_step
+from .numpy_pose import check_pose, log3, pose_inputs, pose_inputs_batch
 
 
 def normalised_pair(a: float, u: float) -> tuple[float, float]:
@@ -214,4 +218,10 @@ KERNEL = Kernel(
     nullspace_step,
     check_vector,
     overshoot_guard,
+    check_pose,
+    log3,
+    pose_inputs,
+    pose_inputs_batch,
+    costate_batch,
+    update_batch,
 )

@@ -1,0 +1,414 @@
+/*
+ * The baselines' laws (twins of kernels/numpy_pinv.py), for an m x N task
+ * Jacobian J, 1 <= m <= MAX_TASK (3 for the tip position, 6 for the pose),
+ * and joint weights w (D = diag(1 / w); identity without them):
+ *   - the SVD route: a one-sided (Hestenes) Jacobi SVD of B = (J D^1/2)^T,
+ *     N x m: rotations of pairs of its columns until they are orthogonal,
+ *     B V = [b_0 .. b_m-1] with sigma_i = |b_i|; then
+ *     (J D^1/2)^+ v = sum_i b_i (V_i . v) / sigma_i^2, singular values
+ *     sigma_i <= rcond * sigma_max dropped as the numpy tier's SVD (LAPACK's
+ *     dgesdd) drops them, or sigma_i / (sigma_i^2 + d^2) when damped. Work:
+ *     a few sweeps of m (m - 1) / 2 column pairs, O(N) each; no squared
+ *     condition number;
+ *   - the Cholesky route: the normal equations (J D J^T + d^2 I) y = v by an
+ *     m x m Cholesky factorisation, dtheta = D J^T y; where the matrix is not
+ *     numerically positive definite (a pivot <= 0) the SVD route answers.
+ *
+ * Every sum runs in index order starting from its first term (or from 0.0
+ * where the 3-D kernel did), the Cholesky factor is built row by row and the
+ * Jacobi pairs are visited (0, 1), (0, 2), ..., (1, 2), ...: for m = 3 this is,
+ * operation for operation, the 3 x 3 kernel the paper's Tables III/IV were
+ * measured with (tests/test_kernel_m3.py compares its recorded outputs bit
+ * for bit).
+ */
+#define NO_IMPORT_ARRAY
+#include "_snac.h"
+
+/*
+ * out[k] = base[k] + sqrt(D_k) sum_i c_i b_ik (base NULL: 0), from the
+ * one-sided Jacobi SVD of B = (J D^1/2)^T held column-major in b (m columns of nq).
+ */
+static void
+svd_solve(const int m, PyArrayObject *J, PyArrayObject *weights, double damping_sq, double rcond,
+          const double *v, double *b, const double *base, double *out)
+{
+    npy_intp nq = PyArray_DIM(J, 1);
+    for (npy_intp k = 0; k < nq; ++k) {
+        double scale = weights == NULL ? 1.0 : 1.0 / sqrt(AT1(weights, k));
+        for (int i = 0; i < m; ++i) {
+            b[i * nq + k] = AT2(J, i, k) * scale;
+        }
+    }
+    double V[MAX_TASK][MAX_TASK];
+    for (int i = 0; i < m; ++i) {
+        for (int j = 0; j < m; ++j) {
+            V[i][j] = i == j ? 1.0 : 0.0;
+        }
+    }
+    const double tolerance = (double)nq * 2.220446049250313e-16;
+    for (int sweep = 0; sweep < 64; ++sweep) {
+        int rotated = 0;
+        for (int p = 0; p < m - 1; ++p) {
+            for (int q = p + 1; q < m; ++q) {
+                double *bp = b + p * nq, *bq = b + q * nq;
+                double alpha = 0.0, beta = 0.0, gamma = 0.0;
+                for (npy_intp k = 0; k < nq; ++k) {
+                    alpha += bp[k] * bp[k];
+                    beta += bq[k] * bq[k];
+                    gamma += bp[k] * bq[k];
+                }
+                if (!(fabs(gamma) > tolerance * sqrt(alpha * beta))) {
+                    continue; /* orthogonal to working precision (or a zero column) */
+                }
+                rotated = 1;
+                /* The rotation that makes the pair orthogonal, t = tan of its angle (the smaller root). */
+                double zeta = (beta - alpha) / (2.0 * gamma);
+                double t = fabs(zeta) > 1e150
+                               ? 0.5 / zeta
+                               : (zeta >= 0.0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));
+                double c = 1.0 / sqrt(1.0 + t * t), s = c * t;
+                for (npy_intp k = 0; k < nq; ++k) {
+                    double x = bp[k], y = bq[k];
+                    bp[k] = c * x - s * y;
+                    bq[k] = s * x + c * y;
+                }
+                for (int k = 0; k < m; ++k) {
+                    double x = V[k][p], y = V[k][q];
+                    V[k][p] = c * x - s * y;
+                    V[k][q] = s * x + c * y;
+                }
+            }
+        }
+        if (!rotated) {
+            break;
+        }
+    }
+    double sigma_sq[MAX_TASK], top = 0.0, coefficient[MAX_TASK];
+    for (int i = 0; i < m; ++i) {
+        double sum = 0.0;
+        for (npy_intp k = 0; k < nq; ++k) {
+            sum += b[i * nq + k] * b[i * nq + k];
+        }
+        sigma_sq[i] = sum;
+        top = sum > top ? sum : top;
+    }
+    double cutoff = rcond * sqrt(top);
+    for (int i = 0; i < m; ++i) {
+        double projection = V[0][i] * v[0];
+        for (int j = 1; j < m; ++j) {
+            projection += V[j][i] * v[j];
+        }
+        if (damping_sq != 0.0) {
+            coefficient[i] = projection / (sigma_sq[i] + damping_sq);
+        }
+        else {
+            coefficient[i] = sqrt(sigma_sq[i]) > cutoff ? projection / sigma_sq[i] : 0.0;
+        }
+    }
+    for (npy_intp k = 0; k < nq; ++k) {
+        double value = coefficient[0] * b[k];
+        for (int i = 1; i < m; ++i) {
+            value += coefficient[i] * b[i * nq + k];
+        }
+        if (weights != NULL) {
+            value = value / sqrt(AT1(weights, k));
+        }
+        out[k] = base == NULL ? value : base[k] + value;
+    }
+}
+
+/* A = J D J^T + damping_sq I (m x m, both triangles); D from `weights` (NULL: identity). */
+static void
+normal_matrix(const int m, PyArrayObject *J, PyArrayObject *weights, double damping_sq,
+              double A[MAX_TASK][MAX_TASK])
+{
+    npy_intp nq = PyArray_DIM(J, 1);
+    for (int i = 0; i < m; ++i) {
+        for (int j = 0; j < m; ++j) {
+            A[i][j] = 0.0;
+        }
+    }
+    for (npy_intp k = 0; k < nq; ++k) {
+        double d = weights == NULL ? 1.0 : 1.0 / AT1(weights, k);
+        double c[MAX_TASK];
+        for (int i = 0; i < m; ++i) {
+            c[i] = AT2(J, i, k);
+        }
+        for (int i = 0; i < m; ++i) {
+            double s = c[i] * d;
+            for (int j = i; j < m; ++j) {
+                A[i][j] += s * c[j];
+            }
+        }
+    }
+    for (int i = 1; i < m; ++i) {
+        for (int j = 0; j < i; ++j) {
+            A[i][j] = A[j][i];
+        }
+    }
+    for (int i = 0; i < m; ++i) {
+        A[i][i] += damping_sq;
+    }
+}
+
+/*
+ * y = A^-1 v by Cholesky (A = L L^T, L row by row); 0, or -1 when a pivot is
+ * not positive (A not numerically positive definite).
+ */
+static int
+cholesky_solve(const int m, double A[MAX_TASK][MAX_TASK], const double *v, double *y)
+{
+    double L[MAX_TASK][MAX_TASK], z[MAX_TASK];
+    for (int i = 0; i < m; ++i) {
+        for (int j = 0; j < i; ++j) {
+            double s = A[i][j];
+            for (int k = 0; k < j; ++k) {
+                s -= L[i][k] * L[j][k];
+            }
+            L[i][j] = s / L[j][j];
+        }
+        double pivot = A[i][i];
+        for (int k = 0; k < i; ++k) {
+            pivot -= L[i][k] * L[i][k];
+        }
+        if (!(pivot > 0.0)) {
+            return -1;
+        }
+        L[i][i] = sqrt(pivot);
+    }
+    for (int i = 0; i < m; ++i) {
+        double s = v[i];
+        for (int k = 0; k < i; ++k) {
+            s -= L[i][k] * z[k];
+        }
+        z[i] = s / L[i][i];
+    }
+    for (int i = m - 1; i >= 0; --i) {
+        double s = z[i];
+        for (int k = i + 1; k < m; ++k) {
+            s -= L[k][i] * y[k];
+        }
+        y[i] = s / L[i][i];
+    }
+    return 0;
+}
+
+/*
+ * out = base + D J^T (J D J^T + damping_sq I)^+ v (base NULL: 0): by Cholesky if
+ * asked or damped, else (or where Cholesky fails) by the SVD route. 0, or -1
+ * with MemoryError set.
+ */
+static int
+task_solve(const int m, PyArrayObject *J, PyArrayObject *weights, double damping_sq, double rcond, int cholesky,
+           const double *v, const double *base, double *out)
+{
+    npy_intp nq = PyArray_DIM(J, 1);
+    if (cholesky || damping_sq != 0.0) {
+        double A[MAX_TASK][MAX_TASK], y[MAX_TASK];
+        normal_matrix(m, J, weights, damping_sq, A);
+        if (cholesky_solve(m, A, v, y) == 0) {
+            for (npy_intp k = 0; k < nq; ++k) {
+                double value = y[0] * AT2(J, 0, k);
+                for (int i = 1; i < m; ++i) {
+                    value += y[i] * AT2(J, i, k);
+                }
+                if (weights != NULL) {
+                    value = value / AT1(weights, k);
+                }
+                out[k] = base == NULL ? value : base[k] + value;
+            }
+            return 0;
+        }
+    }
+    double small[MAX_TASK * SMALL_NQ];
+    double *b = nq <= SMALL_NQ ? small : (double *)PyMem_Malloc((size_t)m * (size_t)nq * sizeof(double));
+    if (b == NULL) {
+        PyErr_NoMemory();
+        return -1;
+    }
+    svd_solve(m, J, weights, damping_sq, rcond, v, b, base, out);
+    if (b != small) {
+        PyMem_Free(b);
+    }
+    return 0;
+}
+
+/*
+ * task_solve with m a constant where it is the position's 3 or the pose's 6
+ * (the small loops then unroll), the same arithmetic either way.
+ */
+static int
+task_solve_m(int m, PyArrayObject *J, PyArrayObject *weights, double damping_sq, double rcond, int cholesky,
+             const double *v, const double *base, double *out)
+{
+    if (m == 3) {
+        return task_solve(3, J, weights, damping_sq, rcond, cholesky, v, base, out);
+    }
+    if (m == 6) {
+        return task_solve(6, J, weights, damping_sq, rcond, cholesky, v, base, out);
+    }
+    return task_solve(m, J, weights, damping_sq, rcond, cholesky, v, base, out);
+}
+
+/*
+ * The task step v = gain * (x_d - x) from args[0..2] (x, x_d, gain; m = the
+ * length of x, 1 <= m <= MAX_TASK) and J (m x nq, float64) from args[3]; m
+ * and nq in *m, *nq. -1 with an exception set on failure; *J is a new
+ * reference (or NULL).
+ */
+static int
+task_and_jacobian(PyObject *const *args, double v[MAX_TASK], PyArrayObject **J, int *m, npy_intp *nq)
+{
+    double gain;
+    *J = NULL;
+    if (as_double(args[2], &gain) < 0) {
+        return -1;
+    }
+    PyArrayObject *x = as_doubles(args[0], 1, "x");
+    if (x == NULL) {
+        return -1;
+    }
+    if (PyArray_DIM(x, 0) < 1 || PyArray_DIM(x, 0) > MAX_TASK) {
+        PyErr_Format(PyExc_ValueError, "x must have length 1 to %d (the task's dimension), got %zd", MAX_TASK,
+                     (Py_ssize_t)PyArray_DIM(x, 0));
+        Py_DECREF(x);
+        return -1;
+    }
+    *m = (int)PyArray_DIM(x, 0);
+    PyArrayObject *x_d = as_doubles(args[1], 1, "x_d");
+    if (x_d == NULL || check_length(x_d, *m, "x_d") < 0) {
+        Py_DECREF(x);
+        Py_XDECREF(x_d);
+        return -1;
+    }
+    for (int i = 0; i < *m; ++i) {
+        v[i] = gain * (AT1(x_d, i) - AT1(x, i));
+    }
+    Py_DECREF(x);
+    Py_DECREF(x_d);
+    *J = as_doubles(args[3], 2, "J");
+    if (*J == NULL) {
+        return -1;
+    }
+    if (PyArray_DIM(*J, 0) != *m || PyArray_DIM(*J, 1) < 1) {
+        PyErr_Format(PyExc_ValueError, "J must have %d rows and at least 1 column, got shape (%zd, %zd)", *m,
+                     (Py_ssize_t)PyArray_DIM(*J, 0), (Py_ssize_t)PyArray_DIM(*J, 1));
+        return -1;
+    }
+    *nq = PyArray_DIM(*J, 1);
+    return 0;
+}
+
+/* Optional weights (None or a positive vector of length nq): new reference or NULL in *w. */
+static int
+as_weights(PyObject *obj, npy_intp nq, PyArrayObject **w)
+{
+    *w = NULL;
+    if (obj == Py_None) {
+        return 0;
+    }
+    *w = as_doubles(obj, 1, "weights");
+    return *w == NULL || check_length(*w, nq, "weights") < 0 ? -1 : 0;
+}
+
+/*
+ * task_step(x, x_d, gain, J, weights, damping_sq, rcond, cholesky) -> dtheta
+ *
+ * dtheta = D J^T (J D J^T + damping_sq I)^+ v for v = gain (x_d - x),
+ * D = diag(1 / weights) (None: identity): the minimum-norm (damping_sq = 0),
+ * damped least-squares and weighted least-norm laws, for a task of any
+ * dimension m <= 6 (the length of x).
+ */
+PyObject *
+snac_task_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (check_nargs("task_step", nargs, 8) < 0) {
+        return NULL;
+    }
+    PyObject *result = NULL;
+    PyArrayObject *J = NULL, *weights = NULL;
+    npy_intp nq;
+    int m, cholesky;
+    double damping_sq, rcond, v[MAX_TASK];
+    if (as_double(args[5], &damping_sq) < 0 || as_double(args[6], &rcond) < 0 ||
+        (cholesky = PyObject_IsTrue(args[7])) < 0) {
+        return NULL;
+    }
+    if (task_and_jacobian(args, v, &J, &m, &nq) < 0 || as_weights(args[4], nq, &weights) < 0) {
+        goto done;
+    }
+    result = PyArray_SimpleNew(1, &nq, NPY_DOUBLE);
+    if (result != NULL && task_solve_m(m, J, weights, damping_sq, rcond, cholesky, v, NULL,
+                                       (double *)PyArray_DATA((PyArrayObject *)result)) < 0) {
+        Py_CLEAR(result);
+    }
+done:
+    Py_XDECREF(J);
+    Py_XDECREF(weights);
+    return result;
+}
+
+/*
+ * nullspace_step(x, x_d, gain, J, table, q, k0, max_self_motion, rcond, cholesky) -> dtheta
+ *
+ * Liegeois' gradient projection: z = -k0 dH/dtheta (scaled down so that no
+ * joint moves more than max_self_motion), dtheta = z + J^+ (v - J z) for
+ * v = gain (x_d - x), for a task of any dimension m <= 6.
+ */
+PyObject *
+snac_nullspace_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (check_nargs("nullspace_step", nargs, 10) < 0) {
+        return NULL;
+    }
+    PyObject *result = NULL;
+    PyArrayObject *table = NULL, *q = NULL, *J = NULL;
+    npy_intp nq, nj;
+    int m, cholesky;
+    double k0, limit, rcond, v[MAX_TASK];
+    if (as_double(args[6], &k0) < 0 || as_double(args[7], &limit) < 0 || as_double(args[8], &rcond) < 0 ||
+        (cholesky = PyObject_IsTrue(args[9])) < 0) {
+        return NULL;
+    }
+    if (task_and_jacobian(args, v, &J, &m, &nj) < 0 || snac_table_and_q(args + 4, &table, &q, &nq) < 0) {
+        goto done;
+    }
+    if (nj != nq) {
+        PyErr_Format(PyExc_ValueError, "J has %zd columns, the table %zd joints", (Py_ssize_t)nj, (Py_ssize_t)nq);
+        goto done;
+    }
+    result = PyArray_SimpleNew(1, &nq, NPY_DOUBLE);
+    if (result == NULL) {
+        goto done;
+    }
+    double *z = (double *)PyArray_DATA((PyArrayObject *)result); /* z first, dtheta in place */
+    double largest = 0.0;
+    for (npy_intp k = 0; k < nq; ++k) {
+        z[k] = -k0 * gradient_at(table, AT1(q, k), k);
+        largest = fabs(z[k]) > largest ? fabs(z[k]) : largest;
+    }
+    if (!(largest <= limit)) {
+        double scale = limit / largest;
+        for (npy_intp k = 0; k < nq; ++k) {
+            z[k] = z[k] * scale;
+        }
+    }
+    double r[MAX_TASK];
+    for (int i = 0; i < m; ++i) {
+        double Jz = 0.0;
+        for (npy_intp k = 0; k < nq; ++k) {
+            Jz += AT2(J, i, k) * z[k];
+        }
+        r[i] = v[i] - Jz;
+    }
+    if (task_solve_m(m, J, NULL, 0.0, rcond, cholesky, r, z, z) < 0) {
+        Py_CLEAR(result);
+    }
+done:
+    Py_XDECREF(table);
+    Py_XDECREF(q);
+    Py_XDECREF(J);
+    return result;
+}
