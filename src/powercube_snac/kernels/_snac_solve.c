@@ -9,20 +9,73 @@
  *     sigma_i <= rcond * sigma_max dropped as the numpy tier's SVD (LAPACK's
  *     dgesdd) drops them, or sigma_i / (sigma_i^2 + d^2) when damped. Work:
  *     a few sweeps of m (m - 1) / 2 column pairs, O(N) each; no squared
- *     condition number;
+ *     condition number (for m > 3 with the savings of svd_solve_tracked);
  *   - the Cholesky route: the normal equations (J D J^T + d^2 I) y = v by an
  *     m x m Cholesky factorisation, dtheta = D J^T y; where the matrix is not
  *     numerically positive definite (a pivot <= 0) the SVD route answers.
  *
  * Every sum runs in index order starting from its first term (or from 0.0
- * where the 3-D kernel did), the Cholesky factor is built row by row and the
- * Jacobi pairs are visited (0, 1), (0, 2), ..., (1, 2), ...: for m = 3 this is,
- * operation for operation, the 3 x 3 kernel the paper's Tables III/IV were
- * measured with (tests/test_kernel_m3.py compares its recorded outputs bit
- * for bit).
+ * where the 3-D kernel did), the Cholesky factor is built row by row, and for
+ * m <= 3 the Jacobi pairs are visited (0, 1), (0, 2), (1, 2) with all three
+ * dot products per pair (svd_solve): for m = 3 this is, operation for
+ * operation, the 3 x 3 kernel the paper's Tables III/IV were measured with
+ * (tests/test_kernel_m3.py compares its recorded outputs bit for bit). For
+ * m > 3, svd_solve_tracked does the same work in less time (its comment says how).
  */
 #define NO_IMPORT_ARRAY
 #include "_snac.h"
+
+/* b = B = (J D^1/2)^T, column-major (m columns of nq): the matrix both SVD routes orthogonalise. */
+static void
+scaled_transpose(const int m, PyArrayObject *J, PyArrayObject *weights, double *b)
+{
+    npy_intp nq = PyArray_DIM(J, 1);
+    for (npy_intp k = 0; k < nq; ++k) {
+        double scale = weights == NULL ? 1.0 : 1.0 / sqrt(AT1(weights, k));
+        for (int i = 0; i < m; ++i) {
+            b[i * nq + k] = AT2(J, i, k) * scale;
+        }
+    }
+}
+
+/*
+ * The end of both SVD routes: out[k] = base[k] + sqrt(D_k) sum_i c_i b_ik
+ * (base NULL: 0) with sigma_i = |b_i| and c_i = u_i / sigma_i^2, u_i = V_i . v,
+ * dropped (0) where sigma_i <= rcond * sigma_max; u_i / (sigma_i^2 + d^2) when damped.
+ */
+static void
+svd_finish(const int m, npy_intp nq, const double *b, const double *u, PyArrayObject *weights, double damping_sq,
+           double rcond, const double *base, double *out)
+{
+    double sigma_sq[MAX_TASK], top = 0.0, coefficient[MAX_TASK];
+    for (int i = 0; i < m; ++i) {
+        double sum = 0.0;
+        for (npy_intp k = 0; k < nq; ++k) {
+            sum += b[i * nq + k] * b[i * nq + k];
+        }
+        sigma_sq[i] = sum;
+        top = sum > top ? sum : top;
+    }
+    double cutoff = rcond * sqrt(top);
+    for (int i = 0; i < m; ++i) {
+        if (damping_sq != 0.0) {
+            coefficient[i] = u[i] / (sigma_sq[i] + damping_sq);
+        }
+        else {
+            coefficient[i] = sqrt(sigma_sq[i]) > cutoff ? u[i] / sigma_sq[i] : 0.0;
+        }
+    }
+    for (npy_intp k = 0; k < nq; ++k) {
+        double value = coefficient[0] * b[k];
+        for (int i = 1; i < m; ++i) {
+            value += coefficient[i] * b[i * nq + k];
+        }
+        if (weights != NULL) {
+            value = value / sqrt(AT1(weights, k));
+        }
+        out[k] = base == NULL ? value : base[k] + value;
+    }
+}
 
 /*
  * out[k] = base[k] + sqrt(D_k) sum_i c_i b_ik (base NULL: 0), from the
@@ -33,12 +86,7 @@ svd_solve(const int m, PyArrayObject *J, PyArrayObject *weights, double damping_
           const double *v, double *b, const double *base, double *out)
 {
     npy_intp nq = PyArray_DIM(J, 1);
-    for (npy_intp k = 0; k < nq; ++k) {
-        double scale = weights == NULL ? 1.0 : 1.0 / sqrt(AT1(weights, k));
-        for (int i = 0; i < m; ++i) {
-            b[i * nq + k] = AT2(J, i, k) * scale;
-        }
-    }
+    scaled_transpose(m, J, weights, b);
     double V[MAX_TASK][MAX_TASK];
     for (int i = 0; i < m; ++i) {
         for (int j = 0; j < m; ++j) {
@@ -83,38 +131,164 @@ svd_solve(const int m, PyArrayObject *J, PyArrayObject *weights, double damping_
             break;
         }
     }
-    double sigma_sq[MAX_TASK], top = 0.0, coefficient[MAX_TASK];
+    double projection[MAX_TASK];
     for (int i = 0; i < m; ++i) {
-        double sum = 0.0;
-        for (npy_intp k = 0; k < nq; ++k) {
-            sum += b[i * nq + k] * b[i * nq + k];
-        }
-        sigma_sq[i] = sum;
-        top = sum > top ? sum : top;
-    }
-    double cutoff = rcond * sqrt(top);
-    for (int i = 0; i < m; ++i) {
-        double projection = V[0][i] * v[0];
+        double sum = V[0][i] * v[0];
         for (int j = 1; j < m; ++j) {
-            projection += V[j][i] * v[j];
+            sum += V[j][i] * v[j];
         }
-        if (damping_sq != 0.0) {
-            coefficient[i] = projection / (sigma_sq[i] + damping_sq);
-        }
-        else {
-            coefficient[i] = sqrt(sigma_sq[i]) > cutoff ? projection / sigma_sq[i] : 0.0;
-        }
+        projection[i] = sum;
     }
+    svd_finish(m, nq, b, projection, weights, damping_sq, rcond, base, out);
+}
+
+/*
+ * The round-robin schedule of the m (m - 1) / 2 column pairs: rounds of
+ * disjoint pairs (the circle method: column 0 fixed, the others turning; a
+ * column sits out a round when m is odd). Returns the number of rounds.
+ */
+static int
+round_robin(const int m, int pairs[MAX_TASK][MAX_TASK / 2][2], int *per_round)
+{
+    int players[MAX_TASK + 1], n = m + (m % 2);
+    for (int i = 0; i < n; ++i) {
+        players[i] = i < m ? i : -1; /* -1: the bye of an odd m */
+    }
+    for (int round = 0; round < n - 1; ++round) {
+        int count = 0;
+        for (int i = 0; i < n / 2; ++i) {
+            int a = players[i], b = players[n - 1 - i];
+            if (a >= 0 && b >= 0) {
+                pairs[round][count][0] = a < b ? a : b;
+                pairs[round][count][1] = a < b ? b : a;
+                ++count;
+            }
+        }
+        per_round[round] = count;
+        int last = players[n - 1];
+        for (int i = n - 1; i > 1; --i) {
+            players[i] = players[i - 1];
+        }
+        players[1] = last;
+    }
+    return n - 1;
+}
+
+/*
+ * svd_solve for m > 3: the same rotations, stopping rule and cutoff at less
+ * cost, which only changes the rounding:
+ *   - the pairs are visited in round-robin order, each round's pairs disjoint,
+ *     so that their dot products and rotation parameters (square roots and
+ *     divisions: the long-latency part) proceed side by side; a round of fewer
+ *     than 3 pairs (m = 4, 5) pairs a zero column with itself for the others;
+ *   - the rotation's parameters take two square roots and one division in a
+ *     chain (the comment in the loop derives them), not two and three;
+ *   - the squared column norms are computed at each sweep's start and
+ *     carried through its rotations (|b_p'|^2 = |b_p|^2 - t gamma,
+ *     |b_q'|^2 = |b_q|^2 + t gamma, exact for the rotation that zeroes gamma),
+ *     so a pair costs one dot product instead of three. (Carried over whole
+ *     runs they lose their accuracy to cancellation on badly scaled weighted
+ *     Jacobians, whose sweeps then stall: hence the fresh start each sweep.)
+ *   - the stopping test compares squares (no square root);
+ *   - u = V^T v is rotated along instead of V (4 flops a rotation, not 4 m).
+ * The singular values of the cutoff are computed from the final columns, as
+ * in svd_solve. (m <= 3 keeps svd_solve: the 3-D figures' arithmetic.)
+ */
+static void
+svd_solve_tracked(const int m, PyArrayObject *J, PyArrayObject *weights, double damping_sq, double rcond,
+                  const double *v, double *b, const double *base, double *out)
+{
+    npy_intp nq = PyArray_DIM(J, 1);
+    scaled_transpose(m, J, weights, b);
+    int pairs[MAX_TASK][MAX_TASK / 2][2], per_round[MAX_TASK];
+    const int rounds = round_robin(m, pairs, per_round);
+    double *zero = b + m * nq; /* the caller's b has room for one more column */
     for (npy_intp k = 0; k < nq; ++k) {
-        double value = coefficient[0] * b[k];
-        for (int i = 1; i < m; ++i) {
-            value += coefficient[i] * b[i * nq + k];
-        }
-        if (weights != NULL) {
-            value = value / sqrt(AT1(weights, k));
-        }
-        out[k] = base == NULL ? value : base[k] + value;
+        zero[k] = 0.0;
     }
+    double u[MAX_TASK], norm_sq[MAX_TASK];
+    for (int i = 0; i < m; ++i) {
+        u[i] = v[i];
+    }
+    const double tolerance = (double)nq * 2.220446049250313e-16;
+    const double tolerance_sq = tolerance * tolerance;
+    for (int sweep = 0; sweep < 64; ++sweep) {
+        for (int i = 0; i < m; ++i) {
+            double sum = 0.0;
+            for (npy_intp k = 0; k < nq; ++k) {
+                sum += b[i * nq + k] * b[i * nq + k];
+            }
+            norm_sq[i] = sum;
+        }
+        int rotated = 0;
+        for (int round = 0; round < rounds; ++round) {
+            const int count = per_round[round];
+            double gamma[MAX_TASK / 2] = {0.0, 0.0, 0.0}, c[MAX_TASK / 2], s[MAX_TASK / 2], t[MAX_TASK / 2];
+            int turn[MAX_TASK / 2];
+            /* Three accumulators side by side; a round of fewer pairs reads a zero column pair. */
+            const double *p0 = b + pairs[round][0][0] * nq, *q0 = b + pairs[round][0][1] * nq;
+            const double *p1 = count > 1 ? b + pairs[round][1][0] * nq : zero;
+            const double *q1 = count > 1 ? b + pairs[round][1][1] * nq : zero;
+            const double *p2 = count > 2 ? b + pairs[round][2][0] * nq : zero;
+            const double *q2 = count > 2 ? b + pairs[round][2][1] * nq : zero;
+            for (npy_intp k = 0; k < nq; ++k) {
+                gamma[0] += p0[k] * q0[k];
+                gamma[1] += p1[k] * q1[k];
+                gamma[2] += p2[k] * q2[k];
+            }
+            for (int r = 0; r < count; ++r) {
+                double alpha = norm_sq[pairs[round][r][0]], beta = norm_sq[pairs[round][r][1]];
+                turn[r] = gamma[r] * gamma[r] > tolerance_sq * (alpha * beta);
+                if (!turn[r]) {
+                    continue; /* orthogonal to working precision (or a zero column) */
+                }
+                /*
+                 * The same rotation as svd_solve's (t = tan of the smaller angle that
+                 * zeroes gamma), with d = beta - alpha and g = 2 gamma written as
+                 * t = sign(d) g / h, h = |d| + sqrt(d^2 + g^2), c = h / w, s = sign(d) g / w,
+                 * w = sqrt(h^2 + g^2): three long-latency operations in a chain, not five.
+                 * Where the squares would overflow, the zeta form answers.
+                 */
+                double d = beta - alpha, g = 2.0 * gamma[r], signed_g = d >= 0.0 ? g : -g;
+                double h = fabs(d) + sqrt(d * d + g * g), w = sqrt(h * h + g * g);
+                if (isfinite(w)) {
+                    double inverse = 1.0 / w;
+                    t[r] = signed_g / h;
+                    c[r] = h * inverse;
+                    s[r] = signed_g * inverse;
+                }
+                else {
+                    double zeta = d / g;
+                    t[r] = fabs(zeta) > 1e150 ? 0.5 / zeta
+                                              : (zeta >= 0.0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));
+                    c[r] = 1.0 / sqrt(1.0 + t[r] * t[r]);
+                    s[r] = c[r] * t[r];
+                }
+            }
+            for (int r = 0; r < count; ++r) {
+                if (!turn[r]) {
+                    continue;
+                }
+                rotated = 1;
+                const int p = pairs[round][r][0], q = pairs[round][r][1];
+                double *restrict bp = b + p * nq, *restrict bq = b + q * nq;
+                for (npy_intp k = 0; k < nq; ++k) {
+                    double x = bp[k], y = bq[k];
+                    bp[k] = c[r] * x - s[r] * y;
+                    bq[k] = s[r] * x + c[r] * y;
+                }
+                norm_sq[p] = norm_sq[p] - t[r] * gamma[r];
+                norm_sq[q] = norm_sq[q] + t[r] * gamma[r];
+                double x = u[p], y = u[q];
+                u[p] = c[r] * x - s[r] * y;
+                u[q] = s[r] * x + c[r] * y;
+            }
+        }
+        if (!rotated) {
+            break;
+        }
+    }
+    svd_finish(m, nq, b, u, weights, damping_sq, rcond, base, out);
 }
 
 /* A = J D J^T + damping_sq I (m x m, both triangles); D from `weights` (NULL: identity). */
@@ -220,13 +394,18 @@ task_solve(const int m, PyArrayObject *J, PyArrayObject *weights, double damping
             return 0;
         }
     }
-    double small[MAX_TASK * SMALL_NQ];
-    double *b = nq <= SMALL_NQ ? small : (double *)PyMem_Malloc((size_t)m * (size_t)nq * sizeof(double));
+    double small[(MAX_TASK + 1) * SMALL_NQ]; /* m columns and a zero one (svd_solve_tracked) */
+    double *b = nq <= SMALL_NQ ? small : (double *)PyMem_Malloc((size_t)(m + 1) * (size_t)nq * sizeof(double));
     if (b == NULL) {
         PyErr_NoMemory();
         return -1;
     }
-    svd_solve(m, J, weights, damping_sq, rcond, v, b, base, out);
+    if (m <= 3) {
+        svd_solve(m, J, weights, damping_sq, rcond, v, b, base, out);
+    }
+    else {
+        svd_solve_tracked(m, J, weights, damping_sq, rcond, v, b, base, out);
+    }
     if (b != small) {
         PyMem_Free(b);
     }

@@ -2,10 +2,11 @@
 
 Here the solves are LAPACK's, through scipy: the SVD pseudoinverse is
 ``dgesdd`` (the numpy tier's SVD), the normal equations ``dposv`` (Cholesky).
-The compiled twins use their own 3 x 3 Cholesky and a one-sided Jacobi SVD
-written for 3 x N; both agree to rounding times the conditioning
-(``tests/test_kernel_laws.py``). These numpy solves take a task Jacobian of any
-row count m <= n (3 for the position task, 6 for the pose task).
+The compiled twins use their own m x m Cholesky and a one-sided Jacobi SVD of
+the m x N Jacobian (m <= 6); both agree to rounding times the conditioning and
+drop the same singular values (``tests/test_kernel_laws.py``,
+``tests/test_kernel_laws_pose.py``). These numpy solves take a task Jacobian of
+any row count m <= n (3 for the position task, 6 for the pose task).
 """
 
 from __future__ import annotations
