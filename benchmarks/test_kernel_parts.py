@@ -30,6 +30,7 @@ import pytest
 import powercube_snac as ps
 from powercube_snac import kernels
 from powercube_snac.critic import FuzzyCritic
+from powercube_snac.kernels.data_views import DataViews, data_views
 from powercube_snac.tasks import ROTATION_TOLERANCE, PoseTask, pose_targets
 from powercube_snac.training.spaces import training_space
 
@@ -189,30 +190,53 @@ def test_snac_law(benchmark, tier, robot, points) -> None:
 
 
 # -- the whole compiled pose step, glued as stage 2 would -------------------------------------
+def views_of(robot: ps.Robot) -> DataViews:
+    views = data_views(robot.model, robot._frame_id)
+    assert views is not None
+    return views
+
+
+@pytest.mark.parametrize("glue", ["homogeneous", "data-views"])
 @pytest.mark.parametrize("law", ["snac", *LAWS])
-def test_compiled_pose_step(benchmark, law, robot, points) -> None:
-    """check_vector(q), check_pose(T), one Pinocchio pass, pose_inputs, the law: no controller around it."""
+def test_compiled_pose_step(benchmark, law, glue, robot, points) -> None:
+    """check_vector(q), check_pose(T), one Pinocchio pass, the pose inputs, the law: no controller around it.
+
+    ``homogeneous``: ``computeFrameJacobian`` and ``updateFramePlacement(...).homogeneous``, then
+    ``pose_inputs``; ``data-views``: ``computeJointJacobians`` and ``updateFramePlacement``, then
+    ``pose_inputs_from_data`` reading the Data through views taken once (no copy out of Pinocchio).
+    """
     kernel = kernels.get_kernel("compiled")
-    model, data, frame, nq = robot.model, robot.data, robot._frame_id, robot.nq
-    check_vector, check_pose, pose_inputs = kernel.check_vector, kernel.check_pose, kernel.pose_inputs
+    model, frame, nq = robot.model, robot._frame_id, robot.nq
+    data, joint_jacobians, rotation, translation, columns = views_of(robot)
+    check_vector, check_pose = kernel.check_vector, kernel.check_pose
+    pose_inputs, from_data = kernel.pose_inputs, kernel.pose_inputs_from_data
     params, cells = pose_critic(robot).kernel_inputs()
     inverse_R = np.ones(nq)
     weighted, damping_sq, cholesky = LAWS.get(law, (False, 0.0, False))
     W = np.linspace(1.0, 3.0, nq) if weighted else None
     snac_law, task_step = kernel.snac_law, kernel.task_step
     following = cycle([(q, goal.homogeneous) for q, goal in zip(*points)])
-    x, x_d = np.empty(6), np.empty(6)
+    J_buffer, x, x_d = np.empty((6, nq)), np.empty(6), np.empty(6)
+
+    def kinematics(q: np.ndarray, T: np.ndarray) -> np.ndarray:
+        if glue == "homogeneous":
+            J = pin.computeFrameJacobian(model, data, q, frame, WORLD)
+            pose_inputs(pin.updateFramePlacement(model, data, frame).homogeneous, J, T, 1.0, x, x_d)
+            return J
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacement(model, data, frame)
+        from_data(joint_jacobians, rotation, translation, columns, T, 1.0, J_buffer, x, x_d, None)
+        return J_buffer
 
     def step() -> np.ndarray:
         q, T = following()
         q, T = check_vector(q, nq), check_pose(T, ROTATION_TOLERANCE)
-        J = pin.computeFrameJacobian(model, data, q, frame, WORLD)
-        pose_inputs(pin.updateFramePlacement(model, data, frame).homogeneous, J, T, 1.0, x, x_d)
+        J = kinematics(q, T)
         if law == "snac":
             return snac_law(params, cells, x, x_d, J, inverse_R, True)[0]
         return task_step(x, x_d, 0.5, J, W, damping_sq, 1e-10, cholesky)
 
-    label(benchmark, law, "step", "compiled", task="pose")
+    label(benchmark, law, "step", "compiled", task="pose", glue=glue)
     assert np.isfinite(benchmark(step)).all()
 
 
@@ -283,9 +307,12 @@ def test_batch_pose_inputs(benchmark, tier, robot, lock_step) -> None:
     benchmark(lambda: batch(H, J, goals, 1.0, X, X_d))
 
 
-@pytest.mark.parametrize("loop", ["today", "frame-jacobian-homogeneous"])
+@pytest.mark.parametrize("loop", ["today", "frame-jacobian-homogeneous", "data-views"])
 def test_batch_pinocchio_loop(benchmark, loop, robot, lock_step) -> None:
-    """The Pinocchio pass over a batch: Robot.pose_kinematics_into, and the loop stage 2 could use."""
+    """The Pinocchio pass over a batch: Robot.pose_kinematics_into, and the loops stage 2 could use.
+
+    ``data-views`` includes the pose inputs (``pose_inputs_from_data`` row by row), the others do not.
+    """
     Q = lock_step["Q"]
     P, rotations, H = np.empty((BATCH, 3)), np.empty((BATCH, 3, 3)), np.empty((BATCH, 4, 4))
     J = np.empty((BATCH, 6, robot.nq))
@@ -293,6 +320,19 @@ def test_batch_pinocchio_loop(benchmark, loop, robot, lock_step) -> None:
     label(benchmark, f"pinocchio-loop-{loop}", "batch", "pinocchio", rows=BATCH)
     if loop == "today":
         benchmark(lambda: robot.pose_kinematics_into(Q, P, rotations, J))
+        return
+    if loop == "data-views":
+        data, joint_jacobians, rotation, translation, columns = views_of(robot)
+        from_data, goals = kernels.get_kernel("compiled").pose_inputs_from_data, lock_step["goals"]
+        X, X_d = np.empty((BATCH, 6)), np.empty((BATCH, 6))
+
+        def in_place() -> None:
+            for i, q in enumerate(Q):
+                pin.computeJointJacobians(model, data, q)
+                pin.updateFramePlacement(model, data, frame)
+                from_data(joint_jacobians, rotation, translation, columns, goals, 1.0, J, X, X_d, i)
+
+        benchmark(in_place)
         return
 
     def tight() -> None:

@@ -17,6 +17,7 @@ import pytest
 import powercube_snac as ps
 from powercube_snac import kernels
 from powercube_snac.kernels import numpy_
+from powercube_snac.kernels.data_views import DataViews, data_views
 from powercube_snac.tasks import ROTATION_TOLERANCE, PoseTask, pose_targets
 from powercube_snac.training.spaces import training_space
 from test_kernel_laws import EPS, compiled_only, relative_error
@@ -286,3 +287,92 @@ def test_compiled_pose_inputs_refuse_what_they_cannot_write() -> None:
         compiled.pose_inputs_batch(G, np.zeros((5, 3, 7)), G, 1.0, X, np.empty((5, 6)))
     with pytest.raises(ValueError, match="X and X_d must be distinct"):
         compiled.pose_inputs_batch(G, np.zeros((5, 6, 7)), G, 1.0, X, X)
+
+
+# -- pose_inputs_from_data -----------------------------------------------------------------
+def views_of(robot: ps.Robot) -> DataViews:
+    views = data_views(robot.model, robot._frame_id)
+    assert views is not None, "Pinocchio's bindings no longer hand out views of the Data"
+    return views
+
+
+def test_data_views_follow_the_data(robot: ps.Robot) -> None:
+    views = views_of(robot)
+    rng = np.random.default_rng(13)
+    for q in rng.uniform(robot.lower, robot.upper, size=(50, robot.nq)):
+        pin.computeJointJacobians(robot.model, views.data, q)
+        placement = pin.updateFramePlacement(robot.model, views.data, robot._frame_id)
+        np.testing.assert_array_equal(views.rotation, placement.rotation)
+        np.testing.assert_array_equal(views.translation, placement.translation)
+        np.testing.assert_array_equal(views.joint_jacobians, np.array(views.data.J))
+    np.testing.assert_array_equal(views.columns, np.arange(robot.nq))
+
+
+@pytest.mark.parametrize("kernel", kernels.available_kernels)
+def test_pose_inputs_from_data_are_pose_task_kinematics(
+    kernel: str, robot: ps.Robot, pose_points: tuple[np.ndarray, list[pin.SE3]]
+) -> None:
+    """One Pinocchio pass and the kernel reading the Data's views give PoseTask.kinematics (J bit for bit)."""
+    from_data = kernels.get_kernel(kernel).pose_inputs_from_data
+    task = PoseTask(0.6)
+    model, frame = robot.model, robot._frame_id
+    data, joint_jacobians, rotation, translation, columns = views_of(robot)
+    J, x, x_d = np.empty((6, robot.nq)), np.empty(6), np.empty(6)
+    for q, goal in zip(*pose_points):
+        x_ref, J_ref, x_d_ref = task.kinematics(robot, q, task.check_target(goal))
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacement(model, data, frame)
+        from_data(joint_jacobians, rotation, translation, columns, goal.homogeneous, 0.6, J, x, x_d, None)
+        np.testing.assert_array_equal(J, J_ref)
+        np.testing.assert_array_equal(x, x_ref)
+        assert relative_error(x_d, x_d_ref) <= RTOL
+
+
+@pytest.mark.parametrize("kernel", kernels.available_kernels)
+def test_pose_inputs_from_data_write_one_row(kernel: str, robot: ps.Robot) -> None:
+    from_data = kernels.get_kernel(kernel).pose_inputs_from_data
+    model, frame = robot.model, robot._frame_id
+    data, joint_jacobians, rotation, translation, columns = views_of(robot)
+    Q = robot.sample_configurations(6, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER, seed=9)
+    space = training_space("pose", robot)
+    goals = space.current_goals(Q[::-1])
+    X_ref, J_ref = np.empty((6, 6)), np.empty((6, 6, robot.nq))
+    X_d_ref = space.kinematics_into(Q, goals, X_ref, J_ref)
+    X, X_d, J = np.full((6, 6), np.nan), np.full((6, 6), np.nan), np.full((6, 6, robot.nq), np.nan)
+    for i, q in enumerate(Q):
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacement(model, data, frame)
+        from_data(joint_jacobians, rotation, translation, columns, goals, 1.0, J, X, X_d, i)
+        assert np.isnan(X[i + 1 :]).all()  # only row i is written
+    np.testing.assert_array_equal(J, J_ref)
+    np.testing.assert_array_equal(X, X_ref)
+    for row, ref in zip(X_d, X_d_ref):
+        assert relative_error(row, ref) <= RTOL
+    # Columns of joints that do not move the frame are 0.
+    from_data(joint_jacobians, rotation, translation, columns[:4], goals, 1.0, J, X, X_d, 0)
+    assert not J[0][:, 4:].any()
+    np.testing.assert_array_equal(J[0][:, :4], J_ref[-1][:, :4])  # the Data holds the last q
+
+
+@compiled_only
+def test_compiled_pose_inputs_from_data_refuse_bad_arguments(robot: ps.Robot) -> None:
+    from_data = kernels.get_kernel("compiled").pose_inputs_from_data
+    _, joint_jacobians, rotation, translation, columns = views_of(robot)
+    T, J, x, x_d = np.eye(4), np.empty((6, robot.nq)), np.empty(6), np.empty(6)
+    good = [joint_jacobians, rotation, translation, columns, T, 1.0, J, x, x_d, None]
+    cases = [
+        (3, np.array([0, 7]), "columns\\[1\\] = 7 is not a column of the 7"),
+        (6, np.empty((6, 6)), r"J must have shape \(6, nv\)"),
+        (0, joint_jacobians[:3], r"joint_jacobians must have shape \(6, nv\)"),
+        (4, np.eye(3), r"target must have shape \(4, 4\)"),
+        (8, x, "x and x_d must be distinct"),
+        (9, 0, "goals must be a 3-D array of floats"),  # a row: the batch arrays
+    ]
+    for index, value, message in cases:
+        args = list(good)
+        args[index] = value
+        with pytest.raises(ValueError, match=message):
+            from_data(*args)
+    G, JJ, X, X_d = np.tile(T, (3, 1, 1)), np.empty((3, 6, robot.nq)), np.empty((3, 6)), np.empty((3, 6))
+    with pytest.raises(ValueError, match="row 3 is not a row of the 3"):
+        from_data(joint_jacobians, rotation, translation, columns, G, 1.0, JJ, X, X_d, 3)

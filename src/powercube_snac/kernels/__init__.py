@@ -14,7 +14,9 @@ implementation tier of:
   one solves itself, m x m at a time (Cholesky, one-sided Jacobi SVD);
 * the input checks (``check_vector``; ``check_pose`` for 4 x 4 pose targets)
   and the pose task's inputs after one Pinocchio pass (``pose_inputs``,
-  ``log3``): written into the caller's buffers, nothing allocated;
+  ``log3``; ``pose_inputs_from_data`` reads the Data in place through
+  :func:`.data_views.data_views`): written into the caller's buffers, nothing
+  allocated;
 * training's batched work (``pose_inputs_batch``, ``costate_batch``,
   ``update_batch``), which the numpy kernel does with the critic's own numpy
   expressions and the compiled one row by row in the same order of operations.

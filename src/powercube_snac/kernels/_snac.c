@@ -598,6 +598,9 @@ static PyMethodDef methods[] = {
          "pose_inputs(placement, J, target, length, x, x_d) -> None: the pose task's (x, J, x_d) in place."),
     FAST("pose_inputs_batch", snac_pose_inputs_batch,
          "pose_inputs_batch(placements, J, goals, length, X, X_d) -> None: pose_inputs row by row."),
+    FAST("pose_inputs_from_data", snac_pose_inputs_from_data,
+         "pose_inputs_from_data(joint_jacobians, rotation, translation, columns, target, length, J, x, x_d, row)"
+         " -> None: pose_inputs from views of Pinocchio's Data."),
     FAST("costate_batch", snac_costate_batch,
          "costate_batch(params, weights, X, E, gain, zones, memberships, clamped, lam) -> None: eq. (12)."),
     FAST("update_batch", snac_update_batch,

@@ -84,6 +84,18 @@ as_output(PyObject *obj, int type, int ndim, const char *name)
     return NULL;
 }
 
+/* An int64 array of `ndim` dimensions (new reference; converted if needed). */
+static inline PyArrayObject *
+as_int64(PyObject *obj, int ndim, const char *name)
+{
+    PyArrayObject *a = (PyArrayObject *)PyArray_FROMANY(obj, NPY_INT64, ndim, ndim, NPY_ARRAY_ALIGNED);
+    if (a == NULL) {
+        PyErr_Clear();
+        PyErr_Format(PyExc_ValueError, "%s must be a %d-D array of integers", name, ndim);
+    }
+    return a;
+}
+
 static inline int
 check_length(PyArrayObject *a, npy_intp n, const char *name)
 {
@@ -156,6 +168,7 @@ PyObject *snac_check_pose(PyObject *self, PyObject *const *args, Py_ssize_t narg
 PyObject *snac_log3_py(PyObject *self, PyObject *const *args, Py_ssize_t nargs);
 PyObject *snac_pose_inputs(PyObject *self, PyObject *const *args, Py_ssize_t nargs);
 PyObject *snac_pose_inputs_batch(PyObject *self, PyObject *const *args, Py_ssize_t nargs);
+PyObject *snac_pose_inputs_from_data(PyObject *self, PyObject *const *args, Py_ssize_t nargs);
 PyObject *snac_costate_batch(PyObject *self, PyObject *const *args, Py_ssize_t nargs);
 PyObject *snac_update_batch(PyObject *self, PyObject *const *args, Py_ssize_t nargs);
 

@@ -44,18 +44,6 @@ as_weights_table(PyObject *obj, int writable, int *m)
     return NULL;
 }
 
-/* An int64 array of `ndim` dimensions (new reference; converted if needed). */
-static PyArrayObject *
-as_int64(PyObject *obj, int ndim, const char *name)
-{
-    PyArrayObject *a = (PyArrayObject *)PyArray_FROMANY(obj, NPY_INT64, ndim, ndim, NPY_ARRAY_ALIGNED);
-    if (a == NULL) {
-        PyErr_Clear();
-        PyErr_Format(PyExc_ValueError, "%s must be a %d-D array of integers", name, ndim);
-    }
-    return a;
-}
-
 /*
  * The firing of one tip position x[0..2] (FuzzyCritic.firing): zones and rule
  * weights of its 8 corners, and whether it was clamped; -1 on a NaN position.

@@ -225,31 +225,39 @@ snac_log3_py(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 }
 
 /*
- * One row of the pose inputs: from the tool placement H and the target G
- * (4 x 4, read through `at`), x = [p, 0], x_d = [p_d, l log3(R_d R^T)].
- * `h` and `g` point at element (0, 0); s0, s1 are the byte strides.
+ * One row of the pose inputs: from the tool's rotation R and translation p
+ * and the target G (4 x 4), x = [p, 0], x_d = [p_d, l log3(R_d R^T)]. Each
+ * array is given by its first element and byte strides.
  */
 static void
-pose_row(const char *h, npy_intp h0, npy_intp h1, const char *g, npy_intp g0, npy_intp g1, double length,
-         double *x, npy_intp xs, double *x_d, npy_intp xds)
+pose_row(const char *rot, npy_intp r0, npy_intp r1, const char *tr, npy_intp t0, const char *g, npy_intp g0,
+         npy_intp g1, double length, double *x, npy_intp xs, double *x_d, npy_intp xds)
 {
-#define H_(i, j) (*(const double *)(h + (i) * h0 + (j) * h1))
+#define R_(i, j) (*(const double *)(rot + (i) * r0 + (j) * r1))
 #define G_(i, j) (*(const double *)(g + (i) * g0 + (j) * g1))
     double relative[3][3], w[3];
     for (int i = 0; i < 3; ++i) {
         for (int j = 0; j < 3; ++j) {
-            relative[i][j] = dot3_fused(G_(i, 0), G_(i, 1), G_(i, 2), H_(j, 0), H_(j, 1), H_(j, 2));
+            relative[i][j] = dot3_fused(G_(i, 0), G_(i, 1), G_(i, 2), R_(j, 0), R_(j, 1), R_(j, 2));
         }
     }
     snac_log3(relative, w);
     for (int i = 0; i < 3; ++i) {
-        *(double *)((char *)x + i * xs) = H_(i, 3);
+        *(double *)((char *)x + i * xs) = *(const double *)(tr + i * t0);
         *(double *)((char *)x + (i + 3) * xs) = 0.0;
         *(double *)((char *)x_d + i * xds) = G_(i, 3);
         *(double *)((char *)x_d + (i + 3) * xds) = length * w[i];
     }
-#undef H_
+#undef R_
 #undef G_
+}
+
+/* pose_row from a 4 x 4 homogeneous placement H (byte strides h0, h1). */
+static void
+pose_row_homogeneous(const char *h, npy_intp h0, npy_intp h1, const char *g, npy_intp g0, npy_intp g1,
+                     double length, double *x, npy_intp xs, double *x_d, npy_intp xds)
+{
+    pose_row(h, h0, h1, h + 3 * h1, h0, g, g0, g1, length, x, xs, x_d, xds);
 }
 
 /* J[3:6, :] *= length, J a (6, nq) block at `j` with byte strides j0, j1. */
@@ -304,7 +312,7 @@ snac_pose_inputs(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     if (target == NULL) {
         goto done;
     }
-    pose_row(PyArray_BYTES(placement), PyArray_STRIDES(placement)[0], PyArray_STRIDES(placement)[1],
+    pose_row_homogeneous(PyArray_BYTES(placement), PyArray_STRIDES(placement)[0], PyArray_STRIDES(placement)[1],
              PyArray_BYTES(target), PyArray_STRIDES(target)[0], PyArray_STRIDES(target)[1], length,
              (double *)PyArray_DATA(x), PyArray_STRIDES(x)[0], (double *)PyArray_DATA(x_d),
              PyArray_STRIDES(x_d)[0]);
@@ -355,7 +363,7 @@ snac_pose_inputs_batch(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     const npy_intp *ps = PyArray_STRIDES(placements), *gs = PyArray_STRIDES(goals), *js = PyArray_STRIDES(J);
     const npy_intp *xs = PyArray_STRIDES(X), *xds = PyArray_STRIDES(X_d);
     for (npy_intp r = 0; r < n; ++r) {
-        pose_row(PyArray_BYTES(placements) + r * ps[0], ps[1], ps[2], PyArray_BYTES(goals) + r * gs[0], gs[1],
+        pose_row_homogeneous(PyArray_BYTES(placements) + r * ps[0], ps[1], ps[2], PyArray_BYTES(goals) + r * gs[0], gs[1],
                  gs[2], length, (double *)(PyArray_BYTES(X) + r * xs[0]), xs[1],
                  (double *)(PyArray_BYTES(X_d) + r * xds[0]), xds[1]);
         scale_angular_rows(PyArray_BYTES(J) + r * js[0], js[1], js[2], nq, length);
@@ -365,5 +373,137 @@ snac_pose_inputs_batch(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 done:
     Py_XDECREF(placements);
     Py_XDECREF(goals);
+    return result;
+}
+
+/*
+ * The parsed arguments of pose_inputs_from_data: where its row of each array is.
+ */
+typedef struct {
+    PyArrayObject *joint, *rotation, *translation, *columns, *target; /* new references */
+    PyArrayObject *J, *x, *x_d;                                       /* borrowed outputs */
+    const char *goal;                                                 /* the row's target */
+    char *jacobian, *x_row, *x_d_row;                                 /* the row's outputs */
+    npy_intp goal_strides[2], jacobian_strides[2], x_stride, x_d_stride;
+} FromData;
+
+/* Parse and check pose_inputs_from_data's arguments into *a; -1 with ValueError set. */
+static int
+from_data_arguments(PyObject *const *args, FromData *a)
+{
+    const int batch = args[9] != Py_None;
+    npy_intp row = 0;
+    if (batch && ((row = PyLong_AsSsize_t(args[9])) == -1 && PyErr_Occurred())) {
+        return -1;
+    }
+    if ((a->joint = as_doubles(args[0], 2, "joint_jacobians")) == NULL ||
+        (a->rotation = as_doubles(args[1], 2, "rotation")) == NULL ||
+        (a->translation = as_doubles(args[2], 1, "translation")) == NULL ||
+        (a->columns = as_int64(args[3], 1, "columns")) == NULL ||
+        (a->target = as_doubles(args[4], batch ? 3 : 2, batch ? "goals" : "target")) == NULL ||
+        (a->J = as_output(args[6], NPY_DOUBLE, batch ? 3 : 2, "J")) == NULL ||
+        (a->x = as_output(args[7], NPY_DOUBLE, batch ? 2 : 1, "x")) == NULL ||
+        (a->x_d = as_output(args[8], NPY_DOUBLE, batch ? 2 : 1, "x_d")) == NULL) {
+        return -1;
+    }
+    const npy_intp nv = PyArray_DIM(a->joint, 1), n = batch ? PyArray_DIM(a->J, 0) : 1;
+    const npy_intp joint[2] = {6, nv}, rotation[2] = {3, 3}, three[1] = {3};
+    const npy_intp goals[3] = {n, 4, 4}, jacobians[3] = {n, 6, nv}, task[2] = {n, 6};
+    const int b = batch;
+    if (check_shape(a->joint, 2, joint, "joint_jacobians", "(6, nv)") < 0 ||
+        check_shape(a->rotation, 2, rotation, "rotation", "(3, 3)") < 0 ||
+        check_shape(a->translation, 1, three, "translation", "(3,)") < 0 ||
+        check_shape(a->target, 2 + b, goals + 1 - b, batch ? "goals" : "target", batch ? "(n, 4, 4)" : "(4, 4)") < 0 ||
+        check_shape(a->J, 2 + b, jacobians + 1 - b, "J", batch ? "(n, 6, nv), nv the joint Jacobians'" : "(6, nv)") < 0 ||
+        check_shape(a->x, 1 + b, task + 1 - b, "x", batch ? "(n, 6)" : "(6,)") < 0 ||
+        check_shape(a->x_d, 1 + b, task + 1 - b, "x_d", batch ? "(n, 6)" : "(6,)") < 0) {
+        return -1;
+    }
+    if (row < 0 || row >= n) {
+        PyErr_Format(PyExc_ValueError, "row %zd is not a row of the %zd", (Py_ssize_t)row, (Py_ssize_t)n);
+        return -1;
+    }
+    if (PyArray_DATA(a->x) == PyArray_DATA(a->x_d)) {
+        PyErr_SetString(PyExc_ValueError, "x and x_d must be distinct arrays");
+        return -1;
+    }
+    const npy_int64 *columns = (const npy_int64 *)PyArray_DATA(a->columns);
+    for (npy_intp i = 0; i < PyArray_DIM(a->columns, 0); ++i) {
+        npy_int64 c = *(const npy_int64 *)((const char *)columns + i * PyArray_STRIDES(a->columns)[0]);
+        if (c < 0 || c >= nv) {
+            PyErr_Format(PyExc_ValueError, "columns[%zd] = %lld is not a column of the %zd", (Py_ssize_t)i,
+                         (long long)c, (Py_ssize_t)nv);
+            return -1;
+        }
+    }
+    const npy_intp *ts = PyArray_STRIDES(a->target), *js = PyArray_STRIDES(a->J);
+    a->goal = PyArray_BYTES(a->target) + (batch ? row * ts[0] : 0);
+    a->goal_strides[0] = ts[b];
+    a->goal_strides[1] = ts[b + 1];
+    a->jacobian = PyArray_BYTES(a->J) + (batch ? row * js[0] : 0);
+    a->jacobian_strides[0] = js[b];
+    a->jacobian_strides[1] = js[b + 1];
+    a->x_row = PyArray_BYTES(a->x) + (batch ? row * PyArray_STRIDES(a->x)[0] : 0);
+    a->x_stride = PyArray_STRIDES(a->x)[b];
+    a->x_d_row = PyArray_BYTES(a->x_d) + (batch ? row * PyArray_STRIDES(a->x_d)[0] : 0);
+    a->x_d_stride = PyArray_STRIDES(a->x_d)[b];
+    return 0;
+}
+
+/*
+ * pose_inputs_from_data(joint_jacobians, rotation, translation, columns, target, length, J, x, x_d, row) -> None
+ *
+ * pose_inputs read straight from Pinocchio's Data, without a copy out of it:
+ * joint_jacobians is data.J after computeJointJacobians (6 x nv, world
+ * frame), rotation and translation the views of data.oMf[frame] after
+ * updateFramePlacement, columns the velocity columns of the joints that move
+ * the frame (int64). The frame's world-aligned Jacobian is Pinocchio's
+ * getFrameJacobian(..., LOCAL_WORLD_ALIGNED), formed as it forms it (bit for
+ * bit): J_v - p x J_w on those columns, 0 elsewhere; written into J as
+ * [J_v - p x J_w; l J_w], with x and x_d as pose_inputs writes them. With row
+ * None, target is (4, 4), J (6, nv), x and x_d (6,); with row an int, they
+ * are training's batch arrays (n, 4, 4), (n, 6, nv), (n, 6) and row `row` is written.
+ */
+PyObject *
+snac_pose_inputs_from_data(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    double length;
+    if (check_nargs("pose_inputs_from_data", nargs, 10) < 0 || as_double(args[5], &length) < 0) {
+        return NULL;
+    }
+    FromData a = {NULL};
+    PyObject *result = NULL;
+    if (from_data_arguments(args, &a) < 0) {
+        goto done;
+    }
+    const npy_intp nv = PyArray_DIM(a.joint, 1), j0 = a.jacobian_strides[0], j1 = a.jacobian_strides[1];
+    for (int i = 0; i < 6; ++i) {
+        for (npy_intp k = 0; k < nv; ++k) {
+            *(double *)(a.jacobian + i * j0 + k * j1) = 0.0;
+        }
+    }
+    const double p[3] = {AT1(a.translation, 0), AT1(a.translation, 1), AT1(a.translation, 2)};
+    for (npy_intp i = 0; i < PyArray_DIM(a.columns, 0); ++i) {
+        npy_int64 c = *(const npy_int64 *)(PyArray_BYTES(a.columns) + i * PyArray_STRIDES(a.columns)[0]);
+        const double w[3] = {AT2(a.joint, 3, c), AT2(a.joint, 4, c), AT2(a.joint, 5, c)};
+        double moment[3];
+        cross3(p, w, moment); /* Pinocchio: v_out.linear() -= placement.translation().cross(v_in.angular()) */
+        for (int r = 0; r < 3; ++r) {
+            *(double *)(a.jacobian + r * j0 + c * j1) = AT2(a.joint, r, c) - moment[r];
+            *(double *)(a.jacobian + (r + 3) * j0 + c * j1) = w[r] * length;
+        }
+    }
+    pose_row(PyArray_BYTES(a.rotation), PyArray_STRIDES(a.rotation)[0], PyArray_STRIDES(a.rotation)[1],
+             PyArray_BYTES(a.translation), PyArray_STRIDES(a.translation)[0], a.goal, a.goal_strides[0],
+             a.goal_strides[1], length, (double *)a.x_row, a.x_stride, (double *)a.x_d_row, a.x_d_stride);
+    result = Py_None;
+    Py_INCREF(result);
+done:
+    Py_XDECREF(a.joint);
+    Py_XDECREF(a.rotation);
+    Py_XDECREF(a.translation);
+    Py_XDECREF(a.columns);
+    Py_XDECREF(a.target);
     return result;
 }

@@ -23,6 +23,7 @@ _FUNCTIONS = (
     "log3",
     "pose_inputs",
     "pose_inputs_batch",
+    "pose_inputs_from_data",
     "costate_batch",
     "update_batch",
 )

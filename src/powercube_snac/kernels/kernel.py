@@ -19,6 +19,22 @@ SnacLaw = Callable[
 ]
 #: ``pose_inputs(placement, J, target, length, x, x_d) -> None`` (and the batch, with a leading n).
 PoseInputs = Callable[[np.ndarray, np.ndarray, np.ndarray, float, np.ndarray, np.ndarray], None]
+#: ``pose_inputs_from_data(joint_jacobians, rotation, translation, columns, target, length, J, x, x_d, row)``.
+PoseInputsFromData = Callable[
+    [
+        np.ndarray,
+        np.ndarray,
+        np.ndarray,
+        np.ndarray,
+        np.ndarray,
+        float,
+        np.ndarray,
+        np.ndarray,
+        np.ndarray,
+        int | None,
+    ],
+    None,
+]
 #: ``costate_batch(params, weights, X, E, gain, zones, memberships, clamped, lam) -> None``.
 CostateBatch = Callable[
     [np.ndarray, np.ndarray, np.ndarray, np.ndarray, float, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
@@ -92,6 +108,15 @@ class Kernel:
         pose_inputs_batch: ``(placements, J, goals, length, X, X_d) -> None``,
             :attr:`pose_inputs` for ``(n, 4, 4)`` placements and goals,
             ``(n, 6, nq)`` Jacobians and ``(n, 6)`` outputs (training).
+        pose_inputs_from_data: ``(joint_jacobians, rotation, translation,
+            columns, target, length, J, x, x_d, row) -> None``: :attr:`pose_inputs`
+            read from views of Pinocchio's Data, nothing copied out of it:
+            ``data.J`` after ``computeJointJacobians``, ``data.oMf[frame]``'s
+            rotation and translation after ``updateFramePlacement``, and the
+            velocity ``columns`` of the joints moving the frame. The 6 x nv
+            world-aligned frame Jacobian is formed here as Pinocchio's
+            ``getFrameJacobian`` forms it (bit for bit) into the buffer ``J``.
+            ``row=None``: one step; an int: that row of training's batch arrays.
         costate_batch: ``(params, weights, X, E, gain, zones, memberships,
             clamped, lam) -> None``: ``FuzzyCritic.firing`` at the tip
             positions ``X[:, :3]`` (``zones`` and ``memberships`` ``(B, 8)``,
@@ -124,5 +149,6 @@ class Kernel:
     log3: Callable[[np.ndarray], np.ndarray]
     pose_inputs: PoseInputs
     pose_inputs_batch: PoseInputs
+    pose_inputs_from_data: PoseInputsFromData
     costate_batch: CostateBatch
     update_batch: UpdateBatch

@@ -18,7 +18,7 @@ import numpy as np
 from .kernel import Kernel
 from .numpy_batch import costate_batch, update_batch
 from .numpy_pinv import check_vector, task_solve, task_step
-from .numpy_pose import check_pose, log3, pose_inputs, pose_inputs_batch
+from .numpy_pose import check_pose, log3, pose_inputs, pose_inputs_batch, pose_inputs_from_data
 
 
 def normalised_pair(a: float, u: float) -> tuple[float, float]:
@@ -222,6 +222,7 @@ KERNEL = Kernel(
     log3,
     pose_inputs,
     pose_inputs_batch,
+    pose_inputs_from_data,
     costate_batch,
     update_batch,
 )

@@ -112,3 +112,44 @@ def pose_inputs_batch(
     for i, rotation in enumerate(relative):
         X_d[i, 3:] = rotation_vector(rotation)
     X_d[:, 3:] *= length
+
+
+def pose_inputs_from_data(
+    joint_jacobians: np.ndarray,
+    rotation: np.ndarray,
+    translation: np.ndarray,
+    columns: np.ndarray,
+    target: np.ndarray,
+    length: float,
+    J: np.ndarray,
+    x: np.ndarray,
+    x_d: np.ndarray,
+    row: int | None,
+) -> None:
+    """:func:`pose_inputs` from Pinocchio's Data itself, without copying anything out of it first.
+
+    Args:
+        joint_jacobians: ``data.J`` after ``pin.computeJointJacobians``: the
+            joints' world-frame Jacobians, ``(6, nv)``.
+        rotation: The view ``data.oMf[frame].rotation`` after ``pin.updateFramePlacement``.
+        translation: The view ``data.oMf[frame].translation``.
+        columns: The velocity columns of the joints that move the frame (int64).
+        target: The checked 4 x 4 target; ``(n, 4, 4)`` goals with ``row``.
+        length: The task's characteristic length l [m].
+        J: Output ``(6, nv)`` (``(n, 6, nv)`` with ``row``): Pinocchio's
+            ``getFrameJacobian(..., LOCAL_WORLD_ALIGNED)`` formed as it forms it,
+            ``J_v - p x J_w`` on ``columns`` and 0 elsewhere, its angular rows times l.
+        x: Output ``(6,)`` (``(n, 6)`` with ``row``).
+        x_d: Output, as ``x``.
+        row: ``None``, or the row of the batch arrays to write (training).
+    """
+    if row is not None:
+        target, J, x, x_d = target[row], J[row], x[row], x_d[row]
+    angular = joint_jacobians[3:, columns]
+    J[:] = 0.0
+    J[:3, columns] = joint_jacobians[:3, columns] - np.cross(translation, angular, axisb=0, axisc=0)
+    J[3:, columns] = angular * length
+    x[:3] = translation
+    x[3:] = 0.0
+    x_d[:3] = target[:3, 3]
+    x_d[3:] = length * pin.log3(target[:3, :3] @ rotation.T)
