@@ -23,6 +23,13 @@
 #define PY_ARRAY_UNIQUE_SYMBOL powercube_snac_kernel_ARRAY_API
 #include <numpy/arrayobject.h>
 
+/* Inlined at each call: called with a constant task dimension m, the small loops unroll. */
+#if defined(__GNUC__) || defined(__clang__)
+#define SPECIALISED static inline __attribute__((always_inline))
+#else
+#define SPECIALISED static inline
+#endif
+
 /* Largest task dimension m the compiled laws solve (the pose task's 6). */
 #define MAX_TASK 6
 

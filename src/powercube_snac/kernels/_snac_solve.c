@@ -292,7 +292,7 @@ svd_solve_tracked(const int m, PyArrayObject *J, PyArrayObject *weights, double 
 }
 
 /* A = J D J^T + damping_sq I (m x m, both triangles); D from `weights` (NULL: identity). */
-static void
+SPECIALISED void
 normal_matrix(const int m, PyArrayObject *J, PyArrayObject *weights, double damping_sq,
               double A[MAX_TASK][MAX_TASK])
 {
@@ -329,7 +329,7 @@ normal_matrix(const int m, PyArrayObject *J, PyArrayObject *weights, double damp
  * y = A^-1 v by Cholesky (A = L L^T, L row by row); 0, or -1 when a pivot is
  * not positive (A not numerically positive definite).
  */
-static int
+SPECIALISED int
 cholesky_solve(const int m, double A[MAX_TASK][MAX_TASK], const double *v, double *y)
 {
     double L[MAX_TASK][MAX_TASK], z[MAX_TASK];
@@ -368,32 +368,81 @@ cholesky_solve(const int m, double A[MAX_TASK][MAX_TASK], const double *v, doubl
 }
 
 /*
- * out = base + D J^T (J D J^T + damping_sq I)^+ v (base NULL: 0): by Cholesky if
- * asked or damped, else (or where Cholesky fails) by the SVD route. 0, or -1
- * with MemoryError set.
+ * The position task's 3 x 3 normal matrix and Cholesky solve, as the 3-D kernel had them: six
+ * named accumulators the compiler keeps in registers (the m x m loops keep theirs in memory,
+ * 10 % slower at m = 3). The same arithmetic as normal_matrix and cholesky_solve at m = 3.
  */
-static int
-task_solve(const int m, PyArrayObject *J, PyArrayObject *weights, double damping_sq, double rcond, int cholesky,
-           const double *v, const double *base, double *out)
+/* A = J D J^T + damping_sq I; D from `weights` (NULL: identity). */
+static void
+normal_matrix3(PyArrayObject *J, PyArrayObject *weights, double damping_sq, double A[3][3])
 {
     npy_intp nq = PyArray_DIM(J, 1);
-    if (cholesky || damping_sq != 0.0) {
-        double A[MAX_TASK][MAX_TASK], y[MAX_TASK];
-        normal_matrix(m, J, weights, damping_sq, A);
-        if (cholesky_solve(m, A, v, y) == 0) {
-            for (npy_intp k = 0; k < nq; ++k) {
-                double value = y[0] * AT2(J, 0, k);
-                for (int i = 1; i < m; ++i) {
-                    value += y[i] * AT2(J, i, k);
-                }
-                if (weights != NULL) {
-                    value = value / AT1(weights, k);
-                }
-                out[k] = base == NULL ? value : base[k] + value;
-            }
-            return 0;
+    for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < 3; ++j) {
+            A[i][j] = 0.0;
         }
     }
+    for (npy_intp k = 0; k < nq; ++k) {
+        double d = weights == NULL ? 1.0 : 1.0 / AT1(weights, k);
+        double c0 = AT2(J, 0, k), c1 = AT2(J, 1, k), c2 = AT2(J, 2, k);
+        double s0 = c0 * d, s1 = c1 * d, s2 = c2 * d;
+        A[0][0] += s0 * c0;
+        A[0][1] += s0 * c1;
+        A[0][2] += s0 * c2;
+        A[1][1] += s1 * c1;
+        A[1][2] += s1 * c2;
+        A[2][2] += s2 * c2;
+    }
+    A[1][0] = A[0][1];
+    A[2][0] = A[0][2];
+    A[2][1] = A[1][2];
+    for (int i = 0; i < 3; ++i) {
+        A[i][i] += damping_sq;
+    }
+}
+
+/* y = A^-1 v by Cholesky; 0, or -1 when a pivot is not positive. */
+static int
+cholesky_solve3(double A[3][3], const double v[3], double y[3])
+{
+    double l00, l10, l20, l11, l21, l22, pivot;
+    if (!(A[0][0] > 0.0)) {
+        return -1;
+    }
+    l00 = sqrt(A[0][0]);
+    l10 = A[1][0] / l00;
+    l20 = A[2][0] / l00;
+    pivot = A[1][1] - l10 * l10;
+    if (!(pivot > 0.0)) {
+        return -1;
+    }
+    l11 = sqrt(pivot);
+    l21 = (A[2][1] - l20 * l10) / l11;
+    pivot = A[2][2] - l20 * l20 - l21 * l21;
+    if (!(pivot > 0.0)) {
+        return -1;
+    }
+    l22 = sqrt(pivot);
+    double z0 = v[0] / l00;
+    double z1 = (v[1] - l10 * z0) / l11;
+    double z2 = (v[2] - l20 * z0 - l21 * z1) / l22;
+    y[2] = z2 / l22;
+    y[1] = (z1 - l21 * y[2]) / l11;
+    y[0] = (z0 - l10 * y[1] - l20 * y[2]) / l00;
+    return 0;
+}
+
+/*
+ * The SVD route with its work array: on the stack up to SMALL_NQ joints, else
+ * on the heap. A function of its own, so that the Cholesky route's frame
+ * stays small (a large frame costs a stack probe per page on hardened builds).
+ * 0, or -1 with MemoryError set.
+ */
+static int
+svd_route(const int m, PyArrayObject *J, PyArrayObject *weights, double damping_sq, double rcond, const double *v,
+          const double *base, double *out)
+{
+    npy_intp nq = PyArray_DIM(J, 1);
     double small[(MAX_TASK + 1) * SMALL_NQ]; /* m columns and a zero one (svd_solve_tracked) */
     double *b = nq <= SMALL_NQ ? small : (double *)PyMem_Malloc((size_t)(m + 1) * (size_t)nq * sizeof(double));
     if (b == NULL) {
@@ -410,6 +459,44 @@ task_solve(const int m, PyArrayObject *J, PyArrayObject *weights, double damping
         PyMem_Free(b);
     }
     return 0;
+}
+
+/*
+ * out = base + D J^T (J D J^T + damping_sq I)^+ v (base NULL: 0): by Cholesky if
+ * asked or damped, else (or where Cholesky fails) by the SVD route. 0, or -1
+ * with MemoryError set.
+ */
+SPECIALISED int
+task_solve(const int m, PyArrayObject *J, PyArrayObject *weights, double damping_sq, double rcond, int cholesky,
+           const double *v, const double *base, double *out)
+{
+    npy_intp nq = PyArray_DIM(J, 1);
+    if (cholesky || damping_sq != 0.0) {
+        double A[MAX_TASK][MAX_TASK], A3[3][3], y[MAX_TASK];
+        int solved;
+        if (m == 3) {
+            normal_matrix3(J, weights, damping_sq, A3);
+            solved = cholesky_solve3(A3, v, y);
+        }
+        else {
+            normal_matrix(m, J, weights, damping_sq, A);
+            solved = cholesky_solve(m, A, v, y);
+        }
+        if (solved == 0) {
+            for (npy_intp k = 0; k < nq; ++k) {
+                double value = y[0] * AT2(J, 0, k);
+                for (int i = 1; i < m; ++i) {
+                    value += y[i] * AT2(J, i, k);
+                }
+                if (weights != NULL) {
+                    value = value / AT1(weights, k);
+                }
+                out[k] = base == NULL ? value : base[k] + value;
+            }
+            return 0;
+        }
+    }
+    return svd_route(m, J, weights, damping_sq, rcond, v, base, out);
 }
 
 /*
