@@ -17,7 +17,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any, NoReturn
 
-from .exceptions import InvalidInputError, TrainingWarning
+from .exceptions import EngineWarning, InvalidInputError, TrainingWarning
 from .robots.examples import EXAMPLE_ROBOTS, example_robot, example_robot_data_path
 from .robots.powercube import powercube, powercube_urdf
 from .robots.robot import Robot
@@ -78,12 +78,15 @@ def report_error(exc: BaseException) -> int:
 
 @contextlib.contextmanager
 def warnings_as_lines() -> Iterator[None]:
-    """Inside: a :class:`TrainingWarning` prints as one ``warning: ...`` line on stderr, others as usual."""
+    """Inside: a :class:`TrainingWarning` or an :class:`EngineWarning` prints as one ``warning:`` line.
+
+    Other warnings print as usual.
+    """
     with warnings.catch_warnings():
         shown = warnings.showwarning
 
         def show(message: Warning | str, category: type[Warning], *args: Any, **kwargs: Any) -> None:
-            if issubclass(category, TrainingWarning):
+            if issubclass(category, (TrainingWarning, EngineWarning)):
                 print("warning: " + " ".join(str(message).split()), file=sys.stderr)
             else:
                 shown(message, category, *args, **kwargs)

@@ -276,3 +276,58 @@ class PeerDependencyError(PowercubeSnacError, ImportError):
         # ImportError.__init__ resets ``name``, so set it afterwards.
         self.name = package
         self.install = install
+
+
+class EngineNotInstalledError(PowercubeSnacError, ImportError):
+    """The parallel engine (Dask distributed) was asked for by name or address but is not installed."""
+
+    def __init__(self, needed_for: str, reason: str) -> None:
+        """Create the exception.
+
+        Args:
+            needed_for: What needs the engine (``"joining the cluster at tcp://..."``).
+            reason: Why its import failed.
+        """
+        self.install = 'pip install "powercube-snac[distributed]"'
+        super().__init__(
+            f"the parallel engine (Dask distributed) is not installed ({reason}), and {needed_for} "
+            f"needs it; `{self.install}` and run it again, or run in-process (leave the cluster "
+            "options out)"
+        )
+        # ImportError.__init__ resets ``name``, so set it afterwards.
+        self.name = "distributed"
+        self.reason = reason
+
+
+class ClusterError(PowercubeSnacError, ValueError):
+    """A cluster cannot be joined or used: no scheduler at the address, no workers, a mismatched worker."""
+
+
+class JobInputError(InvalidInputError):
+    """An input of a job cannot be part of its key (see :mod:`powercube_snac.engine.keys`).
+
+    Attributes:
+        path: Where in the job's inputs the value sits (``"inputs.cost.params"``).
+        kind: The type of the value.
+    """
+
+    def __init__(self, path: str, kind: str, reason: str) -> None:
+        """Create the exception.
+
+        Args:
+            path: Where in the job's inputs the value sits.
+            kind: The type of the value.
+            reason: What is wrong and what to do.
+        """
+        self.path, self.kind = path, kind
+        super().__init__(f"job input {path} ({kind}): {reason}")
+
+
+class ResultStoreError(_FileError):
+    """A result store cannot be used: its folder is a file, or another run holds it."""
+
+    kind = "result store"
+
+
+class EngineWarning(UserWarning):
+    """The engine ran slower but correctly: in-process without the engine, a stored result recomputed."""
