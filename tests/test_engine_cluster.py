@@ -37,8 +37,8 @@ pytestmark = [
 TESTS = Path(__file__).parent
 #: The sweep command of engine_workload, as a user runs it.
 SWEEP = "import sys, engine_workload; sys.exit(engine_workload.main())"
-#: Jobs of the kill-and-restart sweeps (enough that 10 kills leave some to compute).
-KILL_JOBS = 24
+#: Jobs of the kill-and-restart sweeps: 10 kills, each after at most 3 more finished jobs, leave some.
+KILL_JOBS = 40
 
 
 def _environment() -> dict[str, str]:
@@ -180,31 +180,41 @@ def _sweep(store: Path, out: Path, options: tuple[str, ...], log: Path) -> subpr
         )
 
 
-def _kill_at_random(process: subprocess.Popen[bytes], ledger: Ledger, rng: np.random.Generator) -> bool:
-    """SIGKILL the sweep after 0-2 more finished jobs and a random fraction of a job; whether it ran."""
+def _kill_at_random(
+    process: subprocess.Popen[bytes], ledger: Ledger, rng: np.random.Generator, job_s: float
+) -> bool:
+    """SIGKILL the sweep after 0-2 more finished jobs and a random part of a job (``job_s``); if it ran."""
     wanted = sum(e.event == "finish" for e in ledger.entries()) + int(rng.integers(0, 3))
     deadline = time.monotonic() + 300
     while process.poll() is None and time.monotonic() < deadline:
         if sum(e.event == "finish" for e in ledger.entries()) >= wanted:
             break
         time.sleep(0.05)
-    time.sleep(float(rng.uniform(0.0, 0.4)))
+    time.sleep(float(rng.uniform(0.0, job_s)))
     running = process.poll() is None
     process.send_signal(signal.SIGKILL)
     process.wait(60)
     return running
 
 
-@pytest.mark.parametrize(("options", "kills"), [(("--in-process",), 10), (("--workers", "2"), 3)])
+@pytest.mark.parametrize(
+    ("options", "kills"),
+    [(("--in-process",), 10), (("--workers", "2"), 3)],
+    ids=["in-process-10-kills", "local-cluster-3-kills"],
+)
 def test_a_sweep_killed_at_random_restarts_to_the_uninterrupted_result(
     tmp_path: Path, options: tuple[str, ...], kills: int
 ) -> None:
     store, out, log = tmp_path / "store", tmp_path / "results.json", tmp_path / "sweep.log"
     ledger, rng = Ledger(store / "ledger.jsonl"), np.random.default_rng(26)
+    blocks = jobs(KILL_JOBS, runs=2, steps=40)
+    start = time.perf_counter()
+    expected = _plain(run_jobs(blocks, executor=InProcess()))
+    job_s = (time.perf_counter() - start) / KILL_JOBS  # to kill at random points within a job
     for _ in range(kills):
         process = _sweep(store, out, options, log)
         try:
-            assert _kill_at_random(process, ledger, rng), "the sweep finished before it was killed"
+            assert _kill_at_random(process, ledger, rng, job_s), "the sweep finished before it was killed"
             deadline = time.monotonic() + 60
             while _survivors(process.pid) and time.monotonic() < deadline:
                 time.sleep(0.2)
@@ -214,8 +224,7 @@ def test_a_sweep_killed_at_random_restarts_to_the_uninterrupted_result(
     assert not out.exists()
     process = _sweep(store, out, options, log)
     assert process.wait(600) == 0, log.read_text()
-    blocks = jobs(KILL_JOBS, runs=2, steps=40)
-    assert json.loads(out.read_text()) == _plain(run_jobs(blocks, executor=InProcess()))
+    assert json.loads(out.read_text()) == expected
     # Nothing lost, nothing computed twice: every result stored once, none submitted after it was.
     assert ResultStore(store).keys() == sorted(job.key for job in blocks)
     finished = ledger.counts("finish")

@@ -12,6 +12,12 @@ restarts where it stopped. Executors, as qpsolvers' solvers, by name in
 * ``"in-process"``: this process, one job at a time; the default where the engine is not
   installed (same results, one warning line saying how to install it).
 
+Why Dask distributed and not Ray: it is pure Python (a few MB of wheels against Ray's
+80 MB one, with no raylet or GCS daemons); on the 2-core machine it was chosen on, its
+local cluster of two workers started in less than half of Ray's time and held less
+than a third of Ray's memory; and a cluster of machines is one ``dask scheduler`` and
+a ``dask worker ADDRESS`` on each machine: a head and workers joined by an address.
+
 Four critics trained on every core, kept in ``critics/`` (a rerun trains none)::
 
     jobs = [Job.of(ps.train, robot=robot, cost="quadratic", targets=2000, seed=s, progress=False)
