@@ -99,7 +99,13 @@ class DaskExecutor(Executor):
                 f"start one with `dask worker {self.address} --nthreads 1`"
             ) from exc
         mine = fingerprint()
-        theirs = self.client.run(fingerprint)
+        try:
+            theirs = self.client.run(fingerprint)
+        except Exception as exc:  # whatever a worker raised, it cannot run the jobs
+            raise ClusterError(
+                f"a worker of the cluster at {self.address} cannot run powercube-snac "
+                f"({type(exc).__name__}: {exc}); install this package (the same version) on every worker"
+            ) from exc
         other = {worker: tuple(found) for worker, found in theirs.items() if tuple(found) != mine}
         if other:
             raise ClusterError(
