@@ -32,6 +32,16 @@ EXAMPLE_ROBOTS: dict[str, tuple[str, str]] = {
     "so101": ("so_arm_description/urdf/so101.urdf", "gripper_frame_link"),
 }
 
+#: name -> SRDF path inside the robots folder, for the arms that ship one: its
+#: ``disable_collisions`` leave self-collision pairs out (tiago and so101 have none).
+EXAMPLE_SRDFS: dict[str, str] = {
+    "panda": "panda_description/srdf/panda.srdf",
+    "ur5": "ur_description/srdf/ur5_joint_limited_robot.srdf",
+    "talos": "talos_data/srdf/talos.srdf",
+    "xarm7": "xarm_description/srdf/xarm7.srdf",
+    "z1": "z1_description/srdf/z1.srdf",
+}
+
 
 def example_robot_data_path(relative: str) -> Path:
     """Absolute path of a file in example-robot-data's ``robots`` folder."""
@@ -46,7 +56,7 @@ def example_robot_data_path(relative: str) -> Path:
 
 
 def example_robot(name: str) -> Robot:
-    """One of :data:`EXAMPLE_ROBOTS`, e.g. ``example_robot("panda")`` (fingers locked).
+    """One of :data:`EXAMPLE_ROBOTS`, e.g. ``example_robot("panda")`` (fingers locked), with its SRDF.
 
     Raises:
         UnknownNameError: ``name`` is not in :data:`EXAMPLE_ROBOTS`.
@@ -55,4 +65,5 @@ def example_robot(name: str) -> Robot:
     if name not in EXAMPLE_ROBOTS:
         raise UnknownNameError("example robot", name, EXAMPLE_ROBOTS)
     relative, tip = EXAMPLE_ROBOTS[name]
-    return Robot.from_urdf(example_robot_data_path(relative), tip=tip, name=name)
+    srdf = example_robot_data_path(EXAMPLE_SRDFS[name]) if name in EXAMPLE_SRDFS else None
+    return Robot.from_urdf(example_robot_data_path(relative), tip=tip, name=name, srdf=srdf)

@@ -21,7 +21,6 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import (
-    FrameNotFound,
     InvalidInputError,
     JointLimitError,
     TipFrameError,
@@ -29,6 +28,8 @@ from ..exceptions import (
     WorkspaceError,
 )
 from ..validation import as_box, as_seed, as_vector
+from .chain import chain_reduction, tip_frame_id
+from .source import RobotSource, locked_items, read_text
 from .urdf_tree import check_joint_tree
 
 _ONE_DOF_JOINTS = ("JointModelR", "JointModelP")  # revolute / prismatic, any axis
@@ -51,7 +52,12 @@ class Robot:
         lower: Lower position limits [rad] (or [m] for prismatic joints).
         upper: Upper position limits [rad].
         velocity_limit: Speed limits [rad/s].
+        source: The URDF (and SRDF) the robot was loaded from, which its
+            collision geometry is read from; ``None`` for a robot built from
+            a Pinocchio model directly.
     """
+
+    source: RobotSource | None = None
 
     def __init__(self, model: pin.Model, tip: str, *, name: str | None = None) -> None:
         """Wrap a Pinocchio model whose joints all move the tip frame.
@@ -117,6 +123,7 @@ class Robot:
         *,
         name: str | None = None,
         locked: Mapping[str, float] | None = None,
+        srdf: str | Path | None = None,
     ) -> Robot:
         """Load the chain from the URDF's root to frame ``tip``.
 
@@ -126,29 +133,30 @@ class Robot:
             name: Robot name, the URDF's by default.
             locked: Positions of joints off the chain (default: their neutral
                 position); they do not move the tip anyway.
+            srdf: SRDF file whose ``disable_collisions`` the self-collision
+                pairs leave out (:mod:`powercube_snac.robots.collision`).
+                Meshes are looked up in the URDF's folder and its parents.
 
         Returns:
             The robot.
 
         Raises:
-            URDFError: Missing or malformed file.
+            URDFError: Missing or malformed file (URDF or SRDF).
             FrameNotFound: ``tip`` is not a frame (the message lists them).
             TipFrameError: No joint moves ``tip`` (it is fixed to the world).
             JointLimitError: A chain joint is continuous, multi-DOF or unlimited.
         """
         path = Path(path)
-        if not path.is_file():
-            raise URDFError(str(path), "no such file; check the path")
-        try:
-            xml = path.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as exc:
-            raise URDFError(str(path), f"cannot read it as UTF-8 text ({exc})") from exc
+        xml = read_text(path)
         check_joint_tree(xml, str(path))
         try:
             model = pin.buildModelFromUrdf(str(path))
         except Exception as exc:  # Pinocchio raises bare RuntimeError/ValueError
             raise URDFError(str(path), f"Pinocchio could not parse it ({exc}); fix the XML") from exc
-        return cls._from_full_model(model, tip, name=name, locked=locked)
+        srdf_xml = None if srdf is None else read_text(Path(srdf))
+        folders = tuple(str(folder) for folder in path.resolve().parents)
+        source = RobotSource(xml, tip, name or model.name, locked_items(locked), srdf_xml, folders)
+        return cls._from_full_model(model, tip, name=name, locked=locked, source=source)
 
     @classmethod
     def from_urdf_string(
@@ -158,14 +166,17 @@ class Robot:
         *,
         name: str | None = None,
         locked: Mapping[str, float] | None = None,
+        srdf: str | None = None,
+        package_dirs: tuple[str, ...] = (),
     ) -> Robot:
-        """Like :meth:`from_urdf`, from the URDF text itself."""
+        """Like :meth:`from_urdf`, from the URDF text (``srdf``: SRDF text; meshes in ``package_dirs``)."""
         check_joint_tree(xml, "<string>")
         try:
             model = pin.buildModelFromXML(xml)
         except Exception as exc:
             raise URDFError("<string>", f"Pinocchio could not parse it ({exc}); fix the XML") from exc
-        return cls._from_full_model(model, tip, name=name, locked=locked)
+        source = RobotSource(xml, tip, name or model.name, locked_items(locked), srdf, tuple(package_dirs))
+        return cls._from_full_model(model, tip, name=name, locked=locked, source=source)
 
     @classmethod
     def _from_full_model(
@@ -175,19 +186,14 @@ class Robot:
         *,
         name: str | None,
         locked: Mapping[str, float] | None,
+        source: RobotSource,
     ) -> Robot:
-        frame = model.frames[tip_frame_id(model, tip)]
-        chain = set(model.supports[frame.parentJoint])
-        reference = pin.neutral(model)
-        for joint_name, value in (locked or {}).items():
-            if not model.existJointName(joint_name):
-                raise InvalidInputError(f"locked joint {joint_name!r} is not in the model")
-            joint = model.joints[model.getJointId(joint_name)]
-            reference[joint.idx_q] = float(value)
-        to_lock = [j for j in range(1, model.njoints) if j not in chain]
+        to_lock, reference = chain_reduction(model, tip, locked)
         reduced = pin.buildReducedModel(model, to_lock, reference) if to_lock else model
         reduced.name = model.name
-        return cls(reduced, tip, name=name)
+        robot = cls(reduced, tip, name=name)
+        robot.source = source
+        return robot
 
     def _check_joints(self) -> None:
         bad = [
@@ -432,26 +438,6 @@ class Robot:
             found += len(keep)
             draws += chunk
         return np.concatenate(accepted)[:n]
-
-
-def tip_frame_id(model: pin.Model, tip: str) -> int:
-    """Index of frame ``tip``; of its body frame if joint and body share the name (as in the Z1).
-
-    Raises:
-        FrameNotFound: No frame has that name (the message lists them).
-        TipFrameError: No joint moves the frame (it is fixed to the world).
-    """
-    matches = [i for i, frame in enumerate(model.frames) if frame.name == tip]
-    if not matches:
-        raise FrameNotFound(tip, [frame.name for frame in model.frames])
-    bodies = [i for i in matches if model.frames[i].type == pin.FrameType.BODY]
-    index = (bodies or matches)[0]
-    if model.frames[index].parentJoint == 0:
-        raise TipFrameError(
-            f"frame {tip!r} is fixed to the world: no joint moves it. "
-            "Pick a frame on the arm (after its last joint)."
-        )
-    return index
 
 
 def _read_only(values: np.ndarray) -> np.ndarray:
