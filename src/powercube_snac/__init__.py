@@ -7,7 +7,7 @@
 
 from __future__ import annotations
 
-from . import baselines, comparison, controllers, costs, experiments, optimal, paper, tasks, training
+from . import baselines, comparison, controllers, costs, experiments, optimal, paper, scenes, tasks, training
 from . import robots as robots  # ps.robots: explicit re-export
 from .controllers.controller import Controller, LimitSafeguard
 from .controllers.snac import SNAC, pretrained
@@ -15,6 +15,7 @@ from .costs import COSTS, Cost, JointLimitCost, QuadraticCost, make_cost
 from .critic import FuzzyCritic, riccati_weights
 from .exceptions import (
     BenchmarkFileError,
+    CollisionModelError,
     CriticFileError,
     ExperimentNotApplicable,
     FrameNotFound,
@@ -25,6 +26,7 @@ from .exceptions import (
     PeerDependencyError,
     PowercubeSnacError,
     RobotMismatchError,
+    SceneError,
     SolverError,
     SolverNotFound,
     StepFailure,
@@ -50,6 +52,7 @@ __all__ = [
     "COSTS",
     "SNAC",
     "BenchmarkFileError",
+    "CollisionModelError",
     "Controller",
     "Cost",
     "CriticFileError",
@@ -69,6 +72,7 @@ __all__ = [
     "QuadraticCost",
     "Robot",
     "RobotMismatchError",
+    "SceneError",
     "Setup",
     "SolverError",
     "SolverNotFound",
@@ -98,6 +102,7 @@ __all__ = [
     "pretrained",
     "riccati_weights",
     "robots",
+    "scenes",
     "tasks",
     "train",
     "training",

@@ -116,6 +116,30 @@ class CriticFileError(_FileError):
     kind = "critic file"
 
 
+class SceneError(PowercubeSnacError, ValueError):
+    """A scene (obstacles, self-collision setting) is malformed, in Python or in its JSON file.
+
+    Attributes:
+        source: The file, or ``None`` for a scene built in Python.
+        reason: What is wrong and what to do.
+    """
+
+    def __init__(self, reason: str, source: str | None = None) -> None:
+        """Create the exception.
+
+        Args:
+            reason: What is wrong and what to do.
+            source: The scene file, if the scene came from one.
+        """
+        self.source = source
+        self.reason = reason
+        super().__init__(f"scene {source}: {reason}" if source else f"scene: {reason}")
+
+
+class CollisionModelError(PowercubeSnacError, ValueError):
+    """A robot's collision geometry cannot be built (no URDF behind it, a mesh not found, ...)."""
+
+
 class RobotMismatchError(PowercubeSnacError, ValueError):
     """A critic was trained for another robot (kinematic chain) or cost."""
 
