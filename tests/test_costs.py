@@ -103,7 +103,7 @@ def test_params_round_trip(joint_limit: ps.JointLimitCost) -> None:
     rebuilt = cost_from_params("joint-limit", 7, joint_limit.params())
     np.testing.assert_array_equal(rebuilt.lower, joint_limit.lower)
     assert rebuilt.feedback_gain == joint_limit.feedback_gain
-    with pytest.raises(ps.UnknownNameError, match="valid costs: joint-limit, quadratic"):
+    with pytest.raises(ps.UnknownNameError, match="valid costs: clearance, joint-limit, quadratic"):
         cost_from_params("minimum-jerk", 7, {})
 
 

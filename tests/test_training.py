@@ -113,7 +113,7 @@ def test_bad_settings(robot: ps.Robot, kwargs: dict[str, object], error: type, m
 
 
 def test_unknown_cost(robot: ps.Robot) -> None:
-    with pytest.raises(ps.UnknownNameError, match="valid costs: joint-limit, quadratic"):
+    with pytest.raises(ps.UnknownNameError, match="valid costs: clearance, joint-limit, quadratic"):
         make_cost(robot, "minimum-time")
 
 

@@ -11,7 +11,7 @@ from . import baselines, comparison, controllers, costs, experiments, optimal, p
 from . import robots as robots  # ps.robots: explicit re-export
 from .controllers.controller import Controller, LimitSafeguard
 from .controllers.snac import SNAC, pretrained
-from .costs import COSTS, Cost, JointLimitCost, QuadraticCost, make_cost
+from .costs import COSTS, ClearanceCost, Cost, JointLimitCost, QuadraticCost, make_cost
 from .critic import FuzzyCritic, riccati_weights
 from .exceptions import (
     BenchmarkFileError,
@@ -52,6 +52,7 @@ __all__ = [
     "COSTS",
     "SNAC",
     "BenchmarkFileError",
+    "ClearanceCost",
     "CollisionModelError",
     "Controller",
     "Cost",

@@ -87,7 +87,8 @@ def build_parser() -> argparse.ArgumentParser:
         choices=[*EXPERIMENTS, *POSE_EXPERIMENTS],
         help="experiments of the task [all of them]",
     )
-    parser.add_argument("--costs", nargs="+", default=list(COSTS), choices=list(COSTS))
+    scene_free = [name for name, cost in COSTS.items() if not cost.needs_scene]
+    parser.add_argument("--costs", nargs="+", default=scene_free, choices=list(COSTS))
     parser.add_argument(
         "--controllers",
         nargs="+",

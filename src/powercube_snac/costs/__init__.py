@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 from ..exceptions import UnknownNameError
+from .clearance import ClearanceCost
 from .cost import Cost, InputWeights, SmoothWeights, WeightsFunction
 from .joint_limit import JointLimitCost
 from .quadratic import QuadraticCost
@@ -18,7 +19,11 @@ if TYPE_CHECKING:
     from ..robots.robot import Robot
 
 #: Cost classes by their report name, in report order.
-COSTS: dict[str, type[Cost]] = {QuadraticCost.name: QuadraticCost, JointLimitCost.name: JointLimitCost}
+COSTS: dict[str, type[Cost]] = {
+    QuadraticCost.name: QuadraticCost,
+    JointLimitCost.name: JointLimitCost,
+    ClearanceCost.name: ClearanceCost,
+}
 
 
 def cost_class(name: str) -> type[Cost]:
@@ -51,6 +56,7 @@ def cost_from_params(name: str, nq: int, params: dict[str, Any]) -> Cost:
 
 __all__ = [
     "COSTS",
+    "ClearanceCost",
     "Cost",
     "InputWeights",
     "JointLimitCost",

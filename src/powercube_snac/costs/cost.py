@@ -72,6 +72,8 @@ class Cost(abc.ABC):
     bounded: ClassVar[bool] = False
     #: R_k depends on the previous step (a switching rule such as eq. 16).
     switching: ClassVar[bool] = False
+    #: Built only with a scene (``make_cost(robot, name, scene=...)``): not in a scene-free run's defaults.
+    needs_scene: ClassVar[bool] = False
 
     kernel_table: np.ndarray | None = None
     #: R depends on the direction of the step being taken (see :meth:`step_weights`).
