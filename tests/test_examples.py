@@ -52,3 +52,9 @@ def test_pose_example() -> None:
     for name in ("snac after 60 steps", "minimum-norm after 60 steps"):
         position_mm, angle_mrad = (float(v) for v in lines[name].replace(",", "").split()[::2])
         assert position_mm < 0.1 * start and np.isfinite(angle_mrad)
+
+
+def test_obstacles_example() -> None:
+    out = run("obstacles.py", "--configurations", "3")
+    assert "powercube: 12 shapes, 42 self pairs, 86 pairs in the scene" in out
+    assert "vs MuJoCo: distances of" in out and "Panda capsules below the meshes" in out

@@ -2,8 +2,8 @@
 
 MuJoCo (``mj_geomDistance``, its own collision code) is the independent
 computation: the same primitives at the placements Pinocchio gives, in a
-MuJoCo model written here, must give the same signed distances and witness
-points to 1e-6 m.
+MuJoCo model (:mod:`powercube_snac.scenes.mujoco_twin`), must give the same
+signed distances and witness points to 1e-6 m.
 """
 
 from __future__ import annotations
@@ -18,8 +18,9 @@ import powercube_snac as ps
 from powercube_snac.robots.collision import robot_geometry
 from powercube_snac.robots.examples import example_robot
 from powercube_snac.scenes import Box, Capsule, CollisionWorld, Plane, Scene, Sphere, collision_world
+from powercube_snac.scenes.mujoco_twin import mujoco_distances
 
-mujoco = pytest.importorskip("mujoco")
+pytest.importorskip("mujoco")
 
 # Obstacles in general position (a turned box, a tilted plane), so that witness points are unique.
 OBSTACLES = [
@@ -30,55 +31,6 @@ OBSTACLES = [
 ]
 SCENE = Scene(OBSTACLES, self_collision=True)
 TOLERANCE = 1e-6  # [m]
-
-
-def _numbers(values: object) -> str:
-    return " ".join(f"{float(v):.17g}" for v in np.ravel(values))  # type: ignore[arg-type]
-
-
-def _mujoco_geom(name: str, geometry: object, placement: object) -> str:
-    """A MuJoCo body holding ``geometry`` (a coal primitive) at ``placement`` (MuJoCo sizes are halves)."""
-    kind = type(geometry).__name__.lower()
-    size = {
-        "box": lambda g: g.halfSide,
-        "cylinder": lambda g: [g.radius, g.halfLength],
-        "capsule": lambda g: [g.radius, g.halfLength],
-        "sphere": lambda g: [g.radius],
-    }[kind](geometry)
-    quaternion = np.zeros(4)
-    mujoco.mju_mat2Quat(quaternion, np.asarray(placement.rotation, float).ravel())  # type: ignore[attr-defined]
-    return (
-        f'<body pos="{_numbers(placement.translation)}" quat="{_numbers(quaternion)}">'  # type: ignore[attr-defined]
-        f'<geom name="{name}" type="{kind}" size="{_numbers(size)}"/></body>'
-    )
-
-
-def mujoco_distances(world: CollisionWorld) -> tuple[np.ndarray, np.ndarray]:
-    """MuJoCo's signed distances ``(P,)`` and fromto segments ``(P, 6)`` of the pairs as last placed."""
-    data = world.geometry_data
-    parts = []
-    for k, shape in enumerate(world.model.geometryObjects):
-        if not shape.name.startswith("obstacle:floor"):
-            parts.append(_mujoco_geom(f"g{k}", shape.geometry, data.oMg[k]))
-    floor = OBSTACLES[3]
-    frame = ps.robots.collision.z_axis_to(floor.unit_normal)
-    quaternion = np.zeros(4)
-    mujoco.mju_mat2Quat(quaternion, frame.ravel())
-    floor_id = world.model.getGeometryId("obstacle:floor")
-    parts.append(
-        f'<geom name="g{floor_id}" type="plane" size="0 0 1" pos="{_numbers(floor.point)}" '
-        f'quat="{_numbers(quaternion)}"/>'
-    )
-    model = mujoco.MjModel.from_xml_string("<mujoco><worldbody>" + "".join(parts) + "</worldbody></mujoco>")
-    model.opt.ccd_tolerance, model.opt.ccd_iterations = 1e-12, 10_000
-    mj_data = mujoco.MjData(model)
-    mujoco.mj_forward(model, mj_data)
-    distance, fromto = np.empty(len(world.pairs)), np.empty((len(world.pairs), 6))
-    for k, pair in enumerate(world.model.collisionPairs):
-        first = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"g{pair.first}")
-        second = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"g{pair.second}")
-        distance[k] = mujoco.mj_geomDistance(model, mj_data, first, second, 10.0, fromto[k])
-    return distance, fromto
 
 
 @pytest.fixture(scope="module")
@@ -111,7 +63,7 @@ def test_distances_and_witness_points_equal_mujocos(robot: ps.Robot, world: Coll
     compared, kinds = 0, set()
     for q in configurations(robot, 40, seed=1):
         found = world.distances(q)
-        distance, fromto = mujoco_distances(world)
+        distance, fromto = mujoco_distances(world, q)
         assert np.abs(found.distance - distance).max() < TOLERANCE
         # Witness points of separated obstacle pairs: self pairs of parallel cube faces have no
         # unique ones, and in penetration both libraries' EPA bound the depth (checked above) but
