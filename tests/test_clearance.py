@@ -154,6 +154,8 @@ def test_the_optimum_is_refused_with_a_reason(cost: ClearanceCost) -> None:
         ({"scene": "scene.json"}, ps.InvalidInputError, r"needs scene=Scene\(\.\.\.\)"),
         ({"scene": SCENE, "influence_distance": 0.0}, ps.InvalidInputError, "positive length"),
         ({"scene": SCENE, "influence_distance": np.nan}, ps.InvalidInputError, "positive length"),
+        ({"scene": SCENE, "influence_distance": 10**400}, ps.InvalidInputError, "positive length"),
+        ({"scene": SCENE, "influence_distance": "0.1"}, ps.InvalidInputError, "positive length"),
         ({"scene": SCENE, "rule": "sometimes"}, ps.UnknownNameError, "valid clearance rules"),
         ({"scene": SCENE, "lower": np.zeros(6), "upper": np.ones(6)}, ps.InvalidInputError, "6 joints"),
         ({"scene": SCENE, "upper": np.full(7, -3.0)}, ps.InvalidInputError, "lower < upper"),

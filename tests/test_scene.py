@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 import powercube_snac as ps
 from powercube_snac.scenes import Box, Capsule, Plane, Scene, Sphere
@@ -47,6 +49,11 @@ def test_save_and_load_give_the_same_scene(tmp_path: Path) -> None:
     }  # fmt: skip
     assert Scene.from_json(SCENE.to_json()) == SCENE
     assert not list(tmp_path.glob(".*.tmp"))  # the atomic write left no temporary file
+
+
+def test_a_numpy_bool_is_a_bool() -> None:
+    scene = Scene([], self_collision=np.bool_(True))
+    assert scene.self_collision is True and scene == Scene([], self_collision=True)
 
 
 def test_optional_fields_take_their_defaults() -> None:
@@ -97,6 +104,15 @@ def test_a_malformed_file_names_the_file_and_the_problem(tmp_path: Path, text: s
     with pytest.raises(ps.SceneError, match=message) as info:
         Scene.load(path)
     assert str(path) in str(info.value) and info.value.source == str(path)
+
+
+def test_numbers_too_large_for_a_float_are_refused() -> None:
+    huge = "1" + "0" * 400  # JSON integers have no bound; a float does
+    text = '{"format": "powercube-snac scene", "version": 1, "obstacles": [{"kind": "sphere", '
+    with pytest.raises(ps.SceneError, match="sphere center must be finite"):
+        Scene.from_json(text + f'"center": [0, 0, {huge}], "radius": 1}}]}}')
+    with pytest.raises(ps.SceneError, match="sphere radius must be finite and positive"):
+        Scene.from_json(text + f'"center": [0, 0, 0], "radius": {huge}}}]}}')
 
 
 def test_missing_large_and_binary_files_are_refused(tmp_path: Path) -> None:
@@ -150,3 +166,45 @@ def test_queries_check_the_configuration(robot: ps.Robot) -> None:
         SCENE.clearance(robot, np.zeros(6))
     with pytest.raises(ps.InvalidInputError, match="finite"):
         SCENE.distances(robot, np.full(7, np.nan))
+
+
+KEYS = ["format", "version", "obstacles", "self_collision", "meshes", "kind", "name", "center", "radius",
+        "size", "rpy", "start", "end", "point", "normal", "x"]  # fmt: skip
+VALUES = st.recursive(
+    st.none() | st.booleans() | st.integers(-3, 3) | st.integers(-(10**400), 10**400)
+    | st.floats(allow_nan=True, allow_infinity=True)
+    | st.sampled_from(["powercube-snac scene", "sphere", "box", "capsule", "plane", "mesh", "capsule", ""]),
+    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.sampled_from(KEYS), inner, max_size=6),
+    max_leaves=20,
+)  # fmt: skip
+
+
+def _mutated(data: st.DataObject) -> bytes:
+    """The good file's bytes, truncated or with bits flipped."""
+    raw = bytearray(SCENE.to_json().encode())
+    if data.draw(st.booleans()):
+        return bytes(raw[: data.draw(st.integers(0, len(raw) - 1))])
+    for _ in range(data.draw(st.integers(1, 6))):
+        raw[data.draw(st.integers(0, len(raw) - 1))] ^= 1 << data.draw(st.integers(0, 7))
+    return bytes(raw)
+
+
+def _structured(data: st.DataObject) -> bytes:
+    """A JSON document of scene-like keys and odd values, sometimes on top of the good one."""
+    document = data.draw(VALUES)
+    if isinstance(document, dict) and data.draw(st.booleans()):
+        document = {**SCENE.to_dict(), **document}
+    return json.dumps(document).encode()
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_any_file_loads_as_a_valid_scene_or_gets_a_scene_error(tmp_path: Path, data: st.DataObject) -> None:
+    path = tmp_path / "fuzz.json"
+    path.write_bytes(data.draw(st.sampled_from([_mutated, _structured]))(data))
+    try:
+        scene = Scene.load(path)
+    except ps.SceneError as exc:
+        assert str(path) in str(exc)
+        return
+    assert Scene.from_json(scene.to_json()) == scene  # what loads is a scene that validates again

@@ -112,7 +112,7 @@ class ClearanceCost(Cost):
             raise InvalidInputError(
                 f"the clearance cost needs scene=Scene(...) (powercube_snac.scenes), got {scene!r}"
             )
-        if not (is_real_number(influence_distance) and 0.0 < float(influence_distance) < np.inf):
+        if not (is_real_number(influence_distance) and 0.0 < _length(influence_distance) < np.inf):
             raise InvalidInputError(
                 f"influence_distance must be a positive length [m], got {influence_distance!r}"
             )
@@ -127,7 +127,7 @@ class ClearanceCost(Cost):
         super().__init__(robot.nq, feedback_gain)
         self.robot, self.scene = robot, scene
         self.world: CollisionWorld = scene.world(robot)
-        self.influence_distance = float(influence_distance)
+        self.influence_distance = _length(influence_distance)
         self.joint_limits = bool(joint_limits)
         self.lower, self.upper = self._limits.lower, self._limits.upper
         self.rule = rule
@@ -282,6 +282,13 @@ class ClearanceCost(Cost):
             "derivatives of the pair distances, which coal does not give and finite differences of "
             "piecewise distances would not make reliable; run the comparison with --no-optimal"
         )
+
+
+def _length(value: object) -> float:
+    try:
+        return float(value)  # type: ignore[arg-type]
+    except OverflowError:  # an integer beyond any float
+        return np.inf
 
 
 def _package_dirs() -> tuple[str, ...]:

@@ -41,17 +41,25 @@ def _vector(value: object, what: str) -> Vector:
     items = list(value)  # type: ignore[call-overload]
     if len(items) != 3 or not all(is_real_number(v) for v in items):
         raise SceneError(f"{what} must be three numbers [x, y, z], got {value!r}")
-    vector = tuple(float(v) for v in items)
+    vector = tuple(_float(v) for v in items)
     if not all(math.isfinite(v) for v in vector):
         raise SceneError(f"{what} must be finite, got {list(vector)}")
     return vector  # type: ignore[return-value]
+
+
+def _float(value: object) -> float:
+    """A real number as a float; an integer too large for one becomes infinite (and is refused)."""
+    try:
+        return float(value)  # type: ignore[arg-type]
+    except OverflowError:
+        return math.inf
 
 
 def _positive(value: object, what: str) -> float:
     """``value`` as a finite float > 0, or a :class:`SceneError` naming ``what``."""
     if not is_real_number(value):
         raise SceneError(f"{what} must be a number [m], got {value!r}")
-    number = float(value)  # type: ignore[arg-type]
+    number = _float(value)
     if not (math.isfinite(number) and number > 0.0):
         raise SceneError(f"{what} must be finite and positive [m], got {number}")
     return number

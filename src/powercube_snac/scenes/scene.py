@@ -36,6 +36,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
 from ..exceptions import SceneError
 from ..files import write_text_atomically
 from ..robots.collision import MESH_MODES
@@ -43,8 +45,6 @@ from .obstacles import Obstacle, obstacle_from_dict
 from .world import CollisionWorld, Distances, collision_world
 
 if TYPE_CHECKING:
-    import numpy as np
-
     from ..robots.robot import Robot
 
 #: The ``"format"`` of a scene file.
@@ -98,8 +98,9 @@ class Scene:
         repeated = sorted({n for n in names if names.count(n) > 1})
         if repeated:
             raise SceneError(f"obstacle names must be unique; repeated: {repeated}")
-        if not isinstance(self.self_collision, bool):
+        if not isinstance(self.self_collision, (bool, np.bool_)):
             raise SceneError(f"self_collision must be true or false, got {self.self_collision!r}")
+        object.__setattr__(self, "self_collision", bool(self.self_collision))
         if self.meshes not in MESH_MODES:
             raise SceneError(f"meshes must be one of {list(MESH_MODES)}, got {self.meshes!r}")
         object.__setattr__(self, "obstacles", tuple(named))
