@@ -1,17 +1,20 @@
 """Obstacles and self-collision: a scene, the clearance, and the checks of the README's table.
 
-    python examples/obstacles.py [--configurations 200]
+    python examples/obstacles.py [--configurations 200] [--snac]
 
 Builds the PowerCube among four obstacles with self-collision, prints its
 clearance, then checks (on seeded random configurations) the distances and
 witness points against MuJoCo's ``mj_geomDistance``, the gradients against
 central differences, and how far the Panda's capsules fall below its meshes.
+With ``--snac``, tiny critics of the joint-limit and the clearance cost run
+past a ball from collision-free starts.
 """
 
 from __future__ import annotations
 
 import argparse
 import tempfile
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -88,9 +91,38 @@ def panda_capsules(Q: np.ndarray) -> None:
     print(f"  its clearance below the meshes': median {1e3 * np.median(lowest):.1f} mm")
 
 
+def snac_runs(centre: tuple[float, float, float], targets: int = 300, runs: int = 20) -> None:
+    """Tiny SNAC critics, joint-limit and clearance cost, from collision-free starts past a ball."""
+    robot, box = ps.powercube(), ps.paper_setup().box
+    scene = Scene([Sphere(center=centre, radius=0.06)])
+    clearance = ps.make_cost(robot, "clearance", scene=scene)
+    starts = robot.sample_configurations(500, *box, seed=5)
+    inside = float(np.mean([scene.clearance(robot, q) <= 0 for q in starts]))
+    print(f"ball at {centre}: {100 * inside:.0f} % of the box's configurations collide with it")
+    budget = {"targets": targets, "pool": targets, "held_out": 50, "targets_per_pass": 100, "progress": False}
+    rng = np.random.default_rng(6)
+    free = [q for q in starts if scene.clearance(robot, q) > 0][:runs]
+    goals = rng.uniform(*box, size=(runs, 3))
+    for cost in (ps.make_cost(robot, "joint-limit"), clearance):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ps.TrainingWarning)
+            snac = ps.train(robot, cost, cube=box, seed=0, **budget)
+        hits = reached = 0
+        for q, goal in zip(free, goals):
+            snac.reset()
+            lowest = np.inf
+            for _ in range(200):
+                q = np.clip(q + snac.step(q, goal), robot.lower, robot.upper)
+                lowest = min(lowest, scene.clearance(robot, q))
+            hits += lowest <= 0
+            reached += np.linalg.norm(robot.position(q) - goal) < 0.01
+        print(f"  {cost.name} critic: {hits} of {runs} runs enter the ball, {reached} end within 10 mm")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--configurations", type=int, default=200, help="seeded configurations [200]")
+    parser.add_argument("--snac", action="store_true", help="also train tiny SNAC critics (about a minute)")
     args = parser.parse_args()
     robot = ps.powercube()
     world = SCENE.world(robot)
@@ -107,6 +139,9 @@ def main() -> None:
     panda = ps.robots.example_robot("panda")
     rng = np.random.default_rng(1)
     panda_capsules(rng.uniform(panda.lower, panda.upper, size=(args.configurations, panda.nq)))
+    if args.snac:
+        for centre in ((0.45, 0.1, 0.35), (0.55, -0.3, 0.45)):
+            snac_runs(centre)
 
 
 if __name__ == "__main__":
