@@ -12,6 +12,7 @@ import pytest
 import powercube_snac as ps
 from powercube_snac.robots.collision import CONTACT_SAMPLES, MESH_MODES, RobotGeometry, robot_geometry
 from powercube_snac.robots.examples import EXAMPLE_SRDFS, example_robot
+from powercube_snac.scenes import Scene
 
 
 def test_the_powercube_shapes_are_its_urdf_cubes_and_tubes(robot: ps.Robot) -> None:
@@ -101,7 +102,7 @@ def test_each_mesh_mode_gives_its_shapes(panda: ps.Robot, mode: str) -> None:
 
 
 def test_robot_geometry_is_cached_and_pickles(robot: ps.Robot) -> None:
-    assert robot_geometry(robot) is robot_geometry(robot)
+    assert robot_geometry(robot) is robot_geometry(robot, "capsule") is Scene().world(robot).geometry
     again = pickle.loads(pickle.dumps(robot_geometry(robot)))
     assert again.names == robot_geometry(robot).names and again.self_pairs == robot_geometry(robot).self_pairs
 

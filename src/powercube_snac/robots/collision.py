@@ -33,9 +33,8 @@ Self-collision pairs join shapes on different bodies (joints), leaving out:
 
 from __future__ import annotations
 
-import threading
+import functools
 import warnings
-import weakref
 from typing import TYPE_CHECKING
 
 import coal
@@ -60,8 +59,8 @@ GJK_TOLERANCE = 1e-12
 #: wrong depth (three times too deep) for a cylinder deep in a capsule, so it stays at 1e-7.
 EPA_TOLERANCE = 1e-7
 
-_CACHE: weakref.WeakKeyDictionary[Robot, dict[str, RobotGeometry]] = weakref.WeakKeyDictionary()
-_CACHE_LOCK = threading.Lock()
+#: Robot geometries kept by :func:`robot_geometry` (least recently used dropped first).
+CACHED_GEOMETRIES = 16
 
 
 class RobotGeometry:
@@ -128,12 +127,17 @@ class RobotGeometry:
 
 
 def robot_geometry(robot: Robot, meshes: str = "capsule") -> RobotGeometry:
-    """The :class:`RobotGeometry` of ``robot`` (built on first use, then cached while the robot lives)."""
-    with _CACHE_LOCK:
-        built = _CACHE.setdefault(robot, {})
-        if meshes not in built:
-            built[meshes] = RobotGeometry(robot, meshes)
-        return built[meshes]
+    """The :class:`RobotGeometry` of ``robot``, built on first use and cached.
+
+    The cache keeps the last :data:`CACHED_GEOMETRIES` (robot, mode) pairs
+    (and so their robots) alive.
+    """
+    return _cached_geometry(robot, meshes)
+
+
+@functools.lru_cache(maxsize=CACHED_GEOMETRIES)
+def _cached_geometry(robot: Robot, meshes: str) -> RobotGeometry:
+    return RobotGeometry(robot, meshes)
 
 
 def new_geometry_data(model: pin.GeometryModel) -> pin.GeometryData:

@@ -30,9 +30,8 @@ the world origin and the angular velocity), i.e. n^T J_p = n^T J_v +
 
 from __future__ import annotations
 
+import functools
 import threading
-import weakref
-from collections import OrderedDict
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, NamedTuple
 
@@ -45,13 +44,10 @@ if TYPE_CHECKING:
     from ..robots.robot import Robot
     from .scene import Scene
 
-#: Worlds kept per robot by :func:`collision_world` (least recently used dropped first).
+#: Worlds kept by :func:`collision_world` (least recently used dropped first).
 CACHED_WORLDS = 64
 #: Prefix of the obstacles' names inside the geometry model (they may reuse a link's name).
 _OBSTACLE_PREFIX = "obstacle:"
-
-_WORLDS: weakref.WeakKeyDictionary[Robot, OrderedDict[Scene, CollisionWorld]] = weakref.WeakKeyDictionary()
-_WORLDS_LOCK = threading.Lock()
 
 
 class Pair(NamedTuple):
@@ -236,21 +232,10 @@ def _point_rows(J: np.ndarray, joints: np.ndarray, points: np.ndarray, normal: n
     )
 
 
+@functools.lru_cache(maxsize=CACHED_WORLDS)
 def collision_world(robot: Robot, scene: Scene) -> CollisionWorld:
-    """The :class:`CollisionWorld` of ``robot`` in ``scene``, cached while the robot lives.
+    """The :class:`CollisionWorld` of ``robot`` in ``scene``, built on first use and cached.
 
-    Up to :data:`CACHED_WORLDS` scenes are kept per robot.
+    The cache keeps the last :data:`CACHED_WORLDS` (robot, scene) pairs alive.
     """
-    with _WORLDS_LOCK:
-        worlds = _WORLDS.setdefault(robot, OrderedDict())
-        world = worlds.get(scene)
-        if world is not None:
-            worlds.move_to_end(scene)
-            return world
-    world = CollisionWorld(robot, scene)  # outside the lock: building may take seconds
-    with _WORLDS_LOCK:
-        worlds = _WORLDS.setdefault(robot, OrderedDict())
-        worlds[scene] = world
-        while len(worlds) > CACHED_WORLDS:
-            worlds.popitem(last=False)
-    return world
+    return CollisionWorld(robot, scene)
