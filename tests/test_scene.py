@@ -166,6 +166,8 @@ def test_queries_check_the_configuration(robot: ps.Robot) -> None:
         SCENE.clearance(robot, np.zeros(6))
     with pytest.raises(ps.InvalidInputError, match="finite"):
         SCENE.distances(robot, np.full(7, np.nan))
+    with pytest.raises(ps.InvalidInputError, match="within must be a distance"):
+        SCENE.distances(robot, np.zeros(7), within="near")
 
 
 KEYS = ["format", "version", "obstacles", "self_collision", "meshes", "kind", "name", "center", "radius",

@@ -31,6 +31,7 @@ the world origin and the angular velocity), i.e. n^T J_p = n^T J_v +
 from __future__ import annotations
 
 import functools
+import math
 import threading
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, NamedTuple
@@ -38,7 +39,9 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 import pinocchio as pin
 
+from ..exceptions import InvalidInputError
 from ..robots.collision import RobotGeometry, new_geometry_data, robot_geometry
+from ..validation import is_real_number
 
 if TYPE_CHECKING:
     from ..robots.robot import Robot
@@ -181,6 +184,8 @@ class CollisionWorld:
         robot = self.robot
         if check:
             q = robot.check_configuration(q)
+            if within is not None and not (is_real_number(within) and not math.isnan(float(within))):
+                raise InvalidInputError(f"within must be a distance [m] or None, got {within!r}")
         model, data, geometry_data = robot.model, robot.data, self.geometry_data
         if gradient:
             pin.computeJointJacobians(model, data, q)
