@@ -7,15 +7,16 @@
 
 from __future__ import annotations
 
-from . import baselines, comparison, controllers, costs, experiments, optimal, paper, tasks, training
+from . import baselines, comparison, controllers, costs, experiments, optimal, paper, scenes, tasks, training
 from . import robots as robots  # ps.robots: explicit re-export
 from .controller import Controller
 from .controllers import CONTROLLERS, SNAC, OnlineSNAC, make_controller, pretrained
-from .costs import COSTS, Cost, JointLimitCost, QuadraticCost, make_cost
+from .costs import COSTS, ClearanceCost, Cost, JointLimitCost, QuadraticCost, make_cost
 from .critic import FuzzyCritic, riccati_weights
 from .exceptions import (
     BenchmarkFileError,
     ClusterError,
+    CollisionModelError,
     CriticFileError,
     EngineNotInstalledError,
     EngineWarning,
@@ -30,6 +31,7 @@ from .exceptions import (
     PowercubeSnacError,
     ResultStoreError,
     RobotMismatchError,
+    SceneError,
     SolverError,
     SolverNotFound,
     StepFailure,
@@ -57,7 +59,9 @@ __all__ = [
     "COSTS",
     "SNAC",
     "BenchmarkFileError",
+    "ClearanceCost",
     "ClusterError",
+    "CollisionModelError",
     "Controller",
     "Cost",
     "CriticFileError",
@@ -82,6 +86,7 @@ __all__ = [
     "ResultStoreError",
     "Robot",
     "RobotMismatchError",
+    "SceneError",
     "Setup",
     "SolverError",
     "SolverNotFound",
@@ -112,6 +117,7 @@ __all__ = [
     "pretrained",
     "riccati_weights",
     "robots",
+    "scenes",
     "tasks",
     "train",
     "training",
