@@ -2,7 +2,7 @@
 
 Run with ``pytest benchmarks --benchmark-only`` from the repository root (plain
 ``pytest`` collects ``tests/`` only); ``--benchmark-json FILE`` and
-``python -m powercube_snac.bench_report FILE`` give the README tables.
+``python -m powercube_snac bench-report FILE`` give the README tables.
 """
 
 from __future__ import annotations

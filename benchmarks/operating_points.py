@@ -83,7 +83,7 @@ def per_point(controller: Controller, points: OperatingPoints, way: str) -> Call
 
 
 def describe(benchmark: object, method: str, way: str, points: OperatingPoints, **extra: object) -> None:
-    """Label a benchmark for ``python -m powercube_snac.bench_report``."""
+    """Label a benchmark for ``python -m powercube_snac bench-report``."""
     benchmark.extra_info.update({"method": method, "way": way, "points": len(points), **extra})  # type: ignore[attr-defined]
 
 

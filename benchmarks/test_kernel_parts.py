@@ -36,7 +36,7 @@ from powercube_snac.training.spaces import training_space
 
 pytestmark = [
     pytest.mark.benchmark(group="kernel-parts", warmup=True, disable_gc=True, max_time=0.5, min_rounds=200),
-    pytest.mark.skipif("compiled" not in kernels.available_kernels, reason="compiled kernel not built"),
+    pytest.mark.skipif("compiled" not in kernels.available_kernels(), reason="compiled kernel not built"),
 ]
 
 #: Points of the per-call benchmarks, and episodes of one training lock step.
@@ -85,7 +85,7 @@ def test_target_check(benchmark, tier, points) -> None:
         label(benchmark, "check-target", "part", tier)
         benchmark(lambda: check(*following()))
         return
-    check_pose = kernels.get_kernel(tier).check_pose
+    check_pose = kernels.make_kernel(tier).check_pose
     following = cycle([(H, ROTATION_TOLERANCE) for H in targets])
     label(benchmark, "check-target", "part", tier)
     assert benchmark(lambda: check_pose(*following())) is not None
@@ -100,7 +100,7 @@ def test_pose_inputs(benchmark, tier, robot, points) -> None:
         label(benchmark, "pose-inputs-with-pinocchio", "part", tier)
         benchmark(lambda: task.kinematics(robot, *following()))
         return
-    pose_inputs = kernels.get_kernel(tier).pose_inputs
+    pose_inputs = kernels.make_kernel(tier).pose_inputs
     prepared = []
     for q, goal in zip(*points):
         placement, J = robot.pose_kinematics(q)
@@ -118,7 +118,7 @@ def test_pose_inputs(benchmark, tier, robot, points) -> None:
 
 @pytest.mark.parametrize("tier", ["today", "compiled"])
 def test_log3(benchmark, tier, points) -> None:
-    log3 = pin.log3 if tier == "today" else kernels.get_kernel("compiled").log3
+    log3 = pin.log3 if tier == "today" else kernels.make_kernel("compiled").log3
     following = cycle([(np.array(goal.rotation),) for goal in points[1]])
     label(benchmark, "log3", "part", tier)
     benchmark(lambda: log3(*following()))
@@ -143,7 +143,7 @@ def pose_rows(robot: ps.Robot, points: tuple[np.ndarray, list[pin.SE3]]) -> list
 @pytest.mark.parametrize("law", list(LAWS))
 def test_task_law(benchmark, law, tier, robot, points) -> None:
     weighted, damping_sq, cholesky = LAWS[law]
-    task_step = kernels.get_kernel(tier).task_step
+    task_step = kernels.make_kernel(tier).task_step
     W = np.linspace(1.0, 3.0, robot.nq) if weighted else None
     following = cycle([(x, x_d, J) for _, x, J, x_d in pose_rows(robot, points)])
 
@@ -157,7 +157,7 @@ def test_task_law(benchmark, law, tier, robot, points) -> None:
 
 @pytest.mark.parametrize("tier", TIERS)
 def test_nullspace_law(benchmark, tier, robot, points, joint_limit) -> None:
-    nullspace_step = kernels.get_kernel(tier).nullspace_step
+    nullspace_step = kernels.make_kernel(tier).nullspace_step
     table = joint_limit.kernel_table
     following = cycle([(x, x_d, J, q) for q, x, J, x_d in pose_rows(robot, points)])
 
@@ -176,7 +176,7 @@ def pose_critic(robot: ps.Robot) -> FuzzyCritic:
 
 @pytest.mark.parametrize("tier", TIERS)
 def test_snac_law(benchmark, tier, robot, points) -> None:
-    law = kernels.get_kernel(tier).snac_law
+    law = kernels.make_kernel(tier).snac_law
     params, cells = pose_critic(robot).kernel_inputs()
     inverse_R = np.ones(robot.nq)
     following = cycle([(x, x_d, J) for _, x, J, x_d in pose_rows(robot, points)])
@@ -205,7 +205,7 @@ def test_compiled_pose_step(benchmark, law, glue, robot, points) -> None:
     ``pose_inputs``; ``data-views``: ``computeJointJacobians`` and ``updateFramePlacement``, then
     ``pose_inputs_from_data`` reading the Data through views taken once (no copy out of Pinocchio).
     """
-    kernel = kernels.get_kernel("compiled")
+    kernel = kernels.make_kernel("compiled")
     model, frame, nq = robot.model, robot._frame_id, robot.nq
     data, joint_jacobians, rotation, translation, columns = views_of(robot)
     check_vector, check_pose = kernel.check_vector, kernel.check_pose
@@ -261,7 +261,7 @@ def test_batch_costate(benchmark, tier, robot, lock_step) -> None:
     if tier == "today":
         benchmark(lambda: critic.costate_from_firing(critic.firing(X), E))
         return
-    costate_batch = kernels.get_kernel(tier).costate_batch
+    costate_batch = kernels.make_kernel(tier).costate_batch
     params, _ = critic.kernel_inputs()
     zones, memberships = np.empty((BATCH, 8), np.int64), np.empty((BATCH, 8))
     clamped, lam = np.empty(BATCH, bool), np.empty((BATCH, 6))
@@ -278,7 +278,7 @@ def test_batch_update(benchmark, tier, robot, lock_step) -> None:
     if tier == "today":
         benchmark(lambda: critic.update(firing, E, residual, step))
         return
-    update_batch = kernels.get_kernel(tier).update_batch
+    update_batch = kernels.make_kernel(tier).update_batch
     weights = critic.flat_weights
     benchmark(lambda: update_batch(weights, firing.zones, firing.weights, E, residual, step, 0.5))
 
@@ -303,7 +303,7 @@ def test_batch_pose_inputs(benchmark, tier, robot, lock_step) -> None:
 
         benchmark(today)
         return
-    batch = kernels.get_kernel(tier).pose_inputs_batch
+    batch = kernels.make_kernel(tier).pose_inputs_batch
     benchmark(lambda: batch(H, J, goals, 1.0, X, X_d))
 
 
@@ -323,7 +323,7 @@ def test_batch_pinocchio_loop(benchmark, loop, robot, lock_step) -> None:
         return
     if loop == "data-views":
         data, joint_jacobians, rotation, translation, columns = views_of(robot)
-        from_data, goals = kernels.get_kernel("compiled").pose_inputs_from_data, lock_step["goals"]
+        from_data, goals = kernels.make_kernel("compiled").pose_inputs_from_data, lock_step["goals"]
         X, X_d = np.empty((BATCH, 6)), np.empty((BATCH, 6))
 
         def in_place() -> None:

@@ -10,7 +10,7 @@ import pytest
 
 import powercube_snac as ps
 from powercube_snac.cli import load_robot
-from powercube_snac.compare import build_parser, snac_factory
+from powercube_snac.commands.compare import build_parser, snac_factory
 from powercube_snac.costs import make_cost
 from powercube_snac.exceptions import TipFrameError
 from powercube_snac.experiments import EllipsePath, ellipse_start, random_targets

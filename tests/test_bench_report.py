@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 import powercube_snac as ps
-from powercube_snac import bench_report
+from powercube_snac.commands import bench_report
 
 
 def entry(group: str, method: str, way: str, median_us: float, **extra: object) -> dict[str, object]:

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import powercube_snac as ps
-from powercube_snac.compare import build_parser
+from powercube_snac.commands.compare import build_parser
 from powercube_snac.costs import COSTS, ClearanceCost, make_cost
 from powercube_snac.experiments import paper_setup
 from powercube_snac.scenes import Box, Scene, Sphere

@@ -31,7 +31,7 @@ def brute_force_costate(critic: FuzzyCritic, x: np.ndarray, e: np.ndarray) -> np
 
 def test_width_keeps_neighbours_under_five_percent() -> None:
     critic = random_critic()
-    assert np.all(membership_at_neighbour(critic) < 0.05)
+    assert np.all(membership_at_neighbour(critic) < ps.paper.NEIGHBOUR_MEMBERSHIP)  # SPEC 3: < 5 %
     assert np.all(membership_at_neighbour(critic) > 0.04)  # and not much narrower
     np.testing.assert_allclose(critic.spacing, [0.125, 0.125, 0.075])
     assert critic.zone_count == 125

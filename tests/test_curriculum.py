@@ -7,7 +7,7 @@ import itertools
 import pytest
 
 import powercube_snac as ps
-from powercube_snac.training.curriculum import curriculum, describe, main
+from powercube_snac.commands.curriculum import curriculum, describe, main
 
 TINY = {"targets": 600, "pool": 300, "held_out": 50, "targets_per_pass": 100, "progress": False}
 

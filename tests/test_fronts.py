@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 import powercube_snac as ps
-from powercube_snac.comparison.fronts import FrontPoint, integrals, main, mark_front, twenty_steps_r_gain
+from powercube_snac.commands.fronts import main
+from powercube_snac.comparison.fronts import FrontPoint, integrals, mark_front, twenty_steps_r_gain
 from powercube_snac.controllers import make_controller
 from powercube_snac.experiments import random_targets
 

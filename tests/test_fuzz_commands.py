@@ -18,8 +18,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from fuzzing import call, fuzz
+from powercube_snac.commands.train import main as train_main
 from powercube_snac.compare import main as compare_main
-from powercube_snac.training.command import main as train_main
 
 Main = Callable[[Sequence[str] | None], int]
 Arguments = dict[str, st.SearchStrategy[list[str]]]

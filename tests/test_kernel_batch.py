@@ -50,14 +50,14 @@ def outputs(n: int, m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndar
     return np.empty((n, 8), np.int64), np.empty((n, 8)), np.empty(n, bool), np.empty((n, m))
 
 
-@pytest.mark.parametrize("kernel", kernels.available_kernels)
+@pytest.mark.parametrize("kernel", kernels.available_kernels())
 @pytest.mark.parametrize(("m", "grid", "K"), CRITICS)
 def test_costate_batch_is_the_critics(kernel: str, m: int, grid: tuple[int, int, int], K: float) -> None:
     critic, X, E = critic_and_batch(m, grid, K, seed=sum(grid) + m)
     firing = critic.firing(X)
     zones, memberships, clamped, lam = outputs(len(X), m)
     params, _ = critic.kernel_inputs()
-    result = kernels.get_kernel(kernel).costate_batch(
+    result = kernels.make_kernel(kernel).costate_batch(
         params, critic.flat_weights, X, E, K, zones, memberships, clamped, lam
     )
     assert result is None
@@ -70,7 +70,7 @@ def test_costate_batch_is_the_critics(kernel: str, m: int, grid: tuple[int, int,
     assert_close(lam, single)
 
 
-@pytest.mark.parametrize("kernel", kernels.available_kernels)
+@pytest.mark.parametrize("kernel", kernels.available_kernels())
 @pytest.mark.parametrize(("m", "grid", "K"), CRITICS)
 def test_update_batch_is_the_critics(kernel: str, m: int, grid: tuple[int, int, int], K: float) -> None:
     critic, X, E = critic_and_batch(m, grid, K, seed=7 * m + grid[1])
@@ -80,16 +80,16 @@ def test_update_batch_is_the_critics(kernel: str, m: int, grid: tuple[int, int, 
     expected = FuzzyCritic(critic.weights.copy(), feedback_gain=K, task=critic.task)
     expected.update(firing, E, residual, step)
     weights = critic.flat_weights.copy()
-    kernels.get_kernel(kernel).update_batch(weights, firing.zones, firing.weights, E, residual, step, K)
+    kernels.make_kernel(kernel).update_batch(weights, firing.zones, firing.weights, E, residual, step, K)
     changed = np.any(weights != critic.flat_weights, axis=(1, 2))
     np.testing.assert_array_equal(changed, np.isin(np.arange(critic.zone_count), firing.zones))
     scale = float(np.abs(expected.flat_weights).max())
     assert float(np.abs(weights - expected.flat_weights).max()) <= RTOL * scale
 
 
-@pytest.mark.parametrize("kernel", kernels.available_kernels)
+@pytest.mark.parametrize("kernel", kernels.available_kernels())
 def test_update_batch_refuses_weights_it_cannot_write(kernel: str) -> None:
-    update = kernels.get_kernel(kernel).update_batch
+    update = kernels.make_kernel(kernel).update_batch
     weights = np.zeros((8, 3, 3))
     zones, memberships = np.zeros((2, 8), np.int64), np.full((2, 8), 0.125)
     E, step = np.ones((2, 3)), np.ones(2)
@@ -102,7 +102,7 @@ def test_update_batch_refuses_weights_it_cannot_write(kernel: str) -> None:
 
 @compiled_only
 def test_compiled_batch_kernels_refuse_bad_arguments() -> None:
-    compiled = kernels.get_kernel("compiled")
+    compiled = kernels.make_kernel("compiled")
     critic, X, E = critic_and_batch(6, (3, 3, 3), 0.5, seed=1, n=10)
     params, _ = critic.kernel_inputs()
     W = critic.flat_weights

@@ -28,7 +28,7 @@ from powercube_snac.kernels import numpy_
 from powercube_snac.kernels.numpy_pinv import pinv_solve
 
 compiled_only = pytest.mark.skipif(
-    "compiled" not in kernels.available_kernels,
+    "compiled" not in kernels.available_kernels(),
     reason=f"compiled kernel not built: {kernels.compiled_import_error}",
 )
 
@@ -75,7 +75,7 @@ CASES = {
 @pytest.mark.parametrize("case", list(CASES))
 def test_task_step_agrees_with_numpy(case: str, robot: ps.Robot) -> None:
     weighted, damping_sq, cholesky, squared = CASES[case]
-    compiled = kernels.get_kernel("compiled")
+    compiled = kernels.make_kernel("compiled")
     rng = np.random.default_rng(21)
     jacobians = powercube_jacobians(robot, seed=3)
     jacobians += [jacobian_with(s, rng) for s in (1e-3, 1e-6, 1e-9) for _ in range(20)]
@@ -93,7 +93,7 @@ def test_task_step_agrees_with_numpy(case: str, robot: ps.Robot) -> None:
 
 @compiled_only
 def test_svd_route_drops_what_the_lapack_svd_drops() -> None:
-    compiled = kernels.get_kernel("compiled")
+    compiled = kernels.make_kernel("compiled")
     rng = np.random.default_rng(5)
     for smallest in (1e-11, 1e-14, 0.0):  # below rcond * sigma_max = 1e-10: dropped by both
         J = jacobian_with(smallest, rng)
@@ -106,9 +106,9 @@ def test_svd_route_drops_what_the_lapack_svd_drops() -> None:
     )
 
 
-@pytest.mark.parametrize("kernel", kernels.available_kernels)
+@pytest.mark.parametrize("kernel", kernels.available_kernels())
 def test_cholesky_falls_back_to_the_svd_where_it_fails(kernel: str) -> None:
-    law = kernels.get_kernel(kernel).task_step
+    law = kernels.make_kernel(kernel).task_step
     J = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 2.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]])  # J J^T singular
     dq = law(ZERO, np.ones(3), 1.0, J, None, 0.0, 1e-10, True)
     np.testing.assert_allclose(dq, [1.0, 0.5, 0.0, 0.0])
@@ -117,7 +117,7 @@ def test_cholesky_falls_back_to_the_svd_where_it_fails(kernel: str) -> None:
 
 @compiled_only
 def test_many_joints_use_the_heap_path() -> None:
-    compiled = kernels.get_kernel("compiled")
+    compiled = kernels.make_kernel("compiled")
     rng = np.random.default_rng(9)
     J, v = rng.normal(size=(3, 100)), rng.normal(size=3)
     for cholesky in (False, True):
@@ -127,7 +127,7 @@ def test_many_joints_use_the_heap_path() -> None:
 
 @compiled_only
 def test_nullspace_step_agrees_with_numpy(robot: ps.Robot, joint_limit: ps.JointLimitCost) -> None:
-    compiled = kernels.get_kernel("compiled")
+    compiled = kernels.make_kernel("compiled")
     rng = np.random.default_rng(4)
     table = joint_limit.kernel_table
     saturated = 0
@@ -145,7 +145,7 @@ def test_nullspace_step_agrees_with_numpy(robot: ps.Robot, joint_limit: ps.Joint
 @compiled_only
 @pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")
 def test_check_vector_agrees_with_numpy() -> None:
-    compiled = kernels.get_kernel("compiled")
+    compiled = kernels.make_kernel("compiled")
     good = np.array([0.1, -0.2, 0.3])
     bad = [
         [0.1, 0.2, 0.3],
@@ -167,7 +167,7 @@ def test_check_vector_agrees_with_numpy() -> None:
 
 @compiled_only
 def test_overshoot_guard_agrees_with_numpy(rng: np.random.Generator) -> None:
-    compiled = kernels.get_kernel("compiled")
+    compiled = kernels.make_kernel("compiled")
     shortened = refused = 0
     for _ in range(2000):
         J = rng.normal(size=(3, 7))
@@ -192,7 +192,7 @@ def test_overshoot_guard_agrees_with_numpy(rng: np.random.Generator) -> None:
 @compiled_only
 @pytest.mark.parametrize("name", ["task_step", "nullspace_step"])
 def test_compiled_laws_refuse_bad_arguments(name: str, joint_limit: ps.JointLimitCost) -> None:
-    law = getattr(kernels.get_kernel("compiled"), name)
+    law = getattr(kernels.make_kernel("compiled"), name)
     x, J = np.zeros(3), np.ones((3, 7))
     tail = (
         (None, 0.0, 1e-10, False)
@@ -228,7 +228,7 @@ def textbook(
     return pinv @ v
 
 
-@pytest.mark.parametrize("kernel", kernels.available_kernels)
+@pytest.mark.parametrize("kernel", kernels.available_kernels())
 @pytest.mark.parametrize("method", ["svd", "cholesky"])
 @pytest.mark.parametrize(
     "cls", [MinimumNorm, DampedLeastSquares, NullspaceGradient, WeightedLeastNorm], ids=lambda c: c.name
@@ -304,7 +304,7 @@ def test_compiled_baseline_not_built_says_so(monkeypatch: pytest.MonkeyPatch, ro
             cls(robot, kernel="compiled")
 
 
-@pytest.mark.parametrize("kernel", kernels.available_kernels)
+@pytest.mark.parametrize("kernel", kernels.available_kernels())
 def test_step_checks_input_on_every_kernel(kernel: str, robot: ps.Robot) -> None:
     controller = MinimumNorm(robot, kernel=kernel)
     q = np.zeros(robot.nq) + 0.3

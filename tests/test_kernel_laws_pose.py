@@ -73,7 +73,7 @@ def jacobians(robot: ps.Robot) -> list[np.ndarray]:
 @pytest.mark.parametrize("case", list(CASES))
 def test_task_step_agrees_with_numpy_at_m6(case: str, jacobians: list[np.ndarray]) -> None:
     weighted, damping_sq, cholesky, squared = CASES[case]
-    compiled = kernels.get_kernel("compiled")
+    compiled = kernels.make_kernel("compiled")
     rng = np.random.default_rng(63)
     for J in jacobians:
         x, x_d = rng.normal(size=6), rng.normal(size=6)
@@ -89,7 +89,7 @@ def test_task_step_agrees_with_numpy_at_m6(case: str, jacobians: list[np.ndarray
 @compiled_only
 @pytest.mark.parametrize("m", [1, 2, 4, 5])
 def test_task_step_takes_any_task_dimension(m: int) -> None:
-    compiled = kernels.get_kernel("compiled")
+    compiled = kernels.make_kernel("compiled")
     rng = np.random.default_rng(m)
     for nq in (m, m + 1, 9):
         for _ in range(20):
@@ -103,7 +103,7 @@ def test_task_step_takes_any_task_dimension(m: int) -> None:
 @compiled_only
 def test_the_svd_cutoff_and_the_cholesky_fallback_decide_alike() -> None:
     """Singular values below rcond * sigma_max are dropped by both; a failed Cholesky answers by the SVD."""
-    compiled = kernels.get_kernel("compiled")
+    compiled = kernels.make_kernel("compiled")
     rng = np.random.default_rng(64)
     for smallest, dropped in ((1e-9, False), (1e-11, True), (1e-14, True), (0.0, True)):
         J = jacobian_with(smallest, rng)
@@ -116,8 +116,8 @@ def test_the_svd_cutoff_and_the_cholesky_fallback_decide_alike() -> None:
     rank_deficient = np.zeros((6, 8))
     rank_deficient[:4, :4] = np.diag([1.0, 2.0, 4.0, 8.0])
     rank_deficient[4] = rank_deficient[0]  # J J^T singular: the Cholesky pivots fail
-    for kernel in kernels.available_kernels:
-        law = kernels.get_kernel(kernel).task_step
+    for kernel in kernels.available_kernels():
+        law = kernels.make_kernel(kernel).task_step
         for weights in (None, np.full(8, 4.0)):
             dq = law(np.zeros(6), np.ones(6), 1.0, rank_deficient, weights, 0.0, RCOND, True)
             svd = law(np.zeros(6), np.ones(6), 1.0, rank_deficient, weights, 0.0, RCOND, False)
@@ -126,7 +126,7 @@ def test_the_svd_cutoff_and_the_cholesky_fallback_decide_alike() -> None:
 
 @compiled_only
 def test_many_joints_use_the_heap_path_at_m6() -> None:
-    compiled = kernels.get_kernel("compiled")
+    compiled = kernels.make_kernel("compiled")
     rng = np.random.default_rng(65)
     J, v = rng.normal(size=(6, 100)), rng.normal(size=6)
     for cholesky in (False, True):
@@ -138,7 +138,7 @@ def test_many_joints_use_the_heap_path_at_m6() -> None:
 def test_nullspace_step_agrees_with_numpy_at_m6(
     jacobians: list[np.ndarray], joint_limit: ps.JointLimitCost
 ) -> None:
-    compiled = kernels.get_kernel("compiled")
+    compiled = kernels.make_kernel("compiled")
     rng = np.random.default_rng(66)
     table = joint_limit.kernel_table
     saturated = 0
@@ -155,7 +155,7 @@ def test_nullspace_step_agrees_with_numpy_at_m6(
 
 @compiled_only
 def test_overshoot_guard_decides_alike_at_m6(rng: np.random.Generator) -> None:
-    compiled = kernels.get_kernel("compiled")
+    compiled = kernels.make_kernel("compiled")
     counts = {"refused": 0, "shortened": 0, "kept": 0}
     for _ in range(2000):
         J = rng.normal(size=(6, 7))
@@ -177,7 +177,7 @@ def test_overshoot_guard_decides_alike_at_m6(rng: np.random.Generator) -> None:
 @compiled_only
 @pytest.mark.parametrize("nq", [6, 7, 12])
 def test_snac_law_agrees_with_numpy_at_m6(nq: int) -> None:
-    compiled = kernels.get_kernel("compiled")
+    compiled = kernels.make_kernel("compiled")
     rng = np.random.default_rng(nq)
     critic = FuzzyCritic(rng.normal(size=(4, 5, 3, 6, 6)), feedback_gain=0.3, task="pose")
     params, cells = critic.kernel_inputs()
@@ -201,7 +201,7 @@ def test_snac_law_agrees_with_numpy_at_m6(nq: int) -> None:
 
 @compiled_only
 def test_6d_laws_refuse_bad_arguments() -> None:
-    compiled = kernels.get_kernel("compiled")
+    compiled = kernels.make_kernel("compiled")
     critic = FuzzyCritic(np.zeros((3, 3, 3, 6, 6)), task="pose")
     params, cells = critic.kernel_inputs()
     x, J, R = np.full(6, 0.3), np.ones((6, 7)), np.ones(7)
@@ -227,7 +227,7 @@ def test_pose_steps_agree_along_closed_loops(case: str, robot: ps.Robot) -> None
     Both kernels step from the numpy run's configurations, as in tests/test_kernels.py.
     """
     weighted, damping_sq, cholesky, squared = CASES[case]
-    numpy_kernel, compiled = kernels.get_kernel("numpy"), kernels.get_kernel("compiled")
+    numpy_kernel, compiled = kernels.make_kernel("numpy"), kernels.make_kernel("compiled")
     task = PoseTask()
     lower, upper = ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER
     starts = robot.sample_configurations(8, lower, upper, seed=67)

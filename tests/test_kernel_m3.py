@@ -102,7 +102,7 @@ def digests(module: ModuleType, pool: np.ndarray, jacobians: np.ndarray) -> dict
 
 
 @pytest.mark.skipif(
-    "compiled" not in kernels.available_kernels,
+    "compiled" not in kernels.available_kernels(),
     reason=f"compiled kernel not built: {kernels.compiled_import_error}",
 )
 def test_the_3d_laws_are_bit_for_bit_those_of_the_paper() -> None:

@@ -97,9 +97,9 @@ def pose_candidates(rng: np.random.Generator) -> list[object]:
     return out
 
 
-@pytest.mark.parametrize("kernel", kernels.available_kernels)
+@pytest.mark.parametrize("kernel", kernels.available_kernels())
 def test_check_pose_decides_as_check_target(kernel: str, rng: np.random.Generator) -> None:
-    check = kernels.get_kernel(kernel).check_pose
+    check = kernels.make_kernel(kernel).check_pose
     accepted = refused = 0
     for value in pose_candidates(rng):
         out = check(value, ROTATION_TOLERANCE)
@@ -114,9 +114,9 @@ def test_check_pose_decides_as_check_target(kernel: str, rng: np.random.Generato
     assert accepted > 40 and refused > 40
 
 
-@pytest.mark.parametrize("kernel", kernels.available_kernels)
+@pytest.mark.parametrize("kernel", kernels.available_kernels())
 def test_check_pose_refuses_a_bad_tolerance(kernel: str) -> None:
-    check = kernels.get_kernel(kernel).check_pose
+    check = kernels.make_kernel(kernel).check_pose
     for tolerance in (-1.0, np.nan, np.inf):
         with pytest.raises(ValueError, match="tolerance must be a finite number >= 0"):
             check(np.eye(4), tolerance)
@@ -125,8 +125,8 @@ def test_check_pose_refuses_a_bad_tolerance(kernel: str) -> None:
 
 def test_check_pose_does_not_raise_on_ragged_input() -> None:
     ragged = [[1.0, 0.0], [0.0]]
-    for kernel in kernels.available_kernels:
-        assert kernels.get_kernel(kernel).check_pose(ragged, ROTATION_TOLERANCE) is None
+    for kernel in kernels.available_kernels():
+        assert kernels.make_kernel(kernel).check_pose(ragged, ROTATION_TOLERANCE) is None
 
 
 @pytest.mark.xfail(
@@ -160,7 +160,7 @@ def log3_regimes(rng: np.random.Generator) -> dict[str, list[np.ndarray]]:
 @compiled_only
 def test_log3_is_pinocchios(rng: np.random.Generator) -> None:
     """The compiled log3 agrees with pin.log3 to an ulp in every regime (measured: bit for bit)."""
-    compiled = kernels.get_kernel("compiled")
+    compiled = kernels.make_kernel("compiled")
     for regime, rotations in log3_regimes(rng).items():
         for R in rotations:
             w, ref = compiled.log3(R), pin.log3(R)
@@ -170,7 +170,7 @@ def test_log3_is_pinocchios(rng: np.random.Generator) -> None:
 
 @compiled_only
 def test_log3_reads_any_layout_and_refuses_other_shapes(rng: np.random.Generator) -> None:
-    log3 = kernels.get_kernel("compiled").log3
+    log3 = kernels.make_kernel("compiled").log3
     R = rotation(rng)
     wide = np.zeros((6, 6))
     wide[::2, ::2] = R
@@ -196,12 +196,12 @@ def pose_points(robot: ps.Robot) -> tuple[np.ndarray, list[pin.SE3]]:
     return Q, goals
 
 
-@pytest.mark.parametrize("kernel", kernels.available_kernels)
+@pytest.mark.parametrize("kernel", kernels.available_kernels())
 @pytest.mark.parametrize("length", [1.0, 0.35])
 def test_pose_inputs_are_pose_task_kinematics(
     kernel: str, length: float, robot: ps.Robot, pose_points: tuple[np.ndarray, list[pin.SE3]]
 ) -> None:
-    pose_inputs = kernels.get_kernel(kernel).pose_inputs
+    pose_inputs = kernels.make_kernel(kernel).pose_inputs
     task = PoseTask(length)
     x, x_d = np.empty(6), np.empty(6)
     for q, goal in zip(*pose_points):
@@ -213,10 +213,10 @@ def test_pose_inputs_are_pose_task_kinematics(
         assert relative_error(x_d, x_d_ref) <= RTOL
 
 
-@pytest.mark.parametrize("kernel", kernels.available_kernels)
+@pytest.mark.parametrize("kernel", kernels.available_kernels())
 def test_pose_inputs_read_the_target_every_call(kernel: str, robot: ps.Robot) -> None:
     """A mutated target (same object, new values) gives new inputs: nothing is cached."""
-    pose_inputs = kernels.get_kernel(kernel).pose_inputs
+    pose_inputs = kernels.make_kernel(kernel).pose_inputs
     q = robot.sample_configurations(1, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER, seed=7)[0]
     placement, J = robot.pose_kinematics(q)
     target = np.array(placement.homogeneous)
@@ -230,11 +230,11 @@ def test_pose_inputs_read_the_target_every_call(kernel: str, robot: ps.Robot) ->
     assert abs(float(np.linalg.norm(x_d[3:])) - 0.3) <= 1e-12
 
 
-@pytest.mark.parametrize("kernel", kernels.available_kernels)
+@pytest.mark.parametrize("kernel", kernels.available_kernels())
 def test_pose_inputs_batch_is_the_training_space(
     kernel: str, robot: ps.Robot, pose_points: tuple[np.ndarray, list[pin.SE3]]
 ) -> None:
-    batch = kernels.get_kernel(kernel).pose_inputs_batch
+    batch = kernels.make_kernel(kernel).pose_inputs_batch
     Q, goals = pose_points
     space = training_space(PoseTask(0.5), robot)
     G = np.array([goal.homogeneous for goal in goals])
@@ -250,7 +250,7 @@ def test_pose_inputs_batch_is_the_training_space(
     np.testing.assert_array_equal(J, J_ref)
     for row, ref in zip(X_d, X_d_ref):
         assert relative_error(row, ref) <= RTOL
-    single = kernels.get_kernel(kernel).pose_inputs
+    single = kernels.make_kernel(kernel).pose_inputs
     x, x_d = np.empty(6), np.empty(6)
     J_row = np.empty((6, robot.nq))
     robot.pose_kinematics_into(Q[:1], P[:1], rotations[:1], J_row[None])
@@ -261,7 +261,7 @@ def test_pose_inputs_batch_is_the_training_space(
 
 @compiled_only
 def test_compiled_pose_inputs_refuse_what_they_cannot_write() -> None:
-    compiled = kernels.get_kernel("compiled")
+    compiled = kernels.make_kernel("compiled")
     H, J, x, x_d = np.eye(4), np.zeros((6, 7)), np.empty(6), np.empty(6)
     read_only = np.empty(6)
     read_only.setflags(write=False)
@@ -308,12 +308,12 @@ def test_data_views_follow_the_data(robot: ps.Robot) -> None:
     np.testing.assert_array_equal(views.columns, np.arange(robot.nq))
 
 
-@pytest.mark.parametrize("kernel", kernels.available_kernels)
+@pytest.mark.parametrize("kernel", kernels.available_kernels())
 def test_pose_inputs_from_data_are_pose_task_kinematics(
     kernel: str, robot: ps.Robot, pose_points: tuple[np.ndarray, list[pin.SE3]]
 ) -> None:
     """One Pinocchio pass and the kernel reading the Data's views give PoseTask.kinematics (J bit for bit)."""
-    from_data = kernels.get_kernel(kernel).pose_inputs_from_data
+    from_data = kernels.make_kernel(kernel).pose_inputs_from_data
     task = PoseTask(0.6)
     model, frame = robot.model, robot._frame_id
     data, joint_jacobians, rotation, translation, columns = views_of(robot)
@@ -328,9 +328,9 @@ def test_pose_inputs_from_data_are_pose_task_kinematics(
         assert relative_error(x_d, x_d_ref) <= RTOL
 
 
-@pytest.mark.parametrize("kernel", kernels.available_kernels)
+@pytest.mark.parametrize("kernel", kernels.available_kernels())
 def test_pose_inputs_from_data_write_one_row(kernel: str, robot: ps.Robot) -> None:
-    from_data = kernels.get_kernel(kernel).pose_inputs_from_data
+    from_data = kernels.make_kernel(kernel).pose_inputs_from_data
     model, frame = robot.model, robot._frame_id
     data, joint_jacobians, rotation, translation, columns = views_of(robot)
     Q = robot.sample_configurations(6, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER, seed=9)
@@ -356,7 +356,7 @@ def test_pose_inputs_from_data_write_one_row(kernel: str, robot: ps.Robot) -> No
 
 @compiled_only
 def test_compiled_pose_inputs_from_data_refuse_bad_arguments(robot: ps.Robot) -> None:
-    from_data = kernels.get_kernel("compiled").pose_inputs_from_data
+    from_data = kernels.make_kernel("compiled").pose_inputs_from_data
     _, joint_jacobians, rotation, translation, columns = views_of(robot)
     T, J, x, x_d = np.eye(4), np.empty((6, robot.nq)), np.empty(6), np.empty(6)
     good = [joint_jacobians, rotation, translation, columns, T, 1.0, J, x, x_d, None]

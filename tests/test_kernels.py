@@ -15,7 +15,7 @@ from powercube_snac.experiments import ellipse_start, paper_setup
 from powercube_snac.kernels import numpy_
 
 compiled_only = pytest.mark.skipif(
-    "compiled" not in kernels.available_kernels,
+    "compiled" not in kernels.available_kernels(),
     reason=f"compiled kernel not built: {kernels.compiled_import_error}",
 )
 
@@ -35,11 +35,11 @@ def random_critic(grid: tuple[int, int, int], seed: int, feedback_gain: float = 
 
 # -- registry ------------------------------------------------------------------------
 def test_numpy_is_always_available_and_auto_prefers_compiled() -> None:
-    assert "numpy" in kernels.available_kernels
-    expected = "compiled" if "compiled" in kernels.available_kernels else "numpy"
-    assert kernels.get_kernel("auto").name == expected
+    assert "numpy" in kernels.available_kernels()
+    expected = "compiled" if "compiled" in kernels.available_kernels() else "numpy"
+    assert kernels.make_kernel("auto").name == expected
     assert kernels.DEFAULT.name == expected
-    assert kernels.get_kernel("numpy") is numpy_.KERNEL
+    assert kernels.make_kernel("numpy") is numpy_.KERNEL
 
 
 def test_compiled_is_built_where_a_compiler_is() -> None:
@@ -47,28 +47,28 @@ def test_compiled_is_built_where_a_compiler_is() -> None:
     compiler = (sysconfig.get_config_var("CC") or "cc").split()[0]
     if shutil.which(compiler) is None:
         pytest.skip(f"no C compiler ({compiler}) on this machine")
-    assert "compiled" in kernels.available_kernels, kernels.compiled_import_error
+    assert "compiled" in kernels.available_kernels(), kernels.compiled_import_error
 
 
 def test_unknown_kernel_lists_the_valid_ones(robot: ps.Robot) -> None:
     message = "unknown kernel 'fortran'; valid kernels: auto, compiled, numpy"
     with pytest.raises(ps.UnknownNameError, match=message):
-        kernels.get_kernel("fortran")
+        kernels.make_kernel("fortran")
     with pytest.raises(ps.UnknownNameError, match=message):
         ps.SNAC(robot, ps.pretrained("quadratic", robot).critic, kernel="fortran")
 
 
 def test_compiled_not_built_says_how_to_build_it(monkeypatch: pytest.MonkeyPatch, robot: ps.Robot) -> None:
     monkeypatch.setattr(kernels, "KERNELS", {"numpy": numpy_.KERNEL})
-    monkeypatch.setattr(kernels, "available_kernels", ["numpy"])
+    monkeypatch.setattr(kernels, "available_kernels()", ["numpy"])
     monkeypatch.setattr(kernels, "compiled_import_error", "No module named '_snac'")
     built = r"'compiled' kernel is not built \(No module named"
     with pytest.raises(ps.KernelNotBuiltError, match=built) as info:
-        kernels.get_kernel("compiled")
+        kernels.make_kernel("compiled")
     assert "pip install" in str(info.value) and "C compiler" in str(info.value)
     assert "kernel='numpy'" in str(info.value)
     assert isinstance(info.value, ImportError) and info.value.name == "compiled"
-    assert kernels.get_kernel("auto").name == "numpy"
+    assert kernels.make_kernel("auto").name == "numpy"
     critic = ps.pretrained("quadratic", robot).critic
     with pytest.raises(ps.KernelNotBuiltError):
         ps.SNAC(robot, critic, kernel="compiled")
@@ -80,7 +80,7 @@ def test_compiled_not_built_says_how_to_build_it(monkeypatch: pytest.MonkeyPatch
 @pytest.mark.parametrize("grid", [(2, 2, 2), (3, 3, 3), (5, 5, 5), (7, 7, 7), (4, 6, 3)])
 @pytest.mark.parametrize("nq", [4, 7, 12])
 def test_snac_law_agrees_with_numpy(grid: tuple[int, int, int], nq: int) -> None:
-    compiled = kernels.get_kernel("compiled")
+    compiled = kernels.make_kernel("compiled")
     critic = random_critic(grid, seed=sum(grid) + nq, feedback_gain=0.3)
     params, cells = critic.kernel_inputs()
     rng = np.random.default_rng(nq)
@@ -108,7 +108,7 @@ def test_snac_law_agrees_with_numpy(grid: tuple[int, int, int], nq: int) -> None
 
 @compiled_only
 def test_snac_law_reads_any_layout() -> None:
-    compiled = kernels.get_kernel("compiled")
+    compiled = kernels.make_kernel("compiled")
     critic = random_critic((5, 5, 5), seed=3)
     params, cells = critic.kernel_inputs()
     rng = np.random.default_rng(0)
@@ -126,7 +126,7 @@ def test_snac_law_reads_any_layout() -> None:
 
 @compiled_only
 def test_snac_law_refuses_bad_arguments() -> None:
-    law = kernels.get_kernel("compiled").snac_law
+    law = kernels.make_kernel("compiled").snac_law
     critic = random_critic((5, 5, 5), seed=3)
     params, cells = critic.kernel_inputs()
     x, J, R = np.array([0.4, 0.0, 0.1]), np.ones((3, 7)), np.ones(7)
@@ -146,7 +146,7 @@ def test_snac_law_refuses_bad_arguments() -> None:
         law(params, cells, x, x, J, R)
 
 
-@pytest.mark.parametrize("kernel", kernels.available_kernels)
+@pytest.mark.parametrize("kernel", kernels.available_kernels())
 def test_updates_reach_the_hot_path(kernel: str, robot: ps.Robot) -> None:
     snac = ps.SNAC(robot, ps.pretrained("quadratic", robot).critic, kernel=kernel)
     critic = snac.critic
@@ -164,7 +164,7 @@ def test_updates_reach_the_hot_path(kernel: str, robot: ps.Robot) -> None:
 # -- the joint-limit helpers and the whole step --------------------------------------------
 @compiled_only
 def test_joint_limit_helpers_agree_with_numpy(robot: ps.Robot) -> None:
-    compiled = kernels.get_kernel("compiled")
+    compiled = kernels.make_kernel("compiled")
     cost = paper_setup().cost(robot, "joint-limit")
     table = cost.kernel_table
     rng = np.random.default_rng(7)
@@ -186,7 +186,7 @@ def test_joint_limit_helpers_agree_with_numpy(robot: ps.Robot) -> None:
 
 @compiled_only
 def test_clip_step_agrees_with_numpy(robot: ps.Robot) -> None:
-    compiled = kernels.get_kernel("compiled")
+    compiled = kernels.make_kernel("compiled")
     guard = ps.LimitSafeguard(*ps.joint_limit_bounds(robot))
     rng = np.random.default_rng(8)
     clipped = 0

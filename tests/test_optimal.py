@@ -254,7 +254,7 @@ def test_optimal_can_be_skipped(robot: ps.Robot, quadratic: ps.QuadraticCost) ->
     )
     assert [r.controller for r in comparison.results] == ["minimum-norm"]
     assert comparison.results[0].metrics.cost_ratio_to_optimal_mean is None
-    from powercube_snac.compare import build_parser
+    from powercube_snac.commands.compare import build_parser
 
     assert build_parser().parse_args(["--no-optimal"]).no_optimal
 

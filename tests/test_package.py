@@ -8,6 +8,7 @@ import re
 from pathlib import Path
 
 import pytest
+import tomllib
 
 import powercube_snac as ps
 from powercube_snac import exceptions
@@ -74,17 +75,163 @@ def test_no_first_party_imports_inside_functions() -> None:
     assert [hit for path in PACKAGE for hit in _imports_inside_functions(path)] == []
 
 
-FORBIDDEN = r"isinstance\([^)]*(QuadraticCost|JointLimitCost)|is_powercube\(|__class__\s*="
+def _tree(path: Path) -> ast.Module:
+    return ast.parse(path.read_text(encoding="utf-8"))
 
 
-def test_generic_code_asks_costs_and_robots_instead_of_testing_them() -> None:
-    costs_folder = ROOT / "src" / "powercube_snac" / "costs"
+def _package(path: Path) -> str:
+    """The folder (package) of a module: ``tasks``, ``experiments``, ``.`` (the top level), ``baselines``."""
+    if path.parent.name == "baselines":
+        return "baselines"
+    return str(path.parent.relative_to(ROOT / "src" / "powercube_snac"))
+
+
+def _classes_of(folder: str) -> set[str]:
+    """Names of the classes defined in a package folder."""
+    return {
+        node.name
+        for path in (ROOT / "src" / "powercube_snac" / folder).glob("*.py")
+        for node in ast.walk(_tree(path))
+        if isinstance(node, ast.ClassDef)
+    }
+
+
+def _isinstance_of(path: Path, names: set[str]) -> list[str]:
+    """``isinstance(x, C)`` calls in ``path`` whose classes include one of ``names``."""
+    hits = []
+    for node in ast.walk(_tree(path)):
+        if (
+            isinstance(node, ast.Call)
+            and getattr(node.func, "id", None) == "isinstance"
+            and len(node.args) == 2
+        ):
+            classes = {getattr(n, "id", getattr(n, "attr", None)) for n in ast.walk(node.args[1])}
+            if classes & names:
+                hits.append(f"{path.name}:{node.lineno} {ast.unparse(node)}")
+    return hits
+
+
+def test_generic_code_asks_tasks_and_costs_instead_of_testing_their_type() -> None:
+    """No ``isinstance`` on a task class outside ``tasks/``, nor on a concrete cost outside ``costs/``."""
+    task_classes = _classes_of("tasks")
+    concrete_costs = _classes_of("costs") - {"Cost", "InputWeights", "SmoothWeights"}
     offenders = [
-        path.name
+        hit
         for path in PACKAGE
-        if costs_folder not in path.parents
-        and re.search(
-            r"isinstance\([^)]*(QuadraticCost|JointLimitCost)|is_powercube\(|__class__\s*=", path.read_text()
-        )
+        for family, names in (("tasks", task_classes), ("costs", concrete_costs))
+        if _package(path) != family
+        for hit in _isinstance_of(path, names)
+    ]
+    offenders += [
+        path.name for path in PACKAGE if re.search(r"is_powercube\(|__class__\s*=", path.read_text())
     ]
     assert offenders == []
+
+
+#: Names generic code must not compare with: the registries' (controllers, tasks), the reference row's.
+REGISTERED = {*ps.CONTROLLERS, *ps.TASKS, "optimal"}
+
+
+def test_no_generic_code_compares_a_controller_or_task_with_its_name() -> None:
+    """A registry entry carries what such a comparison would decide (``name == "snac"`` and the like)."""
+    offenders = []
+    for path in PACKAGE:
+        for node in ast.walk(_tree(path)):
+            if isinstance(node, ast.Compare):
+                names = [n.value for n in (node.left, *node.comparators) if isinstance(n, ast.Constant)]
+                if set(names) & REGISTERED:
+                    offenders.append(f"{path.name}:{node.lineno} {ast.unparse(node)}")
+    assert offenders == []
+
+
+#: Where the paper's arm is data (its theta_4 index, its DH table): the robots and the setup.
+ROBOT_DATA = {ROOT / "src" / "powercube_snac" / "experiments" / "setup.py"}
+#: Arrays indexed by joint, and configurations whose second index is a joint.
+JOINT_ARRAYS = {"joint_min_rad", "joint_max_rad", "lower", "upper", "velocity_limit"}
+CONFIGURATIONS = {"q", "Q", "theta", "q0", "q_arr"}
+
+
+def _joint_index_literals(path: Path) -> list[str]:
+    hits = []
+    for node in ast.walk(_tree(path)):
+        if not isinstance(node, ast.Subscript):
+            continue
+        name = getattr(node.value, "id", getattr(node.value, "attr", None))
+        index = node.slice
+        literal = isinstance(index, ast.Constant) and type(index.value) is int
+        column = isinstance(index, ast.Tuple) and any(
+            isinstance(e, ast.Constant) and type(e.value) is int for e in index.elts[1:]
+        )
+        if (name in JOINT_ARRAYS and literal) or (name in CONFIGURATIONS and column):
+            hits.append(f"{path.name}:{node.lineno} {ast.unparse(node)}")
+    return hits
+
+
+def test_no_joint_index_literal_outside_the_robot_and_setup_data() -> None:
+    offenders = [
+        hit
+        for path in PACKAGE
+        if _package(path) != "robots" and path not in ROBOT_DATA
+        for hit in _joint_index_literals(path)
+    ]
+    assert offenders == []
+
+
+def _private_uses(path: Path) -> list[str]:
+    """Private names of another package imported, or private attributes of others read."""
+    tree = _tree(path)
+    own = {
+        name
+        for node in ast.walk(tree)
+        for name in [getattr(node, "name", None), getattr(node, "id", None), getattr(node, "attr", None)]
+        if isinstance(name, str)
+        and name.startswith("_")
+        and isinstance(getattr(node, "ctx", ast.Store()), ast.Store)
+    }
+    hits = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and (
+            node.level >= 2 or (node.module or "").startswith("powercube")
+        ):
+            hits += [
+                f"{path.name}:{node.lineno} import {a.name}" for a in node.names if a.name.startswith("_")
+            ]
+        if isinstance(node, ast.Attribute) and node.attr.startswith("_") and not node.attr.startswith("__"):
+            base = getattr(node.value, "id", None)
+            if base not in ("self", "cls") and node.attr not in own:
+                hits.append(f"{path.name}:{node.lineno} {ast.unparse(node)}")
+    return hits
+
+
+def test_no_private_name_crosses_a_package() -> None:
+    assert [hit for path in PACKAGE for hit in _private_uses(path)] == []
+
+
+#: The C kernel is the one module exempt from the size limits.
+EXEMPT = {"_snac.c"}
+
+
+def test_functions_and_modules_stay_short() -> None:
+    """Every function at most 80 lines, every module at most 450 (the C kernel aside)."""
+    long_functions = [
+        f"{path.name}:{node.name} ({node.end_lineno - node.lineno + 1} lines)"
+        for path in PACKAGE
+        for node in ast.walk(_tree(path))
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef) and node.end_lineno - node.lineno + 1 > 80
+    ]
+    long_modules = [
+        f"{path.name} ({path.read_text().count(chr(10))} lines)"
+        for path in PACKAGE
+        if path.name not in EXEMPT and path.read_text().count("\n") > 450
+    ]
+    assert long_functions == [] and long_modules == []
+
+
+def test_every_package_folder_is_shipped() -> None:
+    """pyproject's package list names every folder with an ``__init__.py`` (a new family is not forgotten)."""
+    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    folders = {
+        ".".join(("powercube_snac", *init.parent.relative_to(ROOT / "src" / "powercube_snac").parts))
+        for init in (ROOT / "src" / "powercube_snac").rglob("__init__.py")
+    }
+    assert listed == folders | {"powercube_snac.baselines"}

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 import powercube_snac as ps
+from powercube_snac.commands.train import main as train_main
 from powercube_snac.controllers.shipped import pretrained_path
 from powercube_snac.critic import FuzzyCritic
 from powercube_snac.environment import describe_environment
-from powercube_snac.training.command import main as train_main
 
 
 @pytest.mark.parametrize("name", ["quadratic", "joint-limit"])

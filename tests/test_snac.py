@@ -145,7 +145,7 @@ def test_refuses_a_critic_of_another_rule(robot: ps.Robot, snac_joint_limit: ps.
         ps.SNAC(robot, snac_joint_limit.critic, direction)
 
 
-@pytest.mark.parametrize("kernel", available_kernels)
+@pytest.mark.parametrize("kernel", available_kernels())
 def test_guard_replaces_a_step_that_does_not_reduce_the_error(kernel: str) -> None:
     """A critic whose costate points away from the target: the guard steps along R^-1 J^T e instead."""
     robot = ps.powercube()

@@ -12,12 +12,12 @@ import pytest
 import scipy.linalg
 
 import powercube_snac as ps
+from powercube_snac.commands.train import main
 from powercube_snac.controllers.online import OnlineSNAC
 from powercube_snac.critic import FuzzyCritic, riccati_weights
 from powercube_snac.critic_file import file_checksum
 from powercube_snac.kernels import numpy_ as numpy_kernel
 from powercube_snac.tasks import pose_targets
-from powercube_snac.training.command import main
 from powercube_snac.training.config import TrainingReport
 from powercube_snac.training.episodes import held_out_episodes, held_out_set
 
@@ -199,7 +199,7 @@ def test_step_is_eq_13_on_the_6_d_error(robot: ps.Robot, trained: ps.SNAC, goal:
 def test_pose_snac_runs_in_the_numpy_kernel(robot: ps.Robot, trained: ps.SNAC) -> None:
     assert trained.kernel.name == "numpy" and trained.task.name == "pose"
     assert "task='pose'" in repr(trained)
-    if "compiled" in ps.kernels.available_kernels:
+    if "compiled" in ps.kernels.available_kernels():
         with pytest.raises(ps.InvalidInputError, match="kernel='numpy'"):
             ps.SNAC(robot, trained.critic, kernel="compiled")
 
@@ -438,4 +438,4 @@ def test_the_command_trains_a_pose_critic(
         assert json.loads(report.read_text())["config"]["safeguard"] is clipped
     assert "median error" in capsys.readouterr().out
     assert main(["--task", "position", "--length", "0.5", "--targets", "10"]) == 2
-    assert "--length applies to --task pose only" in capsys.readouterr().err
+    assert "the 'position' task takes no parameters ['length']" in capsys.readouterr().err

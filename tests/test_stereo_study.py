@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from powercube_snac.experiments.stereo_study import main
+from powercube_snac.commands.stereo_study import main
 
 
 def test_prints_one_line_per_seed_and_the_range(capsys: pytest.CaptureFixture[str]) -> None:

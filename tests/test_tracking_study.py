@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from powercube_snac.experiments.tracking_study import main
+from powercube_snac.commands.tracking_study import main
 
 
 def test_study_prints_growth_training_and_representation(capsys: pytest.CaptureFixture[str]) -> None:

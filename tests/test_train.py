@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 import powercube_snac as ps
+from powercube_snac.commands.train import main
 from powercube_snac.robots.examples import EXAMPLE_ROBOTS, example_robot, example_robot_data_path
-from powercube_snac.training.command import main
 
 SMALL = ["--targets", "300", "--seed", "2"]
 
@@ -86,7 +86,7 @@ def test_bad_input_exits_with_a_message(
 
 
 def test_ps_train_is_the_function_after_importing_the_command() -> None:
-    import powercube_snac.training.command
+    import powercube_snac.commands.train
 
     assert ps.train is powercube_snac.training.loop.train
     assert callable(ps.train) and not isinstance(ps.train, type(powercube_snac))

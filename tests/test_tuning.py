@@ -10,10 +10,10 @@ import pytest
 
 import powercube_snac as ps
 from powercube_snac.comparison.tuning import (
-    GRIDS,
     TUNED_ON,
     TUNING_SEED,
     grid,
+    grids,
     load_tuned,
     packaged_file,
     tune,
@@ -61,7 +61,7 @@ def test_the_file_covers_every_baseline_experiment_and_cost(committed: dict, rob
     assert committed["identity"] == robot.identity and committed["seed"] == TUNING_SEED
     keys = {(c["experiment"], c["cost"], c["controller"]) for c in committed["choices"]}
     assert keys == {
-        (e, c, n) for e in set(TUNED_ON.values()) for c in ("quadratic", "joint-limit") for n in GRIDS
+        (e, c, n) for e in set(TUNED_ON.values()) for c in ("quadratic", "joint-limit") for n in grids()
     }
     for c in committed["choices"]:
         # Chosen from the grid, and never worse than the paper's setting on the tuning set.
@@ -75,7 +75,7 @@ def test_the_file_covers_every_baseline_experiment_and_cost(committed: dict, rob
 
 def test_the_grid_holds_the_paper_setting() -> None:
     # Otherwise "tuned" could be worse than "paper" on the tuning set.
-    for name in GRIDS:
+    for name in grids():
         assert controller_class(name).paper_params in grid(name)
 
 

@@ -45,11 +45,12 @@ from .exceptions import (
     VisionError,
     WorkspaceError,
 )
-from .experiments import Setup, paper_setup
+from .experiments import EXPERIMENTS, Setup, paper_setup
+from .kernels import KERNELS, make_kernel
 from .robots.powercube import joint_limit_bounds, powercube, powercube_urdf
 from .robots.robot import Robot
 from .safeguard import LimitSafeguard
-from .tasks import PoseTask, PositionTask, Task
+from .tasks import TASKS, PoseTask, PositionTask, Task, make_task
 from .training.loop import train
 
 __version__ = "0.1.0"
@@ -57,7 +58,10 @@ __version__ = "0.1.0"
 __all__ = [
     "CONTROLLERS",
     "COSTS",
+    "EXPERIMENTS",
+    "KERNELS",
     "SNAC",
+    "TASKS",
     "BenchmarkFileError",
     "ClearanceCost",
     "ClusterError",
@@ -109,6 +113,8 @@ __all__ = [
     "joint_limit_bounds",
     "make_controller",
     "make_cost",
+    "make_kernel",
+    "make_task",
     "optimal",
     "paper",
     "paper_setup",

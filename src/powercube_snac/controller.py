@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import numpy as np
 
 from .exceptions import InvalidInputError
-from .kernels import get_kernel
+from .kernels import make_kernel
 from .robots.robot import Robot
 from .tasks import Task, as_task
 
@@ -91,7 +91,7 @@ class Controller(abc.ABC):
                     f"'auto') for the {self.task.name!r} task"
                 )
             kernel = "numpy" if kernel == "auto" else kernel  # an unknown name is refused below
-        self.kernel = get_kernel(kernel)
+        self.kernel = make_kernel(kernel)
         self._check = self.kernel.check_vector
         self._nq = robot.nq
         self._inputs = self.task.stepper(robot, self.kernel)

@@ -26,9 +26,9 @@ R_GAIN = 1.0
 #: theta_4 bound of the joint-limit runs, eq. (20) [rad].
 THETA4_LIMIT = 1.25
 
-#: Training (Section VI): targets, learning rate, accuracy [m], step cap.
+#: Training (Section VI): targets, accuracy [m], step cap. (The paper's learning rate, 0.01,
+#: moves the weights little in metres; training uses its own, see TrainingConfig.learning_rate.)
 TRAINING_TARGETS = 500_000
-LEARNING_RATE = 0.01
 EPSILON_E = 0.5e-3
 N_MAX = 50
 

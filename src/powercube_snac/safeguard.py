@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .exceptions import InvalidInputError
-from .kernels import get_kernel
+from .kernels import make_kernel
 
 
 class LimitSafeguard:
@@ -53,7 +53,7 @@ class LimitSafeguard:
         self.bounds = np.stack([self.lower, self.upper])
         self.bounds.setflags(write=False)
         self.fraction = float(fraction)
-        self.kernel = get_kernel(kernel)
+        self.kernel = make_kernel(kernel)
         self._clip = self.kernel.clip_step
         self.activations = 0
 

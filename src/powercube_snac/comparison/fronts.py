@@ -18,9 +18,6 @@ any) at which the paper's 20 steps are reached under the one rule of :mod:`.labe
 
 from __future__ import annotations
 
-import argparse
-import json
-import sys
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -34,8 +31,6 @@ from ..controllers import controller_class, make_controller, pretrained
 from ..costs import QuadraticCost
 from ..experiments import random_targets
 from ..experiments.records import ExperimentResult
-from ..files import write_text_atomically
-from ..robots.powercube import powercube
 from ..robots.robot import Robot
 from ..training.loop import train
 from .labels import reached
@@ -45,13 +40,32 @@ from .plots import save_figure, subplots
 TRAIN_TARGETS = 20_000
 #: R_gain values of the SNAC sweep.
 R_GAINS = (0.125, 0.25, 0.5, 1.0, 2.0, 4.0)
-#: The swept parameter and its values, per baseline.
-SWEEPS: dict[str, tuple[str, tuple[float, ...]]] = {
-    "minimum-norm": ("gain", (0.1, 0.2, 0.3, 0.5, 0.7, 1.0)),
-    "damped-least-squares": ("gain", (0.1, 0.2, 0.3, 0.5, 0.7, 1.0)),
-    "nullspace-gradient": ("k0", (0.001, 0.01, 0.1, 1.0)),
-    "weighted-least-norm": ("gain", (0.1, 0.2, 0.3, 0.5, 0.7, 1.0)),
-    "qp": ("regularization", (1e-4, 1e-3, 1e-2, 0.1, 0.3, 1.0)),
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """One controller's sweep: a gain of the controller, or the cost's R_gain with a critic retrained.
+
+    Attributes:
+        parameter: The swept parameter.
+        values: Its values.
+        retrain: Whether each value is the quadratic cost's ``R_gain`` with a critic
+            trained for it (the SNAC family: its gains are its cost's), not a gain.
+    """
+
+    parameter: str
+    values: tuple[float, ...]
+    retrain: bool = False
+
+
+#: The swept parameter and its values, per controller.
+SWEEPS: dict[str, Sweep] = {
+    "snac": Sweep("R_gain", R_GAINS, retrain=True),
+    "minimum-norm": Sweep("gain", (0.1, 0.2, 0.3, 0.5, 0.7, 1.0)),
+    "damped-least-squares": Sweep("gain", (0.1, 0.2, 0.3, 0.5, 0.7, 1.0)),
+    "nullspace-gradient": Sweep("k0", (0.001, 0.01, 0.1, 1.0)),
+    "weighted-least-norm": Sweep("gain", (0.1, 0.2, 0.3, 0.5, 0.7, 1.0)),
+    "qp": Sweep("regularization", (1e-4, 1e-3, 1e-2, 0.1, 0.3, 1.0)),
 }
 
 
@@ -68,6 +82,8 @@ class FrontPoint:
         steps_to_accuracy_median: Median steps to 0.1 mm (``None``: most runs never got there).
         paper_setting: Whether this is the setting the comparison's ``paper`` row uses.
         on_front: No setting of any controller has both integrals lower.
+        retrained: A critic retrained for this value (a retraining sweep), not a gain.
+        shipped: The shipped critic at the paper's setting (a retraining sweep's one point).
     """
 
     controller: str
@@ -78,6 +94,8 @@ class FrontPoint:
     steps_to_accuracy_median: float | None
     paper_setting: bool
     on_front: bool = False
+    retrained: bool = False
+    shipped: bool = False
 
 
 def integrals(result: ExperimentResult) -> tuple[float, float]:
@@ -88,14 +106,21 @@ def integrals(result: ExperimentResult) -> tuple[float, float]:
 
 
 def _point(
-    controller: Controller, name: str, parameter: str, value: float, paper_setting: bool, runs: int, seed: int
+    controller: Controller,
+    name: str,
+    parameter: str,
+    value: float,
+    paper_setting: bool,
+    runs: int,
+    seed: int,
+    **kind: bool,
 ) -> FrontPoint:
+    """The point of one setting; ``kind``: ``retrained`` or ``shipped`` (:class:`FrontPoint`)."""
     cost = QuadraticCost(controller.robot.nq)
     result = random_targets(controller, cost, runs=runs, seed=seed)
     error, motion = integrals(result)
-    return FrontPoint(
-        name, parameter, value, error, motion, result.metrics["steps_to_0.1mm_median"], paper_setting
-    )
+    steps = result.metrics["steps_to_0.1mm_median"]
+    return FrontPoint(name, parameter, value, error, motion, steps, paper_setting, **kind)
 
 
 def mark_front(points: Sequence[FrontPoint]) -> list[FrontPoint]:
@@ -119,42 +144,50 @@ def sweep(
     seed: int = 0,
     r_gains: Sequence[float] = R_GAINS,
     train_targets: int = TRAIN_TARGETS,
-    controllers: Sequence[str] = ("snac", *SWEEPS),
+    controllers: Sequence[str] = tuple(SWEEPS),
     progress: Callable[[str], None] | None = None,
 ) -> list[FrontPoint]:
-    """Every controller's sweep on the quadratic random-target runs (the PowerCube's critics)."""
+    """Every controller's sweep on the quadratic random-target runs (the PowerCube's critics).
+
+    A retraining sweep (:attr:`Sweep.retrain`) also puts the shipped critic at its
+    paper setting; its values are ``r_gains``.
+    """
     points = []
     for name in controllers:
-        if name == "snac":
+        plan = SWEEPS[name]
+        if plan.retrain:
             shipped = pretrained("quadratic", robot)
-            points.append(_point(shipped, "snac", "R_gain", paper.R_GAIN, True, runs, seed))
-            for r_gain in r_gains:
-                cost = QuadraticCost(robot.nq, R_gain=r_gain)
-                snac = train(robot, cost, targets=train_targets, seed=seed, progress=False)
-                points.append(_point(snac, "snac (retrained)", "R_gain", r_gain, False, runs, seed))
-                if progress is not None:
-                    progress(f"snac R_gain={r_gain:g}")
-            continue
-        parameter, values = SWEEPS[name]
-        for value in values:
-            paper_params = controller_class(name).paper_params
-            params = {**paper_params, parameter: value}
-            controller = make_controller(name, robot, QuadraticCost(robot.nq), params=params)
-            is_paper = paper_params.get(parameter) == value
-            points.append(_point(controller, name, parameter, value, is_paper, runs, seed))
+            points.append(_point(shipped, name, plan.parameter, paper.R_GAIN, True, runs, seed, shipped=True))
+        for value in r_gains if plan.retrain else plan.values:
+            controller, label, is_paper = _swept(robot, name, plan, value, train_targets, seed)
+            retrained = {"retrained": True} if plan.retrain else {}
+            points.append(_point(controller, label, plan.parameter, value, is_paper, runs, seed, **retrained))
             if progress is not None:
-                progress(f"{name} {parameter}={value:g}")
+                progress(f"{name} {plan.parameter}={value:g}")
     return mark_front(points)
+
+
+def _swept(
+    robot: Robot, name: str, plan: Sweep, value: float, train_targets: int, seed: int
+) -> tuple[Controller, str, bool]:
+    """The controller at one value of its sweep, its label and whether it is the paper's setting."""
+    if plan.retrain:
+        cost = QuadraticCost(robot.nq, R_gain=value)
+        return (
+            train(robot, cost, targets=train_targets, seed=seed, progress=False),
+            f"{name} (retrained)",
+            False,
+        )
+    paper_params = controller_class(name).paper_params
+    params = {**paper_params, plan.parameter: value}
+    controller = make_controller(name, robot, QuadraticCost(robot.nq), params=params)
+    return controller, name, paper_params.get(plan.parameter) == value
 
 
 def twenty_steps_r_gain(points: Sequence[FrontPoint]) -> float | None:
     """The largest retrained R_gain whose median steps to 0.1 mm reach the paper's 20 (10 % rule)."""
     figure = paper.FIGURES["random-targets", "quadratic"]["steps_to_0.1mm_median"]
-    hits = [
-        p.value
-        for p in points
-        if p.controller == "snac (retrained)" and reached(p.steps_to_accuracy_median, figure)
-    ]
+    hits = [p.value for p in points if p.retrained and reached(p.steps_to_accuracy_median, figure)]
     return max(hits) if hits else None
 
 
@@ -185,8 +218,10 @@ def plot(points: Sequence[FrontPoint], path: Path) -> Path:
     fig, (ax, ax2) = subplots(1, 2, figsize=(12, 4.8))
     for name in dict.fromkeys(p.controller for p in points):
         mine = sorted((p for p in points if p.controller == name), key=lambda p: p.motion_integral)
-        if name == "snac":  # the shipped critic: one point
-            ax.plot([mine[0].motion_integral], [mine[0].error_integral], "k*", ms=14, label="snac (shipped)")
+        if mine[0].shipped:  # the shipped critic: one point
+            ax.plot(
+                [mine[0].motion_integral], [mine[0].error_integral], "k*", ms=14, label=f"{name} (shipped)"
+            )
             continue
         (line,) = ax.plot(
             [p.motion_integral for p in mine], [p.error_integral for p in mine], marker="o", ms=4, label=name
@@ -203,7 +238,7 @@ def plot(points: Sequence[FrontPoint], path: Path) -> Path:
     )
     ax.legend(fontsize=7)
     ax.grid(True, which="both", alpha=0.3)
-    snac = sorted((p for p in points if p.controller == "snac (retrained)"), key=lambda p: p.value)
+    snac = sorted((p for p in points if p.retrained), key=lambda p: p.value)
     steps = [np.nan if p.steps_to_accuracy_median is None else p.steps_to_accuracy_median for p in snac]
     ax2.semilogx([p.value for p in snac], steps, "o-", label=f"snac retrained ({TRAIN_TARGETS} targets)")
     ax2.axhline(20, color="k", ls=":", lw=0.8, label="paper: 20 steps")
@@ -227,49 +262,3 @@ def to_json(points: Sequence[FrontPoint], runs: int, seed: int) -> dict[str, Any
         "points": [asdict(p) for p in points],
         "reading": reading(points),
     }
-
-
-def build_parser() -> argparse.ArgumentParser:
-    """The command-line interface."""
-    parser = argparse.ArgumentParser(prog="python -m powercube_snac.comparison.fronts", description=__doc__)
-    parser.add_argument("--plot", type=Path, metavar="DIR", help="write DIR/fronts.png")
-    parser.add_argument("--json", type=Path, metavar="FILE", help="write the points as JSON")
-    parser.add_argument("--runs", type=int, default=50, help="random-target runs per setting [50]")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the runs and the retraining [0]")
-    parser.add_argument("--train-targets", type=int, default=TRAIN_TARGETS, help="targets per critic")
-    parser.add_argument("--r-gains", type=float, nargs="+", default=list(R_GAINS), help="SNAC R_gain values")
-    parser.add_argument("--controllers", nargs="+", default=["snac", *SWEEPS], choices=["snac", *SWEEPS])
-    return parser
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run the sweeps; returns the exit status."""
-    args = build_parser().parse_args(argv)
-    points = sweep(
-        powercube(),
-        runs=args.runs,
-        seed=args.seed,
-        r_gains=args.r_gains,
-        train_targets=args.train_targets,
-        controllers=args.controllers,
-        progress=lambda line: print(line, file=sys.stderr, flush=True),
-    )
-    for p in points:
-        mark = " (paper setting)" if p.paper_setting else ""
-        front = "  on the front" if p.on_front else ""
-        print(
-            f"{p.controller:22s} {p.parameter}={p.value:<7g} error {p.error_integral:.4g} m^2  motion "
-            f"{p.motion_integral:.4g} rad^2  steps {p.steps_to_accuracy_median}{mark}{front}"
-        )
-    print("\n".join(reading(points)))
-    document = to_json(points, args.runs, args.seed)
-    document["train_targets"] = args.train_targets
-    if args.json is not None:
-        write_text_atomically(args.json, json.dumps(document, indent=1) + "\n")
-    if args.plot is not None:
-        print(f"wrote {plot(points, args.plot / 'fronts.png')}")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

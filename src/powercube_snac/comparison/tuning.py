@@ -4,7 +4,7 @@ The paper runs every baseline at the quadratic SNAC's K = 0.5. A baseline at an
 untuned gain is a weak opponent, so the comparison also reports each baseline at
 its best setting, found by this documented search:
 
-* **Grid.** Every combination of the baseline's grid (:data:`GRIDS`): the feedback gain
+* **Grid.** Every combination of the baseline's grid (:func:`grids`): the feedback gain
   K (all of them), DLS damping, nullspace-gradient k0, QP regularisation.
 * **Tuning set.** Seed :data:`TUNING_SEED` (the reported comparison uses seed 0;
   the starts, targets and ellipse starts of the two seeds are different draws):
@@ -26,11 +26,9 @@ find the same choice.
 
 from __future__ import annotations
 
-import argparse
 import itertools
 import json
 import math
-import sys
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from importlib import resources
@@ -39,14 +37,11 @@ from typing import Any
 
 import numpy as np
 
-from ..cli import add_robot_choice, load_robot, other_arm
 from ..controllers import CONTROLLERS, controller_class, make_controller
 from ..costs import Cost
 from ..exceptions import InvalidInputError, UnknownNameError
 from ..experiments import EXPERIMENTS, ExperimentResult, Settings, Setup, find_experiment, paper_setup
-from ..files import write_text_atomically
 from ..robots.robot import Robot
-from ..robots.workspace import workspace_box
 
 #: Seed of the tuning set (the reported runs use seed 0).
 TUNING_SEED = 1000
@@ -56,11 +51,17 @@ TUNING_RUNS = 10
 TUNING_STEPS = 150
 #: Seeded ellipse starts in the tuning set.
 TUNING_ELLIPSE_STARTS = 4
-#: The grid of each tuned controller (parameter -> values tried), as its class declares it
-#: (:attr:`Controller.tuning_grid <powercube_snac.Controller.tuning_grid>`).
-GRIDS: dict[str, dict[str, tuple[float, ...]]] = {
-    name: dict(cls.tuning_grid) for name, cls in CONTROLLERS.items() if cls.tuning_grid
-}
+
+
+def grids() -> dict[str, dict[str, tuple[float, ...]]]:
+    """The grid of each tuned controller (parameter -> values tried), as its class declares it.
+
+    (:attr:`Controller.tuning_grid <powercube_snac.Controller.tuning_grid>`; read from the
+    registry at each call, so a controller registered later is tuned too.)
+    """
+    return {name: dict(cls.tuning_grid) for name, cls in CONTROLLERS.items() if cls.tuning_grid}
+
+
 #: Experiment each reported experiment is tuned on, as its record declares it (the ellipse:
 #: seeded starts, not the paper-like start).
 TUNED_ON = {name: e.tuned_on for name, e in EXPERIMENTS.items() if e.tuned_on is not None}
@@ -143,10 +144,11 @@ def grid(controller: str) -> list[dict[str, float]]:
     Raises:
         UnknownNameError: ``controller`` is not a tuned baseline.
     """
-    if controller not in GRIDS:
-        raise UnknownNameError("tuned baseline", controller, tuple(GRIDS))
-    names = list(GRIDS[controller])
-    return [dict(zip(names, values)) for values in itertools.product(*GRIDS[controller].values())]
+    tuned = grids()
+    if controller not in tuned:
+        raise UnknownNameError("tuned baseline", controller, tuple(tuned))
+    names = list(tuned[controller])
+    return [dict(zip(names, values)) for values in itertools.product(*tuned[controller].values())]
 
 
 def tuning_settings(setup: Setup | None = None) -> Settings:
@@ -169,7 +171,7 @@ def tune(
     Args:
         robot: The robot.
         cost: The cost (scored, and its bounds for the limit-aware baselines).
-        controller: A name in :data:`GRIDS`.
+        controller: A name in :func:`grids`.
         experiment: A name in :data:`~powercube_snac.experiments.EXPERIMENTS`.
         settings: The tuning set (:func:`tuning_settings` of the paper's setup by default).
     """
@@ -196,17 +198,18 @@ def tune(
 def tune_all(
     robot: Robot,
     costs: Sequence[Cost],
-    controllers: Sequence[str] = tuple(GRIDS),
+    controllers: Sequence[str] | None = None,
     experiments: Sequence[str] = ("fixed-target", "random-targets", "ellipse-starts"),
     progress: Callable[[str], None] | None = None,
     setup: Setup | None = None,
 ) -> list[Choice]:
-    """:func:`tune` for every experiment x cost x baseline, placed by ``setup``."""
+    """:func:`tune` for every experiment x cost x baseline (every tuned one by default), placed by setup."""
     settings = tuning_settings(setup)
+    names = list(grids()) if controllers is None else list(controllers)
     choices = []
     for experiment in experiments:
         for cost in costs:
-            for name in controllers:
+            for name in names:
                 choices.append(tune(robot, cost, name, experiment, settings=settings))
                 if progress is not None:
                     progress(f"{experiment} / {cost.name} / {name}: {choices[-1].params}")
@@ -223,7 +226,7 @@ def document(robot: Robot, choices: Sequence[Choice]) -> dict[str, Any]:
         "runs": TUNING_RUNS,
         "steps": TUNING_STEPS,
         "ellipse_starts": TUNING_ELLIPSE_STARTS,
-        "grids": {name: {k: list(v) for k, v in g.items()} for name, g in GRIDS.items()},
+        "grids": {name: {k: list(v) for k, v in g.items()} for name, g in grids().items()},
         "objective": "fewest runs with an infinite integral cost, then lowest mean integral cost "
         "(realised steps)",
         "choices": [choice.to_json() for choice in choices],
@@ -263,40 +266,3 @@ def load_tuned(robot: Robot, path: str | Path | None = None) -> TunedTable:
         for (experiment, cost, name), params in by_tuning.items()
         if experiment == tuned_on
     }
-
-
-def build_parser() -> argparse.ArgumentParser:
-    """The command-line interface."""
-    parser = argparse.ArgumentParser(
-        prog="python -m powercube_snac.comparison.tuning",
-        description="Grid-search every baseline's gains on a tuning seed set disjoint from the reported "
-        "one; print the choices, and write them for compare.",
-    )
-    parser.add_argument("--write", action="store_true", help="write the package's data/tuned.json")
-    parser.add_argument("--out", type=Path, help="write the choices to this file instead")
-    parser.add_argument("--controllers", nargs="+", default=list(GRIDS), choices=list(GRIDS))
-    parser.add_argument("--costs", nargs="+", default=["quadratic", "joint-limit"])
-    add_robot_choice(parser)
-    return parser
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run the search; returns the exit status."""
-    args = build_parser().parse_args(argv)
-    robot = load_robot(args.urdf, args.tip, args.robot)
-    # As compare places the experiments: the paper's setup, or one fitted to another arm's box.
-    setup = Setup.fitted(*workspace_box(robot, seed=0)) if other_arm(args) else paper_setup()
-    costs = [setup.cost(robot, name) for name in args.costs]
-    choices = tune_all(
-        robot, costs, args.controllers, progress=lambda line: print(line, flush=True), setup=setup
-    )
-    text = json.dumps(document(robot, choices), indent=1) + "\n"
-    target = args.out if args.out is not None else (packaged_file() if args.write else None)
-    if target is not None:
-        write_text_atomically(target, text)
-        print(f"wrote {target}")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

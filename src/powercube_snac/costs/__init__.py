@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-from ..exceptions import UnknownNameError
+from ..exceptions import InvalidInputError, UnknownNameError
 from .clearance import ClearanceCost
 from .cost import Cost, InputWeights, SmoothWeights, WeightsFunction
 from .joint_limit import JointLimitCost
@@ -24,6 +24,11 @@ COSTS: dict[str, type[Cost]] = {
     JointLimitCost.name: JointLimitCost,
     ClearanceCost.name: ClearanceCost,
 }
+
+
+def available_costs() -> list[str]:
+    """Names of the registered costs (every one runs here: none has an optional dependency)."""
+    return list(COSTS)
 
 
 def cost_class(name: str) -> type[Cost]:
@@ -43,10 +48,18 @@ def make_cost(robot: Robot, cost: str | Cost, **params: Any) -> Cost:
     Parameters not given keep the paper's values; bounds default to the
     robot's own limits (the paper's theta_4 bound is passed by the PowerCube's
     setup, :func:`powercube_snac.experiments.paper_setup`).
+
+    Raises:
+        UnknownNameError: An unknown cost name.
+        InvalidInputError: A parameter the cost does not take, or a bad value.
     """
     if isinstance(cost, Cost):
         return cost
-    return cost_class(cost).for_robot(robot, **params)
+    cls = cost_class(cost)
+    try:
+        return cls.for_robot(robot, **params)
+    except TypeError as exc:  # a parameter the cost does not take
+        raise InvalidInputError(f"the {cls.name!r} cost does not take {sorted(params)}: {exc}") from exc
 
 
 def cost_from_params(name: str, nq: int, params: dict[str, Any]) -> Cost:
@@ -63,6 +76,7 @@ __all__ = [
     "QuadraticCost",
     "SmoothWeights",
     "WeightsFunction",
+    "available_costs",
     "cost_class",
     "cost_from_params",
     "make_cost",

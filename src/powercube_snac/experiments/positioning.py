@@ -71,7 +71,7 @@ def run_positioning(
     realised = np.diff(q_arr, axis=0)
     e = task.error_batch(robot, q_arr[:-1], goal)
     x_arr = robot.positions(q_arr)
-    table = task.error_table(robot, q_arr, goal) if len(task.measures) > 1 else {}
+    table = task.error_table(robot, q_arr, goal) if len(task.measures) > 1 else {}  # beside the tip's
     return Trajectory(
         q=q_arr,
         x=x_arr,
@@ -83,7 +83,7 @@ def run_positioning(
         failure=failure,
         dq_commanded=commanded,
         commanded_cost=cost.trajectory_cost(q_arr[:-1], e, commanded),
-        task_errors={name: values for name, values in table.items() if name != "position"},
+        task_errors={m.name: table[m.name] for m in task.measures[1:]},
         target=stepped,
     )
 

@@ -21,7 +21,7 @@ import numpy as np
 
 from .. import paper
 from ..costs import Cost, make_cost
-from ..robots.powercube import joint_limit_bounds, powercube
+from ..robots.powercube import THETA4_INDEX, joint_limit_bounds, powercube
 from ..robots.robot import Robot
 from ..validation import as_box
 from .paths import EllipsePath
@@ -83,7 +83,7 @@ class Setup:
 
 
 #: theta_4, the joint of eq. (20): its range in the tables, its bound in the figures.
-THETA4 = WatchedJoint(3, "theta4", paper.THETA4_LIMIT)
+THETA4 = WatchedJoint(THETA4_INDEX, "theta4", paper.THETA4_LIMIT)
 
 
 @lru_cache(maxsize=1)

@@ -21,10 +21,10 @@ implementation tier of:
   ``update_batch``), which the numpy kernel does with the critic's own numpy
   expressions and the compiled one row by row in the same order of operations.
 
->>> from powercube_snac.kernels import available_kernels, get_kernel
->>> "numpy" in available_kernels
+>>> from powercube_snac.kernels import available_kernels, make_kernel
+>>> "numpy" in available_kernels()
 True
->>> get_kernel("auto").name in available_kernels
+>>> make_kernel("auto").name in available_kernels()
 True
 """
 
@@ -55,11 +55,13 @@ except ImportError as exc:  # built without a C compiler: the numpy path serves
 else:
     KERNELS["compiled"] = compiled_.KERNEL
 
-#: Names of the backends that can be used here, the preferred one first.
-available_kernels: list[str] = sorted(KERNELS, key=lambda name: name != "compiled")
+
+def available_kernels() -> list[str]:
+    """Names of the backends that can be used here, the preferred one first."""
+    return sorted(KERNELS, key=lambda name: name != "compiled")
 
 
-def get_kernel(name: str = "auto") -> Kernel:
+def make_kernel(name: str = "auto") -> Kernel:
     """The backend ``name``: ``"auto"`` (compiled if built, else numpy), ``"numpy"`` or ``"compiled"``.
 
     Raises:
@@ -67,7 +69,7 @@ def get_kernel(name: str = "auto") -> Kernel:
         KernelNotBuiltError: ``"compiled"`` was asked for but not built.
     """
     if name == "auto":
-        return KERNELS[available_kernels[0]]
+        return KERNELS[available_kernels()[0]]
     if name not in KERNEL_NAMES:
         raise UnknownNameError("kernel", name, KERNEL_NAMES)
     if name not in KERNELS:
@@ -76,7 +78,7 @@ def get_kernel(name: str = "auto") -> Kernel:
 
 
 #: The backend the shared helpers (joint-limit cost, safeguard) use for single points.
-DEFAULT: Kernel = get_kernel("auto")
+DEFAULT: Kernel = make_kernel("auto")
 
 __all__ = [
     "DEFAULT",
@@ -85,5 +87,5 @@ __all__ = [
     "Kernel",
     "available_kernels",
     "compiled_import_error",
-    "get_kernel",
+    "make_kernel",
 ]

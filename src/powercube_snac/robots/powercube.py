@@ -2,16 +2,13 @@
 
 from __future__ import annotations
 
-import argparse
 import math
-import sys
-from collections.abc import Sequence
 from functools import lru_cache
-from pathlib import Path
 
 import numpy as np
 
-from ..files import write_text_atomically
+from .. import paper
+from ..exceptions import InvalidInputError
 from .dh import DHLink
 from .robot import Robot
 from .urdf import dh_urdf, urdf_string
@@ -48,30 +45,24 @@ def powercube() -> Robot:
     return Robot.from_urdf_string(powercube_urdf(), tip=TIP, name="powercube")
 
 
+#: Index of theta_4, the joint eq. (20) bounds, in the PowerCube's configuration.
+THETA4_INDEX = 3
+
+
 def joint_limit_bounds(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
-    """Joint bounds of the paper's joint-limit runs: theta_4 in (-1.25, 1.25) rad, eq. (20).
+    """Joint bounds of the paper's joint-limit runs on the PowerCube: theta_4 in (-1.25, 1.25) rad, eq. (20).
 
     The other joints keep the robot's own limits (Table II).
+
+    Raises:
+        InvalidInputError: ``robot`` is not the PowerCube (the bound is its theta_4's);
+            give another arm's bounds to :class:`~powercube_snac.JointLimitCost` directly.
     """
+    if robot.identity != powercube().identity:
+        raise InvalidInputError(
+            f"the paper's theta_4 bound (eq. 20) is the PowerCube's, {robot.name!r} is another chain; "
+            "pass your arm's joint bounds to JointLimitCost(lower, upper)"
+        )
     lower, upper = np.array(robot.lower), np.array(robot.upper)
-    lower[3], upper[3] = -1.25, 1.25
+    lower[THETA4_INDEX], upper[THETA4_INDEX] = -paper.THETA4_LIMIT, paper.THETA4_LIMIT
     return lower, upper
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Write the PowerCube URDF (paper Tables I and II) to a file."""
-    parser = argparse.ArgumentParser(
-        prog="python -m powercube_snac.robots.powercube", description="Write the PowerCube URDF."
-    )
-    parser.add_argument(
-        "out", nargs="?", default="urdf/powercube.urdf", help="output file [urdf/powercube.urdf]"
-    )
-    args = parser.parse_args(argv)
-    out = Path(args.out)
-    write_text_atomically(out, powercube_urdf())
-    print(f"wrote {out}")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

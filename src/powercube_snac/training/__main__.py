@@ -1,9 +1,10 @@
-"""``python -m powercube_snac.training``: train a SNAC critic (see :mod:`.command`)."""
+"""``python -m powercube_snac.training``: train a critic (:mod:`powercube_snac.commands.train`)."""
 
 from __future__ import annotations
 
 import sys
 
-from .command import main
+from ..commands.train import main
 
-sys.exit(main())
+if __name__ == "__main__":
+    sys.exit(main())

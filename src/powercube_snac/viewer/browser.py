@@ -1,6 +1,6 @@
 """Open a written viewer page in headless Chromium: the tests' browser and the README's screenshot.
 
-``python -m powercube_snac.viewer.browser PAGE.html OUT.png --step K`` saves what
+``python -m powercube_snac screenshot PAGE.html OUT.png --step K`` saves what
 the page shows at step K. It drives Debian's ``chromium`` through Playwright's
 Python package (``pip install playwright``; no ``playwright install``: the
 system browser is used), with a fresh profile and no network services.
@@ -8,11 +8,9 @@ system browser is used), with a fresh profile and no network services.
 
 from __future__ import annotations
 
-import argparse
 import shutil
-import sys
 import tempfile
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -104,27 +102,3 @@ def open_page(
             yield opened
         finally:
             context.close()
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Save a screenshot of a viewer page at one step."""
-    parser = argparse.ArgumentParser(
-        prog="python -m powercube_snac.viewer.browser", description="Screenshot a viewer page."
-    )
-    parser.add_argument("html", type=Path)
-    parser.add_argument("png", type=Path)
-    parser.add_argument("--step", type=int, default=0, help="timeline step to show [0]")
-    args = parser.parse_args(argv)
-    try:
-        with open_page(args.html) as opened:
-            opened.show_step(args.step)
-            opened.page.screenshot(path=str(args.png))
-    except ViewerDependencyError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    print(f"wrote {args.png}")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,6 +1,6 @@
 """Frozen against online critic on the stereo ellipse, over seeds and settings.
 
-``python -m powercube_snac.experiments.stereo_study`` prints, per cost and
+``python -m powercube_snac stereo-study`` prints, per cost and
 seed, the tracking error (true tip) of the frozen ``snac`` and of
 ``snac-online`` through the Section VII loop, the reduction, the error per
 lap and theta_4's range. Every figure of the README's Section VII comes from
@@ -20,13 +20,13 @@ import numpy as np
 from ..controllers import pretrained
 from ..controllers.online import DEFAULT_LEARNING_RATE, OnlineSNAC
 from ..exceptions import PowercubeSnacError
+from ..experiments.records import ExperimentResult
+from ..experiments.setup import THETA4, paper_setup
+from ..experiments.stereo import LEARNING_TARGETS, PREDICTIONS, StereoSetup, stereo_ellipse
 from ..robots.powercube import powercube
 from ..robots.real_arm import DEFAULT_KINEMATIC_ERROR
 from ..vision import default_rig
 from ..vision.stereo import DEFAULT_NOISE_PX
-from .records import ExperimentResult
-from .setup import THETA4, paper_setup
-from .stereo import LEARNING_TARGETS, PREDICTIONS, StereoSetup, stereo_ellipse
 
 
 @dataclass(frozen=True)
@@ -96,9 +96,7 @@ def render(pairs: Sequence[Pair], cycles: int) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the study from the command line; returns the exit status."""
-    parser = argparse.ArgumentParser(
-        prog="python -m powercube_snac.experiments.stereo_study", description=__doc__
-    )
+    parser = argparse.ArgumentParser(prog="python -m powercube_snac stereo-study", description=__doc__)
     parser.add_argument(
         "--costs", nargs="+", default=["quadratic", "joint-limit"], choices=["quadratic", "joint-limit"]
     )
@@ -126,7 +124,3 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     print(render(pairs, args.cycles))
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

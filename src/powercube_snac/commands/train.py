@@ -29,12 +29,12 @@ from ..cli import (
 )
 from ..costs import COSTS, make_cost
 from ..costs.joint_limit import RULES
-from ..exceptions import InvalidInputError, PowercubeSnacError
+from ..exceptions import PowercubeSnacError
 from ..experiments.setup import paper_setup
 from ..files import write_text_atomically
 from ..tasks import TASKS, as_task
-from .config import LINEARISATIONS
-from .loop import TrainingConfig, train
+from ..training.config import LINEARISATIONS
+from ..training.loop import TrainingConfig, train
 
 _DEFAULTS = TrainingConfig()
 
@@ -113,14 +113,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         if cube is None and setup is not None:
             cube = setup.box
         params = {} if setup is None else dict(setup.cost_params.get(args.cost, {}))
-        if args.rule is not None:
-            if args.cost != "joint-limit":
-                raise InvalidInputError("--rule applies to --cost joint-limit only")
+        if args.rule is not None:  # a cost without rules refuses it (make_cost)
             params["rule"] = args.rule
         if args.K is not None:
             params["feedback_gain"] = args.K
-        if args.length is not None and args.task != "pose":
-            raise InvalidInputError("--length applies to --task pose only")
+        # A task without a characteristic length refuses --length (as_task).
         task = as_task(args.task, **({} if args.length is None else {"length": args.length}))
         snac = train(
             robot,

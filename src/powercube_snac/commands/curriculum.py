@@ -1,4 +1,4 @@
-"""The Section V-C curriculum of a training run, in numbers: ``python -m powercube_snac.training.curriculum``.
+"""The Section V-C curriculum of a training run, in numbers: ``python -m powercube_snac curriculum``.
 
 Training grows balls S_i = {x_d : ||x_d - x_f0|| < C_i} until they cover the cube
 and moves on from a ball when the costate residual falls below epsilon_lambda (or,
@@ -11,7 +11,7 @@ and why training left the ball. Without arguments it prints the shipped critics'
 
 from __future__ import annotations
 
-import sys
+import argparse
 from collections.abc import Mapping, Sequence
 from typing import Any, NamedTuple
 
@@ -74,11 +74,8 @@ def describe(name: str, report: Mapping[str, Any]) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Print the shipped critics' curricula."""
+    """Print the shipped critics' curricula (no options)."""
+    argparse.ArgumentParser(prog="python -m powercube_snac curriculum", description=__doc__).parse_args(argv)
     for name in ("quadratic", "joint-limit"):
         print(describe(name, pretrained(name).critic.info["training"]))
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))

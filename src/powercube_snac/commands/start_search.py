@@ -1,4 +1,4 @@
-"""How the PowerCube's ellipse start was chosen: ``python -m powercube_snac.experiments.start_search``.
+"""How the PowerCube's ellipse start was chosen: ``python -m powercube_snac start-search``.
 
 The paper does not give its start configuration, only that on the ellipse the
 quadratic-cost critic moves theta_4 through (1.04, 1.53) rad (Fig. 19), on a
@@ -12,17 +12,18 @@ to the paper's. Nothing else (tracking error, iterations) enters the choice.
 
 from __future__ import annotations
 
-import sys
+import argparse
+from collections.abc import Sequence
 
 import numpy as np
 
 from .. import paper
 from ..controllers import pretrained
 from ..exceptions import WorkspaceError
+from ..experiments.paths import EllipsePath
+from ..experiments.setup import THETA4, paper_setup
+from ..experiments.tracking import run_ellipse
 from ..robots.powercube import joint_limit_bounds, powercube
-from .paths import EllipsePath
-from .setup import paper_setup
-from .tracking import run_ellipse
 
 #: theta_4 range of the quadratic run in the paper (Fig. 19) [rad].
 PAPER_THETA4_RANGE = (1.04, 1.53)
@@ -55,7 +56,8 @@ def search_start(
         trajectory, _ = run_ellipse(snac, cost, q0, path=path)
         if np.any((trajectory.q <= robot.lower) | (trajectory.q >= robot.upper)):
             continue
-        theta4 = (float(trajectory.q[:, 3].min()), float(trajectory.q[:, 3].max()))
+        joint = THETA4.joint
+        theta4 = (float(trajectory.q[:, joint].min()), float(trajectory.q[:, joint].max()))
         score = abs(theta4[0] - PAPER_THETA4_RANGE[0]) + abs(theta4[1] - PAPER_THETA4_RANGE[1])
         if best is None or score < best[0]:
             best = (score, q0, theta4)
@@ -64,12 +66,11 @@ def search_start(
     return best[1], best[2]
 
 
-def main() -> int:
-    """Print the chosen start."""
+def main(argv: Sequence[str] | None = None) -> int:
+    """Print the chosen start (no options)."""
+    argparse.ArgumentParser(prog="python -m powercube_snac start-search", description=__doc__).parse_args(
+        argv
+    )
     q0, (low, high) = search_start()
     print(f"start = {np.round(q0, 6).tolist()}  (quadratic SNAC theta_4 range {low:.3f} .. {high:.3f} rad)")
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

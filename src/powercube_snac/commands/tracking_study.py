@@ -1,6 +1,6 @@
 """Why the joint-limit SNAC failed off the paper's ellipse (issue 13).
 
-Run as ``python -m powercube_snac.experiments.tracking_study``.
+Run as ``python -m powercube_snac tracking-study``.
 
 Prints, for the shipped joint-limit critic (or ``--critic`` files):
 
@@ -29,11 +29,11 @@ from ..controllers.shipped import pretrained_path
 from ..controllers.snac import SNAC
 from ..costs import Cost
 from ..exceptions import PowercubeSnacError, WorkspaceError
+from ..experiments.families import track_path
+from ..experiments.paths import family_starts
+from ..experiments.setup import paper_setup
 from ..robots.powercube import powercube
 from ..robots.robot import Robot
-from .families import track_path
-from .paths import family_starts
-from .setup import paper_setup
 
 
 def growth_report(snac: SNAC, cost: Cost, paths: int, seed: int) -> str:
@@ -128,7 +128,7 @@ def representation_report(snac: SNAC, points: int = 60, seed: int = 7) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the study; returns the exit status."""
-    parser = argparse.ArgumentParser(prog="python -m powercube_snac.experiments.tracking_study")
+    parser = argparse.ArgumentParser(prog="python -m powercube_snac tracking-study")
     parser.add_argument("--critic", type=Path, action="append", default=[], help="joint-limit critic files")
     parser.add_argument("--paths", type=int, default=50)
     parser.add_argument("--seed", type=int, default=0)
@@ -148,7 +148,3 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,4 +1,4 @@
-"""Tables of a benchmark run: ``python -m powercube_snac.bench_report FILE``.
+"""Tables of a benchmark run: ``python -m powercube_snac bench-report FILE``.
 
 ``FILE`` is what ``pytest benchmarks --benchmark-only --benchmark-json FILE``
 wrote. The output (Markdown) has, for Tables III and IV, one table per tier
@@ -20,11 +20,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from . import paper
-from .exceptions import BenchmarkFileError
+from .. import paper
+from ..exceptions import BenchmarkFileError
 
 #: Tiers in report order; a tier ratio is only taken between two methods of one tier.
 TIERS: tuple[str, ...] = ("numpy", "compiled", "qp")
+#: The tier of the solver-backed methods (no pseudoinverse to compare the critic with).
+QP_TIER = "qp"
+#: The benchmark method label of the paper's critic, the numerator of the Tables III/IV ratios.
+CRITIC = "snac"
 
 #: Per tiered group: the pseudoinverse variants the SNAC is compared with, and the paper's ratio.
 TIER_REFERENCES: dict[str, tuple[tuple[str, ...], float]] = {
@@ -144,8 +148,8 @@ def ratios(rows: list[Row], group: str) -> list[str]:
     lines = []
     for way in sorted({r.way for r in rows if r.group == group}):
         by_method = {r.method: r for r in rows if r.group == group and r.way == way}
-        if "snac" in by_method and reference in by_method:
-            snac, ref = by_method["snac"], by_method[reference]
+        if CRITIC in by_method and reference in by_method:
+            snac, ref = by_method[CRITIC], by_method[reference]
             lines.append(
                 (
                     f"snac / {reference}",
@@ -177,7 +181,7 @@ def tier_tables(rows: list[Row], group: str) -> list[str]:
         by_key = {(r.method, r.way): r for r in rows if r.group == group and r.tier == tier}
         methods = sorted(
             {m for m, _ in by_key},
-            key=lambda m: (m != "snac", by_key[(m, "step")].median_us if (m, "step") in by_key else 0.0),
+            key=lambda m: (m != CRITIC, by_key[(m, "step")].median_us if (m, "step") in by_key else 0.0),
         )
         lines = []
         for m in methods:
@@ -207,11 +211,11 @@ def tier_ratios(rows: list[Row], group: str) -> list[str]:
     at = {(r.tier, r.method, r.way): r for r in rows if r.group == group}
     within: list[Sequence[object]] = []
     across: list[Sequence[object]] = []
-    tiers = [t for t in _tiers(rows, group) if t != "qp"]
+    tiers = [t for t in _tiers(rows, group) if t != QP_TIER]
     for tier in tiers:
         for reference in references:
             for way in ("law", "step"):
-                snac, ref = at.get((tier, "snac", way)), at.get((tier, reference, way))
+                snac, ref = at.get((tier, CRITIC, way)), at.get((tier, reference, way))
                 if snac and ref:
                     line = _ratio_line(f"snac / {reference}", way, snac, ref, f"{paper_ratio:.3f}")
                     within.append((tier, *line))
@@ -220,7 +224,7 @@ def tier_ratios(rows: list[Row], group: str) -> list[str]:
             if snac_tier == ref_tier:
                 continue
             for reference in references:
-                snac, ref = at.get((snac_tier, "snac", "step")), at.get((ref_tier, reference, "step"))
+                snac, ref = at.get((snac_tier, CRITIC, "step")), at.get((ref_tier, reference, "step"))
                 if snac and ref:
                     label = f"cross-tier: snac ({snac_tier}) / {reference} ({ref_tier})"
                     across.append(_ratio_line(label, "step", snac, ref))
@@ -264,7 +268,7 @@ def dof_growth(rows: list[Row]) -> list[str]:
     if not chosen:
         return []
     dofs = sorted({int(r.extra["dof"]) for r in chosen})
-    methods = sorted({r.method for r in chosen}, key=lambda m: m != "snac")
+    methods = sorted({r.method for r in chosen}, key=lambda m: m != CRITIC)
     median = {(r.method, int(r.extra["dof"])): r.median_us for r in chosen}
     lines: list[Sequence[object]] = [
         (dof, *(_us(median[(m, dof)]) if (m, dof) in median else "" for m in methods)) for dof in dofs
@@ -344,7 +348,7 @@ def render(rows: list[Row], meta: dict[str, Any]) -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     """Print the report of a benchmark JSON file; returns the exit status."""
     parser = argparse.ArgumentParser(
-        prog="python -m powercube_snac.bench_report",
+        prog="python -m powercube_snac bench-report",
         description="Tables of `pytest benchmarks --benchmark-only --benchmark-json FILE`.",
     )
     parser.add_argument("file", type=Path, help="the --benchmark-json file")
@@ -356,7 +360,3 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     sys.stdout.write(render(rows, meta))
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,0 +1,275 @@
+"""Compare SNAC with the classic baselines: ``python -m powercube_snac.compare``.
+
+Runs every experiment (fixed target, random targets, ellipse) under both costs
+with every controller on the PowerCube, prints one table per experiment with
+the paper's figure beside ours, and optionally writes the JSON of SPEC
+section 8 (``--json``) and figures (``--plots``). ``--urdf PATH --tip FRAME``
+runs the same comparison on another arm. ``--task pose`` runs the pose
+experiments instead (position and orientation of the tool, issue 15) with every
+controller built for the pose task, and reports orientation errors [mrad]
+beside position errors [mm].
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Sequence
+from copy import deepcopy
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from ..cli import (
+    CommandParser,
+    add_robot_options,
+    load_robot,
+    non_negative_int,
+    other_arm,
+    output_directory,
+    output_file,
+    positive_int,
+    report_error,
+    warnings_as_lines,
+)
+from ..comparison.plots import write_plots
+from ..comparison.report import render
+from ..comparison.run import Comparison, run_comparison
+from ..comparison.tuning import load_tuned
+from ..controller import CriticSource
+from ..controllers import CONTROLLERS, SNAC, controller_class, default_controllers, pretrained, shipped_for
+from ..costs import COSTS, Cost
+from ..critic import FuzzyCritic
+from ..exceptions import InvalidInputError, NotRedundantError, PowercubeSnacError
+from ..experiments import EXPERIMENTS, Settings, Setup, available_experiments, find_experiment, paper_setup
+from ..files import write_text_atomically
+from ..robots.robot import Robot
+from ..robots.workspace import workspace_box
+from ..tasks import TASKS, as_task
+from ..training.loop import train
+
+
+def chosen_controllers(args: argparse.Namespace) -> list[str]:
+    """``--controllers``, or the task's default controllers (the pose task adds the peers)."""
+    if getattr(args, "controllers", None):
+        return list(args.controllers)
+    return default_controllers(getattr(args, "task", "position"))
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command-line interface."""
+    parser = CommandParser(
+        prog="python -m powercube_snac.compare",
+        description="SNAC against Moore-Penrose, damped least squares, nullspace gradient, "
+        "weighted least norm and QP: accuracy, integral cost, joint limits, speed.",
+    )
+    parser.add_argument(
+        "--task",
+        default="position",
+        choices=list(TASKS),
+        help="what the tool must do: reach a tip position (the paper's, the default) or a pose "
+        "(position and orientation; the pose experiments, orientation errors in mrad)",
+    )
+    parser.add_argument(
+        "--experiments",
+        nargs="+",
+        choices=sorted({*EXPERIMENTS, *(n for task in TASKS for n in available_experiments(task))}),
+        help="experiments of the task [all of them]",
+    )
+    scene_free = [name for name, cost in COSTS.items() if not cost.needs_scene]
+    parser.add_argument("--costs", nargs="+", default=scene_free, choices=list(COSTS))
+    parser.add_argument(
+        "--controllers",
+        nargs="+",
+        choices=list(CONTROLLERS),
+        help="controllers [all; the pose task adds the peers pink and mink (bench extra)]",
+    )
+    parser.add_argument("--seed", type=non_negative_int, default=0, help="seed of starts and targets [0]")
+    parser.add_argument(
+        "--runs", type=positive_int, help="runs per positioning experiment [50; 5 with --quick]"
+    )
+    parser.add_argument("--steps", type=positive_int, help="steps per positioning run [150; 60 with --quick]")
+    parser.add_argument(
+        "--ellipse-starts",
+        type=positive_int,
+        help="seeded starts of the ellipse-starts experiment [20; 3 --quick]",
+    )
+    parser.add_argument("--quick", action="store_true", help="a fast smoke run")
+    parser.add_argument(
+        "--json", type=output_file, metavar="FILE", help="write the results as JSON (SPEC section 8)"
+    )
+    parser.add_argument("--plots", type=output_directory, metavar="DIR", help="write PNG figures into DIR")
+    add_robot_options(parser)
+    parser.add_argument(
+        "--no-optimal",
+        action="store_true",
+        help="skip the optimal reference row and the cost ratios to it (the optimum of the integral "
+        "cost of every positioning run; about 1 s per joint-limit run, most of the default run's time)",
+    )
+    parser.add_argument(
+        "--tuned",
+        type=Path,
+        metavar="FILE",
+        help="tuned baseline gains (default: the package's, python -m powercube_snac.comparison.tuning); "
+        "each adds a 'tuned' row beside the baseline's 'paper' row",
+    )
+    parser.add_argument("--no-tuned", action="store_true", help="only the paper's settings (K = 0.5)")
+    parser.add_argument(
+        "--overshoot-guard",
+        action="store_true",
+        help="run --critic and trained-here SNACs with the overshoot guard (the shipped joint-limit "
+        "SNAC has it; snac-paper is then the same critic without)",
+    )
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return parser
+
+
+def settings_from_args(args: argparse.Namespace, setup: Setup) -> Settings:
+    """The comparison's settings from the command's options, placed by ``setup`` (the viewer shares it)."""
+    runs = args.runs if args.runs is not None else (5 if args.quick else 50)
+    steps = args.steps if args.steps is not None else (60 if args.quick else 150)
+    # Commands that share these settings (the viewer) may not offer --ellipse-starts.
+    starts = getattr(args, "ellipse_starts", None)
+    starts = starts if starts is not None else (3 if args.quick else 20)
+    return Settings.of(
+        setup, seed=args.seed, runs=runs, steps=steps, optimal=not args.no_optimal, ellipse_starts=starts
+    )
+
+
+def snac_factory(robot: Robot, args: argparse.Namespace) -> tuple[CriticSource, Setup]:
+    """How to get the SNAC for each cost, and the setup of the experiments.
+
+    ``--critic`` files come first (any robot; they must share one box, which
+    becomes the experiments' box). A cost without one gets the shipped critic
+    on the PowerCube, else a critic trained here in the box of
+    :func:`~powercube_snac.robots.workspace_box`. The PowerCube in the paper's
+    cube runs the paper's setup; any other box the same experiments fitted to
+    it (:meth:`Setup.fitted`). Every call returns a
+    fresh copy of the critic, so that its counters belong to one run.
+    """
+    if any(controller_class(name).needs_critic for name in chosen_controllers(args)) and robot.nq < 4:
+        raise NotRedundantError(robot.nq)
+    if args.train_targets < 1:
+        raise InvalidInputError(f"--train-targets must be a positive integer, got {args.train_targets}")
+    loaded: dict[str, SNAC] = {}
+    for path in args.critic:
+        snac = SNAC.load(path, robot)
+        if snac.cost.name in loaded:
+            raise InvalidInputError(f"two --critic files for the {snac.cost.name!r} cost; pass one per cost")
+        loaded[snac.cost.name] = snac
+    boxes = {(tuple(s.critic.lower), tuple(s.critic.upper)) for s in loaded.values()}
+    if len(boxes) > 1:
+        raise InvalidInputError(
+            f"the --critic files cover different boxes {sorted(boxes)}; train them in one box "
+            "(the same --seed, or the same --cube)"
+        )
+    another = other_arm(args)
+    box: tuple[np.ndarray, np.ndarray] | None = None
+    if loaded:
+        critic = next(iter(loaded.values())).critic
+        box = (critic.lower.copy(), critic.upper.copy())
+    elif another:
+        box = workspace_box(robot, seed=args.seed)
+    setup = paper_setup()
+    if box is not None and (another or not all(map(np.array_equal, box, setup.box))):
+        setup = Setup.fitted(*box)
+    trained: dict[str, SNAC] = {}
+    task = as_task(getattr(args, "task", "position"))
+    shipped = [] if another else shipped_for(robot, task)
+
+    def factory(cost: Cost) -> SNAC:
+        if cost.name in loaded:
+            # The critic's own cost: a joint-limit critic trained with another --rule keeps it.
+            return SNAC(robot, _fresh(loaded[cost.name].critic), overshoot_guard=args.overshoot_guard)
+        if cost.name in shipped:
+            return pretrained(cost.name, robot, task=task)
+        if cost.name not in trained:
+            trained[cost.name] = train(
+                robot,
+                cost,
+                task=task,
+                cube=box if box is not None else setup.box,
+                targets=args.train_targets,
+                seed=args.seed,
+                progress=not args.no_progress,
+            )
+        return SNAC(robot, _fresh(trained[cost.name].critic), cost, overshoot_guard=args.overshoot_guard)
+
+    return factory, setup
+
+
+def _fresh(critic: FuzzyCritic) -> FuzzyCritic:
+    """A copy of ``critic`` with its clamp counter at zero."""
+    copy = deepcopy(critic)
+    copy.clamped_count = 0
+    return copy
+
+
+def _experiments(args: argparse.Namespace) -> list[str]:
+    """The row names of the ``--experiments`` (all of the task's by default).
+
+    Raises:
+        InvalidInputError: An experiment that does not run for the ``--task``.
+    """
+    task = as_task(args.task)
+    own = available_experiments(task)
+    if args.experiments is None:
+        return own
+    other = [name for name in args.experiments if name not in own and name not in EXPERIMENTS]
+    other += [n for n in args.experiments if n in EXPERIMENTS and not EXPERIMENTS[n].runs_for(task)]
+    if other:
+        raise InvalidInputError(
+            f"--experiments {' '.join(other)} do not run for --task {args.task}; "
+            f"the {args.task} task runs {', '.join(own)}"
+        )
+    return [find_experiment(name, task).row_name(task) for name in args.experiments]
+
+
+@warnings_as_lines()
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    args.controllers = chosen_controllers(args)
+    try:
+        robot = load_robot(args.urdf, args.tip, args.robot)
+        factory, setup = snac_factory(robot, args)
+        settings = settings_from_args(args, setup)
+        if not args.no_tuned:
+            settings = replace(settings, tuned=load_tuned(robot, args.tuned))
+        costs = [setup.cost(robot, name) for name in args.costs]
+        experiments = _experiments(args)
+        total = len(experiments) * len(costs) * len(args.controllers)
+        if settings.optimal:
+            total += sum(find_experiment(e, args.task).optimal for e in experiments) * len(costs)
+        bar = tqdm(total=total, disable=args.no_progress, unit="run", desc="compare")
+
+        def step(label: str) -> None:
+            bar.set_postfix_str(label)
+            bar.update(1)
+
+        comparison: Comparison = run_comparison(
+            robot,
+            costs,
+            critics=factory,
+            experiments=experiments,
+            controllers=args.controllers,
+            settings=settings,
+            progress=step,
+            task=args.task,
+        )
+        bar.close()
+    except PowercubeSnacError as exc:
+        return report_error(exc)
+    print(render(comparison))
+    if args.json is not None:
+        write_text_atomically(args.json, json.dumps(comparison.to_json(), indent=1) + "\n")
+        print(f"\nwrote {args.json}")
+    if args.plots is not None:
+        for path in write_plots(comparison, args.plots):
+            print(f"wrote {path}")
+    return 0
+
+
+__all__ = ["build_parser", "main", "settings_from_args", "snac_factory"]
