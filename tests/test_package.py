@@ -235,3 +235,75 @@ def test_every_package_folder_is_shipped() -> None:
         for init in (ROOT / "src" / "powercube_snac").rglob("__init__.py")
     }
     assert listed == folders | {"powercube_snac.baselines"}
+
+
+def _layers() -> dict[str, int]:
+    """Module or folder -> its layer, read from the README's architecture table."""
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    section = readme[readme.index("## Architecture") :]
+    layers: dict[str, int] = {}
+    for line in section.splitlines():
+        match = re.match(r"\| (\d+) [^|]+\| ([^|]+) \|", line)
+        if match:
+            for name in re.findall(r"`([^`]+)`", match.group(2)):
+                layers[name.split(" ")[0]] = int(match.group(1))
+    return layers
+
+
+def _unit(path: Path) -> str:
+    """The README's name of the module's unit: its folder (``tasks/``) or its file (``critic.py``)."""
+    if path.parent.name == "baselines":
+        return "baselines/"
+    relative = path.relative_to(ROOT / "src" / "powercube_snac")
+    if relative.name == "__main__.py" and len(relative.parts) > 1:
+        return "/".join(relative.parts)  # an entry point of a folder (training/__main__.py)
+    return f"{relative.parts[0]}/" if len(relative.parts) > 1 else relative.name
+
+
+def _runtime_imports(path: Path) -> set[str]:
+    """The package units a module imports at run time (``TYPE_CHECKING`` blocks left out)."""
+    tree = _tree(path)
+    typing_only = {
+        id(sub)
+        for node in ast.walk(tree)
+        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test)
+        for sub in ast.walk(node)
+    }
+    folder = (
+        ["baselines"]
+        if path.parent.name == "baselines"
+        else list(path.relative_to(ROOT / "src" / "powercube_snac").parts[:-1])
+    )
+    units = set()
+    for node in ast.walk(tree):
+        if not isinstance(node, ast.ImportFrom) or id(node) in typing_only:
+            continue
+        if node.level:
+            base = folder[: len(folder) - (node.level - 1)]
+            parts = base + (node.module.split(".") if node.module else [a.name for a in node.names])
+        elif (node.module or "").startswith("powercube_snac."):
+            parts = node.module.split(".")[1:]
+        else:
+            continue
+        if parts and parts != folder[:1]:
+            head = parts[0]
+            units.add(
+                f"{head}/"
+                if (ROOT / "src" / "powercube_snac" / head).is_dir() or head == "baselines"
+                else f"{head}.py"
+            )
+    return units
+
+
+def test_the_architecture_table_is_the_import_graph() -> None:
+    """Every module imports only from its own layer of the README's table or the layers below it."""
+    layers = _layers()
+    units = {_unit(path) for path in PACKAGE}
+    assert units <= set(layers), f"not in the README's architecture table: {sorted(units - set(layers))}"
+    upward = [
+        f"{_unit(path)} (layer {layers[_unit(path)]}) imports {unit} (layer {layers[unit]})"
+        for path in PACKAGE
+        for unit in _runtime_imports(path)
+        if layers[unit] > layers[_unit(path)]
+    ]
+    assert upward == []
