@@ -112,7 +112,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--tuned",
         type=Path,
         metavar="FILE",
-        help="tuned baseline gains (default: the package's, python -m powercube_snac.comparison.tuning); "
+        help="tuned baseline gains (default: the package's, python -m powercube_snac tune); "
         "each adds a 'tuned' row beside the baseline's 'paper' row",
     )
     parser.add_argument("--no-tuned", action="store_true", help="only the paper's settings (K = 0.5)")

@@ -1,4 +1,4 @@
-"""Trade-off fronts: ``python -m powercube_snac.comparison.fronts --plot DIR``.
+"""Trade-off fronts: ``python -m powercube_snac fronts --plot DIR``.
 
 One weighting (Q = R = I) decides the integral-cost table's winner. This sweeps
 each controller's one tuning parameter instead, and puts every setting at its

@@ -1,4 +1,4 @@
-"""Tuned baselines: ``python -m powercube_snac.comparison.tuning``.
+"""Tuned baselines: ``python -m powercube_snac tune``.
 
 The paper runs every baseline at the quadratic SNAC's K = 0.5. A baseline at an
 untuned gain is a weak opponent, so the comparison also reports each baseline at
@@ -221,7 +221,7 @@ def document(robot: Robot, choices: Sequence[Choice]) -> dict[str, Any]:
     return {
         "robot": robot.name,
         "identity": robot.identity,
-        "command": "python -m powercube_snac.comparison.tuning --write",
+        "command": "python -m powercube_snac tune --write",
         "seed": TUNING_SEED,
         "runs": TUNING_RUNS,
         "steps": TUNING_STEPS,
@@ -242,7 +242,7 @@ def load_tuned(robot: Robot, path: str | Path | None = None) -> TunedTable:
     """The tuned params for ``robot``, keyed by (reported experiment, cost, controller).
 
     Returns an empty table when the file was tuned for another robot (no tuned rows:
-    tune for it with ``python -m powercube_snac.comparison.tuning --urdf ... --out FILE``).
+    tune for it with ``python -m powercube_snac tune --urdf ... --out FILE``).
 
     Raises:
         InvalidInputError: The file is not a tuned file.
@@ -255,7 +255,7 @@ def load_tuned(robot: Robot, path: str | Path | None = None) -> TunedTable:
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise InvalidInputError(
             f"{path} is not a tuned-parameters file ({exc}); write one with "
-            "python -m powercube_snac.comparison.tuning --out FILE"
+            "python -m powercube_snac tune --out FILE"
         ) from exc
     if identity != robot.identity:
         return {}

@@ -27,7 +27,7 @@ from ..robots.robot import Robot
 from ..validation import as_box
 
 #: Start of the PowerCube on the ellipse (tip at x_d(t_0)), printed by
-#: ``python -m powercube_snac.experiments.start_search``: the quadratic SNAC's
+#: ``python -m powercube_snac start-search``: the quadratic SNAC's
 #: theta_4 then spans (1.042, 1.541) rad, near the paper's (1.04, 1.53) (Fig. 19),
 #: leaving (-1.25, 1.25) as in the paper, and no joint touches a hardware
 #: limit; every joint starts inside the joint-limit bounds.

@@ -40,7 +40,7 @@ def powercube() -> Robot:
     """The PowerCube of the paper, independent of the working directory.
 
     The URDF is generated in memory from the DH table; ``urdf/powercube.urdf``
-    in the repository is the same text (``python -m powercube_snac.robots.powercube``).
+    in the repository is the same text (``python -m powercube_snac powercube-urdf``).
     """
     return Robot.from_urdf_string(powercube_urdf(), tip=TIP, name="powercube")
 

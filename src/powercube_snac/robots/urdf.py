@@ -1,7 +1,7 @@
 """URDF of serial arms given by standard Denavit-Hartenberg parameters.
 
 The file is written with yourdfpy, not from a string template, so what
-Pinocchio loads is a regular URDF tree. ``python -m powercube_snac.robots.powercube``
+Pinocchio loads is a regular URDF tree. ``python -m powercube_snac powercube-urdf``
 writes the paper's arm to ``urdf/powercube.urdf``.
 """
 
