@@ -32,7 +32,6 @@ from powercube_snac import kernels
 from powercube_snac.critic import FuzzyCritic
 from powercube_snac.kernels.data_views import DataViews, data_views
 from powercube_snac.tasks import ROTATION_TOLERANCE, PoseTask, pose_targets
-from powercube_snac.training.spaces import training_space
 
 pytestmark = [
     pytest.mark.benchmark(group="kernel-parts", warmup=True, disable_gc=True, max_time=0.5, min_rounds=200),
@@ -245,7 +244,7 @@ def test_compiled_pose_step(benchmark, law, glue, robot, points) -> None:
 def lock_step(robot: ps.Robot) -> dict[str, np.ndarray]:
     """BATCH episodes' configurations, goals and kinematics, as a training lock step holds them."""
     lower, upper = ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER
-    space = training_space("pose", robot)
+    space = ps.tasks.as_task("pose").training_space(robot)
     Q = robot.sample_configurations(BATCH, lower, upper, seed=74)
     goals = space.current_goals(robot.sample_configurations(BATCH, lower, upper, seed=75))
     X, J = np.empty((BATCH, 6)), np.empty((BATCH, 6, robot.nq))

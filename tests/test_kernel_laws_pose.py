@@ -20,7 +20,7 @@ import pytest
 
 import powercube_snac as ps
 from powercube_snac import kernels
-from powercube_snac.baselines._linear_algebra import pinv_solve
+from powercube_snac.kernels.numpy_pinv import pinv_solve
 from powercube_snac.critic import FuzzyCritic
 from powercube_snac.kernels import numpy_
 from powercube_snac.tasks import PoseTask, pose_targets

@@ -19,7 +19,6 @@ from powercube_snac import kernels
 from powercube_snac.kernels import numpy_
 from powercube_snac.kernels.data_views import DataViews, data_views
 from powercube_snac.tasks import ROTATION_TOLERANCE, PoseTask, pose_targets
-from powercube_snac.training.spaces import training_space
 from test_kernel_laws import EPS, compiled_only, relative_error
 
 #: Norm-wise relative agreement required of the pose inputs (rounding of O(1) quantities).
@@ -236,7 +235,7 @@ def test_pose_inputs_batch_is_the_training_space(
 ) -> None:
     batch = kernels.make_kernel(kernel).pose_inputs_batch
     Q, goals = pose_points
-    space = training_space(PoseTask(0.5), robot)
+    space = PoseTask(0.5).training_space(robot)
     G = np.array([goal.homogeneous for goal in goals])
     X_ref, J_ref = np.empty((len(Q), 6)), np.empty((len(Q), 6, robot.nq))
     X_d_ref = space.kinematics_into(Q, G, X_ref, J_ref)
@@ -334,7 +333,7 @@ def test_pose_inputs_from_data_write_one_row(kernel: str, robot: ps.Robot) -> No
     model, frame = robot.model, robot._frame_id
     data, joint_jacobians, rotation, translation, columns = views_of(robot)
     Q = robot.sample_configurations(6, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER, seed=9)
-    space = training_space("pose", robot)
+    space = ps.tasks.as_task("pose").training_space(robot)
     goals = space.current_goals(Q[::-1])
     X_ref, J_ref = np.empty((6, 6)), np.empty((6, 6, robot.nq))
     X_d_ref = space.kinematics_into(Q, goals, X_ref, J_ref)
