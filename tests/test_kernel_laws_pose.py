@@ -20,9 +20,9 @@ import pytest
 
 import powercube_snac as ps
 from powercube_snac import kernels
-from powercube_snac.kernels.numpy_pinv import pinv_solve
 from powercube_snac.critic import FuzzyCritic
 from powercube_snac.kernels import numpy_
+from powercube_snac.kernels.numpy_pinv import pinv_solve
 from powercube_snac.tasks import PoseTask, pose_targets
 from test_kernel_laws import CASES, EPS, compiled_only, relative_error
 
