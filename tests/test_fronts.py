@@ -17,9 +17,9 @@ from powercube_snac.experiments import random_targets
 
 
 def _point(
-    name: str, error: float, motion: float, steps: float | None = None, value: float = 1.0
+    name: str, error: float, motion: float, steps: float | None = None, value: float = 1.0, **kind: bool
 ) -> FrontPoint:
-    return FrontPoint(name, "gain", value, error, motion, steps, False)
+    return FrontPoint(name, "gain", value, error, motion, steps, False, **kind)
 
 
 def test_front_keeps_exactly_the_undominated_points() -> None:
@@ -31,12 +31,14 @@ def test_front_keeps_exactly_the_undominated_points() -> None:
 
 def test_twenty_steps_r_gain_uses_the_ten_percent_rule() -> None:
     points = [
-        _point("snac (retrained)", 1, 1, steps=18, value=0.25),
-        _point("snac (retrained)", 1, 1, steps=22, value=0.5),
-        _point("snac (retrained)", 1, 1, steps=23, value=1.0),
+        _point("snac (retrained)", 1, 1, steps=18, value=0.25, retrained=True),
+        _point("snac (retrained)", 1, 1, steps=22, value=0.5, retrained=True),
+        _point("snac (retrained)", 1, 1, steps=23, value=1.0, retrained=True),
     ]
     assert twenty_steps_r_gain(points) == 0.5
     assert twenty_steps_r_gain(points[2:]) is None
+    # Only retrained critics count: a gain sweep that reaches 20 steps is not an R_gain.
+    assert twenty_steps_r_gain([_point("snac", 1, 1, steps=18, value=0.25)]) is None
 
 
 def test_integrals_are_the_realised_sums(robot: ps.Robot, quadratic: ps.QuadraticCost) -> None:
