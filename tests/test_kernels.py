@@ -60,7 +60,6 @@ def test_unknown_kernel_lists_the_valid_ones(robot: ps.Robot) -> None:
 
 def test_compiled_not_built_says_how_to_build_it(monkeypatch: pytest.MonkeyPatch, robot: ps.Robot) -> None:
     monkeypatch.setattr(kernels, "KERNELS", {"numpy": numpy_.KERNEL})
-    monkeypatch.setattr(kernels, "available_kernels()", ["numpy"])
     monkeypatch.setattr(kernels, "compiled_import_error", "No module named '_snac'")
     built = r"'compiled' kernel is not built \(No module named"
     with pytest.raises(ps.KernelNotBuiltError, match=built) as info:
