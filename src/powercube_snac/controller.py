@@ -10,12 +10,14 @@ the commands find every controller through one registry
 from __future__ import annotations
 
 import abc
+import functools
+import threading
 from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
-from .exceptions import InvalidInputError
+from .exceptions import ConcurrentUseError, InvalidInputError
 from .kernels import make_kernel
 from .robots.robot import Robot
 from .tasks import Task, as_task
@@ -27,6 +29,23 @@ if TYPE_CHECKING:
 #: Builds the SNAC (a controller with a trained critic) for a cost: the comparison's critics.
 CriticSource = Callable[["Cost"], "SNAC"]
 
+#: Serialises claims and resets of controllers by threads (not their steps); reentrant, as a
+#: subclass's reset may call its base's.
+_CLAIM = threading.RLock()
+
+
+def _releasing(reset: Callable[[Controller], None]) -> Callable[[Controller], None]:
+    """``reset`` refused while another thread holds the controller, freeing it when done."""
+
+    @functools.wraps(reset)
+    def wrapper(self: Controller) -> None:
+        with _CLAIM:
+            self._check_owner()
+            reset(self)
+            self._owner = None
+
+    return wrapper
+
 
 class Controller(abc.ABC):
     """One step of closed-loop tip positioning, dtheta(k) from theta(k) and x_d.
@@ -34,7 +53,11 @@ class Controller(abc.ABC):
     Subclasses implement :meth:`control_law`, the law given the kinematics;
     :meth:`step` validates the input, asks the robot for ``(x, J)`` in one
     Pinocchio pass and applies the law. Experiments only ever call
-    :meth:`reset` and :meth:`step`. Every controller takes the same
+    :meth:`reset` and :meth:`step`. A controller belongs to the thread that
+    steps it first after construction or :meth:`reset` (it keeps per-run state);
+    a step from another thread raises
+    :class:`~powercube_snac.exceptions.ConcurrentUseError` instead of mixing two
+    runs. Every controller takes the same
     :meth:`step` path: one kernel call checks each input (a float64 vector of
     the right length with finite entries passes as is; anything else goes to
     the validators, which convert it or say what is wrong).
@@ -63,6 +86,14 @@ class Controller(abc.ABC):
     reproduces_paper: ClassVar[bool] = False
     #: Built from trained critics (the SNAC family), not from gains.
     needs_critic: ClassVar[bool] = False
+    #: The thread whose run holds the controller (``threading.get_ident()``), ``None``: free.
+    _owner: int | None = None
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        """Make a subclass's :meth:`reset` free the controller, as the base's does."""
+        super().__init_subclass__(**kwargs)
+        if "reset" in cls.__dict__:
+            cls.reset = _releasing(cls.__dict__["reset"])  # type: ignore[method-assign,assignment]
 
     def __init__(self, robot: Robot, *, kernel: str = "auto", task: str | Task = "position") -> None:
         """Attach the controller to a robot model.
@@ -148,8 +179,40 @@ class Controller(abc.ABC):
         return None
 
     # -- the step -----------------------------------------------------------------
-    def reset(self) -> None:  # noqa: B027 - a hook: stateless controllers keep nothing
-        """Forget what previous steps left behind (call before each new run)."""
+    def reset(self) -> None:
+        """Forget what previous steps left behind (call before each new run).
+
+        It also frees the controller: the next thread to step it takes it.
+
+        Raises:
+            ConcurrentUseError: Another thread holds the controller (its run is not done).
+        """
+        with _CLAIM:
+            self._check_owner()
+            self._owner = None
+
+    def _check_owner(self) -> None:
+        owner = self._owner
+        if owner is not None and owner != threading.get_ident():
+            raise ConcurrentUseError(repr(self))
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Copy the controller free: a copy belongs to no thread yet."""
+        state = dict(self.__dict__)
+        state.pop("_owner", None)
+        return state
+
+    def claim(self) -> None:
+        """Hold the controller for the calling thread's run (every :meth:`step` calls it).
+
+        Raises:
+            ConcurrentUseError: Another thread's run holds it (see :meth:`reset`).
+        """
+        if self._owner == threading.get_ident():
+            return
+        with _CLAIM:
+            self._check_owner()
+            self._owner = threading.get_ident()
 
     @abc.abstractmethod
     def control_law(self, q: np.ndarray, x: np.ndarray, J: np.ndarray, x_d: np.ndarray) -> np.ndarray:
@@ -178,6 +241,7 @@ class Controller(abc.ABC):
         as the kernels' check sends it to the validator: the laws' arithmetic on
         the error would overflow too.
         """
+        self.claim()
         configuration = self._check(q, self._nq)
         if configuration is None:
             configuration = self.robot.check_configuration(q)

@@ -233,6 +233,22 @@ class StepFailure(PowercubeSnacError, RuntimeError):
     """A controller could not produce a usable step: the run stops and its record says why."""
 
 
+class ConcurrentUseError(PowercubeSnacError, RuntimeError):
+    """A controller stepped from a second thread while another thread's run holds it."""
+
+    def __init__(self, controller: str) -> None:
+        """Create the exception.
+
+        Args:
+            controller: The controller's ``repr``.
+        """
+        super().__init__(
+            f"{controller} is in use by another thread (a controller keeps per-run state: "
+            "previous step, solver configuration, buffers); build one controller per thread, "
+            "or hand it over: reset() in the thread that holds it once its run is done frees it"
+        )
+
+
 class ExperimentNotApplicable(PowercubeSnacError, ValueError):
     """An experiment cannot run with this robot or controller (the comparison skips it and says why)."""
 

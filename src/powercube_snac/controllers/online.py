@@ -184,7 +184,11 @@ class OnlineSNAC(SNAC):
         Returns:
             The relative residual before the update, or ``None`` when no step
             was taken since the last observation (nothing to learn from).
+
+        Raises:
+            ConcurrentUseError: Another thread's run holds the controller.
         """
+        self.claim()
         x_next = as_vector(x_measured, 3, "measured tip position", finite_norm=True)
         e_next = as_vector(x_d, 3, "target x_d", finite_norm=True) - x_next
         if self._pending is None:

@@ -177,6 +177,7 @@ class PeerController(Controller):
 
     def step(self, q: object, x_d: object) -> np.ndarray:
         """The step dtheta over one period from ``q`` [rad] toward ``x_d``, a target of the task."""
+        self.claim()
         configuration = self._check(q, self._nq)
         if configuration is None:
             configuration = self.robot.check_configuration(q)
