@@ -21,6 +21,7 @@ from powercube_snac.exceptions import UnknownNameError, URDFError, ViewerDepende
 from powercube_snac.experiments import fixed_target
 from powercube_snac.robots.examples import example_robot_data_path
 from powercube_snac.viewer import arm_geometry, page, serve
+from powercube_snac.viewer import geometry as page_geometry
 from powercube_snac.viewer.browser import chromium_path, open_page
 
 
@@ -240,3 +241,85 @@ def test_play_runs_the_timeline(ellipse_page: Path) -> None:
         opened.page.wait_for_timeout(300)
         assert opened.page.evaluate("Number(document.getElementById('step').value)") == paused
         assert opened.page.inner_text("#play") == "play"
+
+
+# -- where meshes may come from, who the server answers ---------------------------------------
+TRIANGLE_STL = (
+    "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 0.01 0 0\nvertex 0 0.01 0\n"
+    "endloop\nendfacet\nendsolid t\n"
+)
+
+
+def _arm_with_mesh(folder: Path, filename: str) -> Path:
+    """The PowerCube URDF in ``folder`` with link 7's module drawn by the mesh ``filename``."""
+    folder.mkdir(parents=True, exist_ok=True)
+    text = ps.powercube_urdf().replace('<box size="0.07 0.07 0.07"/>', f'<mesh filename="{filename}"/>', 1)
+    path = folder / "arm.urdf"
+    path.write_text(text)
+    return path
+
+
+def test_meshes_come_only_from_the_urdfs_tree_unless_allowed(robot: ps.Robot, tmp_path: Path) -> None:
+    outside = tmp_path / "elsewhere" / "part.stl"
+    outside.parent.mkdir()
+    outside.write_text(TRIANGLE_STL)
+    inside = tmp_path / "arm" / "meshes" / "part.stl"
+    inside.parent.mkdir(parents=True)
+    inside.write_text(TRIANGLE_STL)
+    (inside.parent / "link.stl").symlink_to(outside)
+    good = arm_geometry(robot, _arm_with_mesh(tmp_path / "arm", str(inside)))
+    assert sum(shape["type"] == "mesh" for shape in good.drawn) == 1
+    for name in (
+        str(outside),
+        str(inside.parent / "link.stl"),
+        str(inside.parent / ".." / ".." / "elsewhere" / "part.stl"),
+    ):
+        urdf = _arm_with_mesh(tmp_path / "arm", name)
+        with pytest.raises(URDFError, match="outside the URDF's folder and the packages it names"):
+            arm_geometry(robot, urdf)
+        allowed = arm_geometry(robot, urdf, meshes_anywhere=True)
+        assert sum(shape["type"] == "mesh" for shape in allowed.drawn) == 1
+    with pytest.raises(URDFError, match=r"nowhere \(the URDF was given as text\)"):
+        arm_geometry(robot, _arm_with_mesh(tmp_path / "arm", str(inside)).read_text())
+
+
+def test_package_meshes_of_a_shipped_arm_are_inside_its_package(panda: ps.Robot) -> None:
+    urdf = example_robot_data_path("panda_description/urdf/panda.urdf")
+    roots = page_geometry.mesh_roots(Path(urdf), Path(urdf).read_text())
+    assert any(root.name == "example-robot-data" for root in roots)
+    assert arm_geometry(panda, urdf).drawn  # every visual mesh lies in the package
+
+
+@pytest.mark.parametrize(
+    ("header", "host", "own"),
+    [
+        ("127.0.0.1:8765", "127.0.0.1", True),
+        ("localhost:8765", "127.0.0.1", True),
+        ("127.0.0.2:8765", "127.0.0.1", True),  # loopback is loopback
+        ("evil.example:8765", "127.0.0.1", False),  # a DNS rebinding page's Host
+        ("127.0.0.1:8766", "127.0.0.1", False),
+        ("127.0.0.1", "127.0.0.1", False),
+        ("", "127.0.0.1", False),
+        (None, "127.0.0.1", False),
+        ("[::1]:8765", "::1", True),
+        ("10.1.2.3:8765", "0.0.0.0", True),
+        ("box.lan:8765", "0.0.0.0", False),
+        ("box.lan:8765", "box.lan", True),
+        ("10.1.2.3:8765", "10.1.2.4", False),
+    ],
+)
+def test_the_host_header_must_be_the_servers_address(header: str | None, host: str, own: bool) -> None:
+    assert page.host_is_own(header, host, 8765) is own
+
+
+def test_the_server_refuses_a_foreign_host_header() -> None:
+    server = serve("<html>ok</html>", "127.0.0.1", 0)
+    try:
+        url = f"http://127.0.0.1:{server.server_address[1]}/"
+        assert urllib.request.urlopen(url, timeout=10).read() == b"<html>ok</html>"
+        request = urllib.request.Request(url, headers={"Host": "evil.example"})
+        with pytest.raises(urllib.error.HTTPError) as refused:
+            urllib.request.urlopen(request, timeout=10)
+        assert refused.value.code == 421
+    finally:
+        server.shutdown()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import base64
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -57,22 +58,69 @@ class ArmGeometry:
         return [shape for shape in self.shapes if shape]
 
 
+#: ``package://NAME/...`` in a URDF: the package names its meshes come from.
+_PACKAGE_URI = re.compile(r"package://([^/\s\"'<>]+)/")
+
+
 def _package_dirs(path: Path) -> list[str]:
     """Where ``package://`` meshes of a URDF may live: its folder and the folders above it."""
     return [str(p) for p in list(path.resolve().parents)[:6]]
 
 
-def arm_geometry(robot: Robot, urdf: str | Path, kind: str = "visual") -> ArmGeometry:
+def mesh_roots(urdf: Path, text: str) -> list[Path]:
+    """The folders a URDF's meshes may be read from: its own tree and the packages it names.
+
+    A ``package://NAME/`` mesh lies in a folder ``NAME`` found by the package search
+    (the URDF's folder and the folders above it); the URDF's own folder and the
+    folders of the packages it names are the roots. Paths are resolved (symlinks
+    followed), so a link out of a root leads out of it.
+    """
+    roots = [urdf.resolve().parent]
+    for name in sorted(set(_PACKAGE_URI.findall(text))):
+        roots += [Path(d) / name for d in _package_dirs(urdf) if (Path(d) / name).is_dir()]
+    return [root.resolve() for root in roots]
+
+
+def _check_mesh_paths(geometry: pin.GeometryModel, roots: list[Path] | None, source: str) -> None:
+    """Refuse a mesh outside ``roots`` (``None``: any path allowed)."""
+    if roots is None:
+        return
+    for obj in geometry.geometryObjects:
+        mesh = str(obj.meshPath)
+        if not mesh or type(obj.geometry).__name__ in ("Box", "Cylinder", "Sphere"):
+            continue
+        resolved = Path(mesh).resolve()
+        if not any(resolved.is_relative_to(root) for root in roots):
+            where = ", ".join(str(r) for r in roots) or "nowhere (the URDF was given as text)"
+            raise URDFError(
+                source,
+                f"shape {obj.name!r} reads the mesh {resolved}, outside the URDF's folder and the "
+                f"packages it names ({where}); move the mesh there, or pass "
+                "meshes_anywhere=True (view: --meshes-anywhere) if you trust the URDF",
+            )
+
+
+def arm_geometry(
+    robot: Robot, urdf: str | Path, kind: str = "visual", *, meshes_anywhere: bool = False
+) -> ArmGeometry:
     """Load the ``kind`` shapes of ``urdf`` for ``robot`` (loaded from the same URDF).
+
+    Meshes are read only from the URDF's own folder tree and from the folders of
+    the packages its ``package://`` paths name (see :func:`mesh_roots`); a URDF
+    given as text has no folder, so it may name no mesh file. A mesh elsewhere
+    (an absolute path, ``../``, a symbolic link out of the tree) is refused
+    unless ``meshes_anywhere`` is set.
 
     Args:
         robot: The robot; joints off its chain are locked at their neutral position, as
             :meth:`Robot.from_urdf` locks them by default.
         urdf: URDF file, or the URDF text itself (a ``str`` that starts with ``<``).
         kind: ``"visual"`` or ``"collision"``.
+        meshes_anywhere: Read meshes from any path the URDF names (a URDF you trust).
 
     Raises:
-        URDFError: The URDF's joints are not the robot's, or its meshes cannot be found.
+        URDFError: The URDF's joints are not the robot's, its meshes cannot be found,
+            or a mesh lies outside the URDF's tree and packages.
         UnknownNameError: ``kind`` is neither.
     """
     if kind not in GEOMETRY_KINDS:
@@ -83,16 +131,19 @@ def arm_geometry(robot: Robot, urdf: str | Path, kind: str = "visual") -> ArmGeo
         if text:
             full = pin.buildModelFromXML(str(urdf))
             geometry = pin.buildGeomFromUrdfString(full, str(urdf), GEOMETRY_KINDS[kind])
+            roots: list[Path] = []
         else:
             path = Path(urdf)
             full = pin.buildModelFromUrdf(str(path))
             geometry = pin.buildGeomFromUrdf(
                 full, str(path), GEOMETRY_KINDS[kind], package_dirs=_package_dirs(path)
             )
+            roots = mesh_roots(path, path.read_text(encoding="utf-8", errors="replace"))
     except (RuntimeError, ValueError) as exc:
         raise URDFError(
             source, f"Pinocchio could not load its {kind} geometry ({exc}); check the mesh paths"
         ) from exc
+    _check_mesh_paths(geometry, None if meshes_anywhere else roots, source)
     names = [str(n) for n in full.names]
     missing = [n for n in robot.joint_names if n not in names]
     if missing:
