@@ -7,9 +7,11 @@ Every example an entry point is called with is counted in :data:`TRIED`; with
 
 from __future__ import annotations
 
+import contextlib
+import io
 import warnings
 from collections import Counter
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -49,6 +51,17 @@ def call(entry: str, function: Callable[[], Any]) -> tuple[Any, ps.PowercubeSnac
         return None, exc
 
 
+def run_main(main: Callable[[Sequence[str] | None], int], argv: list[str]) -> tuple[int, str, str]:
+    """A command's ``main(argv)`` in this process: ``(exit status, stdout, stderr)``."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            status = main(argv)
+        except SystemExit as exc:  # argparse's way out
+            status = int(exc.code) if isinstance(exc.code, int) else 1
+    return status, out.getvalue(), err.getvalue()
+
+
 _DTYPES = [np.float64, np.float32, np.float16, np.int64, np.int8, np.uint8, np.bool_, np.complex128]
 
 
@@ -66,6 +79,12 @@ def anything_like_a_vector(size: int) -> st.SearchStrategy[object]:
         st.one_of(specials, st.integers(), st.text(max_size=8), st.none(), st.binary(max_size=8)),
         hnp.arrays(np.float64, (), elements=specials),
     )
+
+
+def overflows(vector: np.ndarray) -> bool:
+    """Whether the squared norm of a finite ``vector`` overflows (the package refuses it)."""
+    with np.errstate(over="ignore"):
+        return not np.isfinite(np.dot(vector, vector))
 
 
 def as_finite_vector(value: object, size: int) -> np.ndarray | None:

@@ -14,6 +14,7 @@ from powercube_snac.critic import FuzzyCritic, membership_at_neighbour, riccati_
 
 def random_critic(grid: int = 5, seed: int = 0, **kwargs: object) -> FuzzyCritic:
     weights = np.random.default_rng(seed).normal(size=(grid, grid, grid, 3, 3))
+    kwargs = {"robot_identity": "test-arm", **kwargs}
     return FuzzyCritic(weights, **kwargs)  # type: ignore[arg-type]
 
 
@@ -164,8 +165,12 @@ def test_load_refuses_bad_files(tmp_path: Path) -> None:
         fields = dict(npz)
     fields["weights"] = np.full((5, 5, 5, 3, 3), np.nan)
     np.savez(nan, **fields)
-    with pytest.raises(ps.CriticFileError, match="finite"):
+    with pytest.raises(ps.CriticFileError, match="checksum mismatch"):  # the checksum is read first
         FuzzyCritic.load(nan)
+    del fields["checksum"]
+    np.savez(nan, **fields)
+    with pytest.raises(ps.CriticFileError, match="finite"):  # a file without one still has its fields checked
+        FuzzyCritic.load(nan, require_checksum=False)
     assert zipfile.is_zipfile(good)
 
 
@@ -207,7 +212,7 @@ def test_a_file_without_checksum_loads_only_when_asked(tmp_path: Path) -> None:
         ({"lower": np.zeros(4)}, "shape"),
         ({"feedback_gain": np.array([0.5, 0.5])}, "shape"),
         ({"cost": np.array(["quadratic"])}, "expected one string"),
-        ({"cost": np.array("[1, 2]")}, "JSON objects"),
+        ({"cost": np.array("[1, 2]")}, "cost must be a JSON object"),
         ({"cost": np.array('{"name": 3}')}, "cost must be"),
         ({"info": np.array("not json")}, "invalid contents"),
         ({"format": np.array("powercube-snac-critic/0")}, "format"),
@@ -215,8 +220,12 @@ def test_a_file_without_checksum_loads_only_when_asked(tmp_path: Path) -> None:
 )
 def test_load_validates_every_field(tmp_path: Path, changes: dict[str, object], message: str) -> None:
     good = random_critic().save(tmp_path / "good.npz")
-    with pytest.raises(ps.CriticFileError, match=message):
+    with pytest.raises(ps.CriticFileError):  # its stale checksum, if the field's type is not refused first
         FuzzyCritic.load(_rewrite(good, tmp_path / "bad.npz", **changes))
+    with pytest.raises(ps.CriticFileError, match=message):  # no checksum: the field itself is checked
+        FuzzyCritic.load(
+            _rewrite(good, tmp_path / "bad.npz", checksum=None, **changes), require_checksum=False
+        )
 
 
 def test_the_shipped_critics_carry_a_valid_checksum() -> None:
@@ -232,7 +241,7 @@ def test_the_shipped_critics_carry_a_valid_checksum() -> None:
     ("kwargs", "message"),
     [
         ({"weights": np.zeros((5, 5, 3, 3))}, "shape"),
-        ({"weights": np.zeros((1, 5, 5, 3, 3))}, "g >= 2"),
+        ({"weights": np.zeros((1, 5, 5, 3, 3))}, "2 <= g <= 64"),
         ({"weights": np.zeros((5, 5, 5, 3, 3)), "feedback_gain": 2.0}, "feedback gain"),
         (
             {"weights": np.zeros((5, 5, 5, 3, 3)), "lower": [0.0, 0.0, 0.0], "upper": [1.0, 1.0, 0.0]},
@@ -244,3 +253,9 @@ def test_the_shipped_critics_carry_a_valid_checksum() -> None:
 def test_bad_construction(kwargs: dict[str, object], message: str) -> None:
     with pytest.raises(ps.InvalidInputError, match=message):
         FuzzyCritic(**kwargs)  # type: ignore[arg-type]
+
+
+def test_a_critic_that_names_no_robot_is_not_saved(tmp_path: Path) -> None:
+    with pytest.raises(ps.InvalidInputError, match="names the robot it was trained for"):
+        random_critic(robot_identity="").save(tmp_path / "c.npz")
+    assert list(tmp_path.iterdir()) == []

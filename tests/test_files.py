@@ -74,7 +74,8 @@ def test_a_critic_saved_in_a_loop_and_killed_anywhere_still_loads(tmp_path: Path
     child = _child(
         "import numpy as np\n"
         "from powercube_snac.critic import FuzzyCritic\n"
-        "critics = [FuzzyCritic(np.full((40, 40, 40, 3, 3), float(v))) for v in (1, 2)]\n"
+        "critics = [FuzzyCritic(np.full((40, 40, 40, 3, 3), float(v)), robot_identity='arm')\n"
+        "           for v in (1, 2)]\n"
         "k = 0\n"
         "while True:\n"
         f"    critics[k % 2].save({str(path)!r}); k += 1\n"

@@ -6,8 +6,6 @@ for other options, so that no example starts a real run.
 
 from __future__ import annotations
 
-import contextlib
-import io
 import subprocess
 import sys
 from collections.abc import Callable, Sequence
@@ -17,7 +15,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from fuzzing import call, fuzz
+from fuzzing import call, fuzz, run_main
 from powercube_snac.commands.train import main as train_main
 from powercube_snac.compare import main as compare_main
 
@@ -104,23 +102,13 @@ def bad_argv(draw: st.DrawFn, command: str) -> list[str]:
     return [word for part in parts for word in part]
 
 
-def _run(main: Main, argv: list[str]) -> tuple[int, str, str]:
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        try:
-            status = main(argv)
-        except SystemExit as exc:  # argparse's way out
-            status = int(exc.code) if isinstance(exc.code, int) else 1
-    return status, out.getvalue(), err.getvalue()
-
-
 @pytest.mark.parametrize("command", sorted(COMMANDS))
 @fuzz(300)
 @given(data=st.data())
 def test_bad_arguments_exit_2_with_one_line(command: str, data: st.DataObject) -> None:
     argv = data.draw(bad_argv(command))
     main = COMMANDS[command][0]
-    (status, out, err), _ = call(f"python -m powercube_snac.{command}", lambda: _run(main, argv))
+    (status, out, err), _ = call(f"python -m powercube_snac.{command}", lambda: run_main(main, argv))
     assert status == 2, (argv, out, err)
     assert err.startswith("error: ") and err.endswith("\n") and err.count("\n") == 1, (argv, err)
     assert "Traceback" not in err and out == "", argv

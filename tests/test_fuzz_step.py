@@ -15,7 +15,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 import powercube_snac as ps
-from fuzzing import anything_like_a_vector, as_finite_vector, call, fuzz
+from fuzzing import anything_like_a_vector, as_finite_vector, call, fuzz, overflows
 from powercube_snac.controllers import default_controllers
 
 #: The controllers of a position comparison (the peers join only the pose task's).
@@ -36,7 +36,7 @@ def test_kinematics(robot: ps.Robot, q: object, check: bool) -> None:
     valid = as_finite_vector(q, NQ)
     check = check or valid is None  # check=False promises a checked float vector
     out, error = call("Robot.kinematics", lambda: robot.kinematics(valid if not check else q, check=check))
-    if valid is None:
+    if valid is None or (check and overflows(valid)):  # the check refuses what the laws would overflow on
         assert isinstance(error, ps.InvalidInputError)
         return
     assert error is None
@@ -71,9 +71,8 @@ def test_every_controller_step(
 ) -> None:
     controller = controllers[label]
     dq, error = call(f"{label.split('/')[0]}.step", lambda: controller.step(q, x_d))
-    target = as_finite_vector(x_d, 3)
-    overflows = target is not None and not np.isfinite(np.dot(target, target))
-    if as_finite_vector(q, NQ) is None or target is None or overflows:
+    target, configuration = as_finite_vector(x_d, 3), as_finite_vector(q, NQ)
+    if configuration is None or target is None or overflows(configuration) or overflows(target):
         assert isinstance(error, ps.InvalidInputError)
         return
     if error is not None:

@@ -19,7 +19,7 @@ _NOT_A_NUMBER = st.sampled_from(["10", [1], object(), 1j])  # not None: the defa
 BAD = {
     "targets": st.integers(max_value=0) | st.floats(allow_nan=True) | _NOT_A_NUMBER | st.none(),
     "seed": st.integers(max_value=-1) | st.floats(allow_nan=True) | _NOT_A_NUMBER | st.just(True),
-    "grid": st.integers(max_value=1) | st.floats(allow_nan=True) | _NOT_A_NUMBER,
+    "grid": st.integers(max_value=1) | st.integers(min_value=65) | st.floats(allow_nan=True) | _NOT_A_NUMBER,
     "K": st.floats(allow_nan=True).filter(lambda k: not 0.0 < k <= 1.0) | _NOT_A_NUMBER,
     "batch": st.integers(max_value=0) | _NOT_A_NUMBER,
     "n_max": st.integers(max_value=0) | st.floats(),
@@ -73,7 +73,7 @@ def test_the_bad_values_are_refused_one_by_one(robot: ps.Robot) -> None:
     """Each kind of bad value, alone, with its message (the fuzz above mixes them)."""
     cases = {
         "seed": (-1, "seed must be an integer >= 0"),
-        "grid": ("5", "grid must be an integer >= 2"),
+        "grid": ("5", "grid must be an integer in [2, 64]"),
         "K": (0.0, "feedback gain K must be a number in (0, 1]"),
         "learning_rate": ("fast", "learning_rate must be a number"),
         "bogus": (1, "the settings train() takes are"),

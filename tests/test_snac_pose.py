@@ -149,7 +149,7 @@ def test_save_load_round_trip_bit_for_bit(tmp_path: Path) -> None:
 
 
 def test_the_task_is_checksummed(tmp_path: Path) -> None:
-    path = random_pose_critic().save(tmp_path / "pose.npz")
+    path = random_pose_critic(robot_identity="abc").save(tmp_path / "pose.npz")
     with np.load(path) as npz:
         fields = dict(npz)
     fields["task"] = np.array('{"length": 2.0, "name": "pose"}')
@@ -161,7 +161,7 @@ def test_the_task_is_checksummed(tmp_path: Path) -> None:
 def test_a_file_without_a_task_is_a_position_critic(tmp_path: Path) -> None:
     """Files written before pose tasks (the shipped ones were) load as position critics."""
     weights = np.random.default_rng(0).normal(size=(5, 5, 5, 3, 3))
-    path = FuzzyCritic(weights).save(tmp_path / "c.npz")
+    path = FuzzyCritic(weights, robot_identity="abc").save(tmp_path / "c.npz")
     with np.load(path) as npz:
         fields = {k: v for k, v in npz.items() if k != "task"}
     fields["checksum"] = np.array(file_checksum(fields))

@@ -11,9 +11,12 @@ from __future__ import annotations
 import argparse
 import contextlib
 import math
+import os
+import signal
 import sys
+import tempfile
 import warnings
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any, NoReturn
 
@@ -131,19 +134,68 @@ def positive_float(text: str) -> float:
 
 
 def output_file(text: str) -> Path:
-    """A path a file can be written to: not an existing directory (argparse ``type``)."""
+    """A path a file can be written to, checked before any work (argparse ``type``).
+
+    Not an existing directory, and a file can be created beside it (in the
+    nearest existing folder on its way, which must be a folder).
+    """
     path = Path(text)
     if text == "" or path.is_dir():
         raise argparse.ArgumentTypeError(f"{text!r} is a directory, not a file to write")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise argparse.ArgumentTypeError(f"{text!r} exists and is not writable")
+    _check_writable(path.parent, text)
     return path
 
 
 def output_directory(text: str) -> Path:
-    """A directory to write into: not an existing file (argparse ``type``)."""
+    """A directory to write into: not an existing file, and writable (argparse ``type``)."""
     path = Path(text)
     if text == "" or (path.exists() and not path.is_dir()):
         raise argparse.ArgumentTypeError(f"{text!r} exists and is not a directory")
+    _check_writable(path, text)
     return path
+
+
+def _check_writable(folder: Path, text: str) -> None:
+    """Create and remove a file in ``folder``, or in the nearest existing folder above it."""
+    existing = folder.absolute()
+    while not existing.exists():
+        existing = existing.parent
+    if not existing.is_dir():
+        raise argparse.ArgumentTypeError(f"cannot write {text!r}: {str(existing)!r} is a file, not a folder")
+    try:
+        fd, probe = tempfile.mkstemp(dir=existing, prefix=".powercube-snac-probe.", suffix=".tmp")
+    except OSError as exc:
+        raise argparse.ArgumentTypeError(
+            f"cannot write {text!r}: {exc.strerror} in {str(existing)!r}"
+        ) from None
+    os.close(fd)
+    os.unlink(probe)
+
+
+def run_command(main: Callable[[], int]) -> None:
+    """Run a command's ``main`` as the process: exit with its status.
+
+    SIGTERM and SIGHUP end the command as Ctrl-C does, by an exception, so every
+    file being written removes its temporary file (:func:`~powercube_snac.files.write_atomically`);
+    only SIGKILL, which no process can catch, leaves one behind.
+    """
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, _terminated)
+    sys.exit(main())
+
+
+def _terminated(signum: int, frame: object) -> None:
+    raise SystemExit(128 + signum)
+
+
+def port_number(text: str) -> int:
+    """A TCP port, 0 (any free one) to 65535 (argparse ``type``)."""
+    value = _integer(text)
+    if not 0 <= value <= 65535:
+        raise argparse.ArgumentTypeError(f"a port is in [0, 65535] (0: any free one), got {text!r}")
+    return value
 
 
 def _integer(text: str) -> int:

@@ -17,6 +17,7 @@ with shapes, dtypes, finiteness and identity (:mod:`powercube_snac.critic_file`)
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -25,7 +26,7 @@ import numpy as np
 import scipy.linalg
 
 from . import paper
-from .critic_file import critic_arguments, read_fields, write_fields
+from .critic_file import MAX_GRID, critic_arguments, read_fields, write_fields
 from .exceptions import (
     CriticFileError,
     InvalidInputError,
@@ -37,10 +38,37 @@ from .kernels import numpy_ as numpy_kernel
 from .tasks import Task, as_task
 from .validation import as_box
 
+#: Largest entry of K W a critic may hold: its costate, eq. (12), times J^T / R is the step.
+MAX_COSTATE_GAIN = 1e4
 #: sigma = spacing / this keeps a zone's membership at its neighbour's centre just under 5 %.
 WIDTH_DIVISOR = 2.45
 #: Corner offsets of the 8 firing rules, in the order weights are laid out.
 CORNERS = np.array([[a, b, c] for a in (0, 1) for b in (0, 1) for c in (0, 1)])
+
+
+def _checked_weights(values: object, task: str, m: int, feedback_gain: float) -> np.ndarray:
+    """The weights of an ``m``-D critic as a float array, refused if unusable (with K)."""
+    weights = np.array(values, dtype=float)
+    if (
+        weights.ndim != 5
+        or weights.shape[3:] != (m, m)
+        or not 2 <= min(weights.shape[:3]) <= max(weights.shape[:3]) <= MAX_GRID
+    ):
+        raise InvalidInputError(
+            f"weights of a {task} critic must have shape (gx, gy, gz, {m}, {m}) with "
+            f"2 <= g <= {MAX_GRID}, got {weights.shape}"
+        )
+    if not np.isfinite(weights).all():
+        raise InvalidInputError("critic weights must be finite")
+    if not 0.0 < feedback_gain <= 1.0:
+        raise InvalidInputError(f"feedback gain K must be in (0, 1], got {feedback_gain}")
+    gain = float(np.abs(weights).max()) * feedback_gain
+    if gain > MAX_COSTATE_GAIN:
+        raise InvalidInputError(
+            f"critic weights K W reach {gain:.3g}: a step of such a critic turns a joint by thousands of "
+            f"radians (shipped critics stay below 30, the bound is {MAX_COSTATE_GAIN:g}); retrain it"
+        )
+    return weights
 
 
 @dataclass(frozen=True)
@@ -116,16 +144,7 @@ class FuzzyCritic:
         """
         self.task = as_task(task)
         m = self.dim = self.task.dim
-        weights = np.array(weights, dtype=float)
-        if weights.ndim != 5 or weights.shape[3:] != (m, m) or min(weights.shape[:3]) < 2:
-            raise InvalidInputError(
-                f"weights of a {self.task.name} critic must have shape (gx, gy, gz, {m}, {m}) with "
-                f"g >= 2, got {weights.shape}"
-            )
-        if not np.isfinite(weights).all():
-            raise InvalidInputError("critic weights must be finite")
-        if not 0.0 < feedback_gain <= 1.0:
-            raise InvalidInputError(f"feedback gain K must be in (0, 1], got {feedback_gain}")
+        weights = _checked_weights(weights, self.task.name, m, feedback_gain)
         self.lower, self.upper = as_box(lower, upper, "critic box")
         self.grid = np.array(weights.shape[:3])
         self.spacing = (self.upper - self.lower) / (self.grid - 1)
@@ -287,12 +306,26 @@ class FuzzyCritic:
         self.version += 1
 
     # -- persistence ----------------------------------------------------------------
-    def save(self, path: str | Path) -> Path:
+    def save(self, path: str | Path, *, key: bytes | str | None = None) -> Path:
         """Write the critic to an ``.npz`` file, atomically (temporary file + rename).
+
+        Args:
+            path: The file.
+            key: If given (at least 16 bytes), sign the file with it (HMAC-SHA256),
+                so that :meth:`load` with the same key can tell it was not edited
+                by someone without the key.
 
         Returns:
             The path written.
+
+        Raises:
+            InvalidInputError: The critic names no robot (:meth:`load` would refuse the file).
         """
+        if not self.robot_identity:
+            raise InvalidInputError(
+                "a saved critic names the robot it was trained for: set critic.robot_identity = "
+                "robot.identity (and robot_name) first; SNAC.save and ps.train do"
+            )
         payload = {
             "weights": self.weights,
             "lower": self.lower,
@@ -305,7 +338,7 @@ class FuzzyCritic:
             "info": np.array(json.dumps(self.info, sort_keys=True)),
             "task": np.array(json.dumps(self.task.params(), sort_keys=True)),
         }
-        return write_fields(path, payload)
+        return write_fields(path, payload, key=key)
 
     @classmethod
     def load(
@@ -315,6 +348,7 @@ class FuzzyCritic:
         robot_identity: str | None = None,
         task: str | Task | dict[str, Any] | None = None,
         require_checksum: bool = True,
+        key: bytes | str | None = None,
     ) -> FuzzyCritic:
         """Read a critic written by :meth:`save`, validating every field.
 
@@ -332,18 +366,32 @@ class FuzzyCritic:
             require_checksum: Refuse a file without a checksum (written before
                 checksums were added). Pass ``False`` once for such a file you
                 trust, and :meth:`save` it again.
+            key: If given, accept only a file signed with this key (:meth:`save`).
+
+        The checksum catches corruption, not a file edited on purpose (whoever
+        edits it can recompute it); a signature made with a shared ``key`` does.
+        Whatever the file holds, nothing is decompressed beyond the size a critic
+        of at most 64 centres per axis needs.
 
         Raises:
-            CriticFileError: Missing, corrupt (checksum mismatch) or foreign file.
+            CriticFileError: Missing, corrupt (checksum mismatch), too large,
+                foreign, or (with a ``key``) not signed with it.
             RobotMismatchError: Trained for another kinematic chain.
             TaskMismatchError: Trained for another task than ``task``.
         """
+        if not isinstance(path, (str, os.PathLike)):
+            raise CriticFileError(repr(path), "a critic file is named by a path (str or pathlib.Path)")
         path = Path(path)
-        fields = read_fields(path, require_checksum=require_checksum)
+        fields = read_fields(path, require_checksum=require_checksum, key=key)
         try:
             critic = cls(**critic_arguments(path, fields))
         except (InvalidInputError, UnknownNameError) as exc:
             raise CriticFileError(str(path), f"invalid contents ({exc}); retrain it") from exc
+        if not critic.robot_identity:
+            raise CriticFileError(
+                str(path),
+                "names no robot (its robot identity is empty); a saved critic must: retrain or re-save it",
+            )
         if robot_identity is not None and critic.robot_identity != robot_identity:
             raise RobotMismatchError(
                 f"critic {path} was trained for robot {critic.robot_name!r} (chain {critic.robot_identity}), "

@@ -12,8 +12,8 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
-from pathlib import Path
 
+from ..cli import CommandParser, output_directory, output_file
 from ..comparison.fronts import R_GAINS, SWEEPS, TRAIN_TARGETS, plot, reading, sweep, to_json
 from ..files import write_text_atomically
 from ..robots.powercube import powercube
@@ -21,9 +21,9 @@ from ..robots.powercube import powercube
 
 def build_parser() -> argparse.ArgumentParser:
     """The command-line interface."""
-    parser = argparse.ArgumentParser(prog="python -m powercube_snac fronts", description=__doc__)
-    parser.add_argument("--plot", type=Path, metavar="DIR", help="write DIR/fronts.png")
-    parser.add_argument("--json", type=Path, metavar="FILE", help="write the points as JSON")
+    parser = CommandParser(prog="python -m powercube_snac fronts", description=__doc__)
+    parser.add_argument("--plot", type=output_directory, metavar="DIR", help="write DIR/fronts.png")
+    parser.add_argument("--json", type=output_file, metavar="FILE", help="write the points as JSON")
     parser.add_argument("--runs", type=int, default=50, help="random-target runs per setting [50]")
     parser.add_argument("--seed", type=int, default=0, help="seed of the runs and the retraining [0]")
     parser.add_argument("--train-targets", type=int, default=TRAIN_TARGETS, help="targets per critic")

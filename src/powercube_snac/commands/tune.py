@@ -10,9 +10,8 @@ from __future__ import annotations
 import argparse
 import json
 from collections.abc import Sequence
-from pathlib import Path
 
-from ..cli import add_robot_choice, load_robot, other_arm
+from ..cli import CommandParser, add_robot_choice, load_robot, other_arm, output_file
 from ..comparison.tuning import document, grids, packaged_file, tune_all
 from ..experiments import Setup, paper_setup
 from ..files import write_text_atomically
@@ -21,13 +20,13 @@ from ..robots.workspace import workspace_box
 
 def build_parser() -> argparse.ArgumentParser:
     """The command-line interface."""
-    parser = argparse.ArgumentParser(
+    parser = CommandParser(
         prog="python -m powercube_snac tune",
         description="Grid-search every baseline's gains on a tuning seed set disjoint from the reported "
         "one; print the choices, and write them for compare.",
     )
     parser.add_argument("--write", action="store_true", help="write the package's data/tuned.json")
-    parser.add_argument("--out", type=Path, help="write the choices to this file instead")
+    parser.add_argument("--out", type=output_file, help="write the choices to this file instead")
     parser.add_argument("--controllers", nargs="+", default=list(grids()), choices=list(grids()))
     parser.add_argument("--costs", nargs="+", default=["quadratic", "joint-limit"])
     add_robot_choice(parser)

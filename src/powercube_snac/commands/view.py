@@ -14,9 +14,8 @@ import argparse
 import sys
 import threading
 from collections.abc import Sequence
-from pathlib import Path
 
-from ..cli import add_robot_options, load_robot, robot_urdf
+from ..cli import CommandParser, add_robot_options, load_robot, output_file, port_number, robot_urdf
 from ..comparison.run import check_names, run_comparison
 from ..controllers import CONTROLLERS
 from ..costs import COSTS
@@ -31,7 +30,7 @@ from .compare import settings_from_args, snac_factory
 
 def build_parser() -> argparse.ArgumentParser:
     """The command-line interface."""
-    parser = argparse.ArgumentParser(
+    parser = CommandParser(
         prog="python -m powercube_snac.view",
         description="Replay an experiment's runs in 3-D in the browser, one arm per controller.",
     )
@@ -49,11 +48,20 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--runs", type=int, help="runs of a positioning experiment [--run + 1]")
     parser.add_argument("--steps", type=int, help="steps per positioning run [150]")
     parser.add_argument("--seed", type=int, default=0, help="seed of starts and targets [0]")
-    parser.add_argument("--html", type=Path, metavar="FILE", help="write a self-contained page and exit")
+    parser.add_argument(
+        "--html", type=output_file, metavar="FILE", help="write a self-contained page and exit"
+    )
     parser.add_argument("--host", default="127.0.0.1", help="address to serve on [127.0.0.1]")
-    parser.add_argument("--port", type=int, default=8765, help="port to serve on (0: any free one) [8765]")
+    parser.add_argument(
+        "--port", type=port_number, default=8765, help="port to serve on (0: any free one) [8765]"
+    )
     parser.add_argument(
         "--geometry", default="visual", choices=list(GEOMETRY_KINDS), help="URDF shapes to draw [visual]"
+    )
+    parser.add_argument(
+        "--meshes-anywhere",
+        action="store_true",
+        help="read meshes from any path the URDF names (default: its own folder tree and packages)",
     )
     add_robot_options(parser)
     parser.add_argument("--no-progress", action="store_true", help="no progress bar while training")
@@ -74,7 +82,9 @@ def page_for(args: argparse.Namespace) -> str:
     args.runs = args.runs if args.runs is not None else args.run + 1
     args.quick, args.no_optimal = False, True
     robot = load_robot(args.urdf, args.tip, args.robot)
-    geometry = arm_geometry(robot, robot_urdf(args.urdf, args.robot), args.geometry)
+    geometry = arm_geometry(
+        robot, robot_urdf(args.urdf, args.robot), args.geometry, meshes_anywhere=args.meshes_anywhere
+    )
     factory, setup = snac_factory(robot, args)
     cost = setup.cost(robot, args.cost)
     comparison = run_comparison(

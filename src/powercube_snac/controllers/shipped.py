@@ -13,7 +13,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from ..exceptions import UnknownNameError
+from ..exceptions import InvalidInputError, UnknownNameError
 from ..robots.powercube import powercube
 from ..robots.robot import Robot
 from ..tasks import Task, as_task
@@ -32,7 +32,11 @@ SHIPPED: dict[tuple[str, str, str], tuple[str, dict[str, Any]]] = {
 PRETRAINED: tuple[str, ...] = tuple(n for r, t, n in SHIPPED if (r, t) == ("powercube", "position"))
 
 
-def _entry(name: str, robot_name: str, task: Task) -> tuple[str, dict[str, Any]]:
+def _entry(name: object, robot_name: str, task: Task) -> tuple[str, dict[str, Any]]:
+    if not isinstance(name, str):  # a list or dict would not even hash
+        raise UnknownNameError(
+            "pretrained critic", repr(name), [n for r, t, n in SHIPPED if (r, t) == (robot_name, task.name)]
+        )
     key = (robot_name, task.name, name)
     if key not in SHIPPED:
         names = [n for r, t, n in SHIPPED if (r, t) == key[:2]]
@@ -82,6 +86,8 @@ def pretrained(
     (see the README); they are rebuilt bit for bit.
     """
     robot = robot if robot is not None else powercube()
+    if not isinstance(robot, Robot):
+        raise InvalidInputError(f"robot must be a powercube_snac.Robot, got {type(robot).__name__}")
     checked = as_task(task)
     _, options = _entry(name, robot.name, checked)
     return SNAC.load(

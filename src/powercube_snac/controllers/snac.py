@@ -17,7 +17,7 @@ import numpy as np
 from ..controller import Controller, CriticSource
 from ..costs import Cost, cost_from_params
 from ..critic import FuzzyCritic
-from ..exceptions import InvalidInputError, RobotMismatchError
+from ..exceptions import CriticFileError, InvalidInputError, RobotMismatchError
 from ..robots.robot import Robot
 from ..safeguard import LimitSafeguard
 from ..tasks import Task, as_task
@@ -237,12 +237,15 @@ class SNAC(Controller):
         return out
 
     # -- persistence ----------------------------------------------------------------
-    def save(self, path: str | Path) -> Path:
-        """Save the critic, its cost and the robot's identity to ``path`` (.npz, atomic)."""
+    def save(self, path: str | Path, *, key: bytes | str | None = None) -> Path:
+        """Save the critic, its cost and the robot's identity to ``path`` (.npz, atomic).
+
+        With a ``key``, the file is signed (:meth:`FuzzyCritic.save`).
+        """
         self.critic.cost = {"name": self.cost.name, "params": self.cost.params()}
         self.critic.robot_identity = self.robot.identity
         self.critic.robot_name = self.robot.name
-        return self.critic.save(path)
+        return self.critic.save(path, key=key)
 
     @classmethod
     def load(cls, path: str | Path, robot: Robot, **kwargs: Any) -> SNAC:
@@ -252,16 +255,25 @@ class SNAC(Controller):
             path: The ``.npz`` file.
             robot: The robot to attach; its ``identity`` must be the critic's.
             **kwargs: ``cost`` (by default the critic's own; must match it), ``safeguard``,
-                ``kernel``, ``overshoot_guard`` and ``task`` (if given, the task the
-                critic must be for).
+                ``kernel``, ``overshoot_guard``, ``task`` (if given, the task the
+                critic must be for) and ``key`` (if given, the file must be signed
+                with it).
 
         Raises:
-            CriticFileError: Missing or corrupt file.
+            CriticFileError: Missing, corrupt, with cost parameters it cannot rebuild, or
+                (with a ``key``) unsigned file.
             RobotMismatchError: The critic belongs to another robot, or to another cost.
             TaskMismatchError: The critic is for another task than ``task``.
         """
-        task = kwargs.pop("task", None)
-        critic = FuzzyCritic.load(path, robot_identity=robot.identity, task=task)
+        if not isinstance(robot, Robot):
+            raise InvalidInputError(f"robot must be a powercube_snac.Robot, got {type(robot).__name__}")
+        task, key = kwargs.pop("task", None), kwargs.pop("key", None)
+        critic = FuzzyCritic.load(path, robot_identity=robot.identity, task=task, key=key)
+        if kwargs.get("cost") is None:
+            try:
+                kwargs["cost"] = _critic_cost(robot, critic, None)
+            except InvalidInputError as exc:  # the file's cost parameters
+                raise CriticFileError(str(path), f"invalid cost ({exc}); retrain it") from exc
         return cls(robot, critic, **kwargs)
 
 
@@ -304,6 +316,11 @@ def _critic_cost(robot: Robot, critic: FuzzyCritic, cost: Cost | None) -> Cost:
         RobotMismatchError: ``cost`` is for another arm, another cost, or other parameters.
     """
     if cost is None:
+        if not critic.cost:
+            raise InvalidInputError(
+                "the critic carries no cost (an untrained or hand-made critic): pass the cost it is for, "
+                "SNAC(robot, critic, cost)"
+            )
         cost = cost_from_params(critic.cost["name"], robot.nq, critic.cost["params"])
     if cost.nq != robot.nq:
         raise RobotMismatchError(f"cost is for {cost.nq} joints, robot has {robot.nq}")

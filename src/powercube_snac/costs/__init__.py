@@ -63,8 +63,23 @@ def make_cost(robot: Robot, cost: str | Cost, **params: Any) -> Cost:
 
 
 def cost_from_params(name: str, nq: int, params: dict[str, Any]) -> Cost:
-    """Rebuild a cost saved with :meth:`Cost.params`."""
-    return cost_class(name).from_params(nq, params)
+    """Rebuild a cost saved with :meth:`Cost.params` (with a trained critic).
+
+    Raises:
+        UnknownNameError: An unknown cost name.
+        InvalidInputError: Parameters missing, of the wrong type, or bad values.
+    """
+    cls = cost_class(name)
+    if not isinstance(params, dict):
+        raise InvalidInputError(f"the {name!r} cost's saved parameters must be a mapping, got {params!r}")
+    try:
+        return cls.from_params(nq, params)
+    except (KeyError, TypeError, ValueError) as exc:  # a parameter missing, of another type, or refused
+        if isinstance(exc, InvalidInputError):
+            raise
+        raise InvalidInputError(
+            f"the {name!r} cost cannot be rebuilt from its saved parameters {params!r}: {exc!r}"
+        ) from exc
 
 
 __all__ = [

@@ -23,6 +23,7 @@ from typing import Any
 import distributed
 
 from ..exceptions import ClusterError, InvalidInputError
+from ..validation import as_count
 from .executor import Executor
 from .keys import package_digest, package_version
 
@@ -61,8 +62,8 @@ class DaskExecutor(Executor):
             ClusterError: No scheduler answers at ``address``, it has no worker, or a worker
                 runs another version of the package.
         """
-        if workers is not None and (int(workers) != workers or workers < 1):
-            raise InvalidInputError(f"workers must be a positive integer, got {workers}")
+        if workers is not None:
+            workers = as_count(workers, "workers")
         if workers is not None and address is not None:
             raise InvalidInputError(
                 f"workers sizes a local cluster; the cluster at {address} has the workers it has "

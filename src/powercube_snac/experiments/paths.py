@@ -24,7 +24,7 @@ import numpy as np
 from .. import paper
 from ..exceptions import InvalidInputError, WorkspaceError
 from ..robots.robot import Robot
-from ..validation import as_box
+from ..validation import as_box, as_count
 
 #: Start of the PowerCube on the ellipse (tip at x_d(t_0)), printed by
 #: ``python -m powercube_snac start-search``: the quadratic SNAC's
@@ -387,8 +387,7 @@ def ellipse_starts(
         InvalidInputError: ``count`` is not a positive integer or ``clearance`` is outside [0, 0.5).
         WorkspaceError: Fewer than ``count`` seeds reached x_d(t_0) with that clearance.
     """
-    if int(count) != count or count < 1:
-        raise InvalidInputError(f"count must be a positive integer, got {count!r}")
+    count = as_count(count, "count")
     if not 0.0 <= clearance < 0.5:
         raise InvalidInputError(f"clearance is a share of the joint range in [0, 0.5), got {clearance!r}")
     lo = np.broadcast_to(np.asarray(lower, dtype=float), (robot.nq,))

@@ -18,8 +18,9 @@ from .. import paper
 from ..columns import Column, Figure, JointRange, Ratio
 from ..controller import Controller
 from ..costs import Cost
-from ..exceptions import InvalidInputError, StepFailure
+from ..exceptions import StepFailure
 from ..tasks import Task
+from ..validation import as_count
 from .common import common_metrics, move, timed_step
 from .experiment import Experiment, row_name
 from .metrics import PositioningMetrics
@@ -47,8 +48,7 @@ def run_positioning(
     Raises:
         InvalidInputError: ``steps`` is not a positive integer, or a target the task does not take.
     """
-    if int(steps) != steps or steps < 1:
-        raise InvalidInputError(f"steps must be a positive integer, got {steps}")
+    steps = as_count(steps, "steps")
     robot, task = controller.robot, controller.task
     goal = task.check_target(target)
     stepped = task.step_target(goal)

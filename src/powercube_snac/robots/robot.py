@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import os
 import threading
 from collections.abc import Mapping
 from pathlib import Path
@@ -27,7 +28,7 @@ from ..exceptions import (
     URDFError,
     WorkspaceError,
 )
-from ..validation import as_box, as_seed, as_vector
+from ..validation import as_box, as_count, as_joint_range, as_real_array, as_seed, as_vector
 from .chain import chain_reduction, tip_frame_id
 from .source import RobotSource, locked_items, read_text
 from .urdf_tree import check_joint_tree
@@ -146,6 +147,8 @@ class Robot:
             TipFrameError: No joint moves ``tip`` (it is fixed to the world).
             JointLimitError: A chain joint is continuous, multi-DOF or unlimited.
         """
+        if not isinstance(path, (str, os.PathLike)):
+            raise InvalidInputError(f"path must name a URDF file (str or pathlib.Path), got {path!r}")
         path = Path(path)
         xml = read_text(path)
         check_joint_tree(xml, str(path))
@@ -233,8 +236,8 @@ class Robot:
 
     # -- kinematics -----------------------------------------------------------------
     def check_configuration(self, q: object) -> np.ndarray:
-        """Return ``q`` as a finite vector of shape ``(nq,)`` or raise :class:`InvalidInputError`."""
-        return as_vector(q, self.nq, "configuration q")
+        """``q`` as a finite ``(nq,)`` vector, its squared norm finite, or :class:`InvalidInputError`."""
+        return as_vector(q, self.nq, "configuration q", finite_norm=True)
 
     def kinematics(self, q: object, *, check: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Tip position and positional Jacobian in one Pinocchio pass.
@@ -348,7 +351,7 @@ class Robot:
             J[i] = pin.getFrameJacobian(model, data, frame_id, world)
 
     def _check_batch(self, configurations: object) -> np.ndarray:
-        Q = np.asarray(configurations, dtype=float)
+        Q = as_real_array(configurations, f"configurations must be an (n, {self.nq}) array", "configurations")
         if Q.ndim != 2 or Q.shape[1] != self.nq:
             raise InvalidInputError(f"configurations must have shape (n, {self.nq}), got {Q.shape}")
         if not np.isfinite(Q).all():
@@ -415,12 +418,9 @@ class Robot:
             WorkspaceError: Too few draws land in the box (it is outside, or on
                 the edge of, the reachable workspace).
         """
-        if int(n) != n or n < 1:
-            raise InvalidInputError(f"n must be a positive integer, got {n}")
-        n = int(n)
+        n = as_count(n, "n")
         lo, hi = as_box(box_lower, box_upper)
-        q_lo = self.lower if joint_lower is None else as_vector(joint_lower, self.nq, "joint_lower")
-        q_hi = self.upper if joint_upper is None else as_vector(joint_upper, self.nq, "joint_upper")
+        q_lo, q_hi = as_joint_range(joint_lower, joint_upper, (self.lower, self.upper))
         seed = as_seed(seed)
         rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         budget = max_draws if max_draws is not None else 20000 * n + 10**6

@@ -9,6 +9,7 @@ needs the robot's geometry can be saved and rebuilt (:meth:`to_json`).
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -120,6 +121,10 @@ def locked_items(locked: Mapping[str, float] | None) -> tuple[tuple[str, float],
         InvalidInputError: Not a mapping of names to numbers.
     """
     try:
-        return tuple((str(joint), float(value)) for joint, value in (locked or {}).items())
+        items = tuple((str(joint), float(value)) for joint, value in (locked or {}).items())
     except (AttributeError, TypeError, ValueError) as exc:
         raise InvalidInputError(f"locked must map joint names to positions, got {locked!r}") from exc
+    bad = [joint for joint, value in items if not math.isfinite(value)]
+    if bad:
+        raise InvalidInputError(f"locked positions must be finite numbers; {bad} are not")
+    return items

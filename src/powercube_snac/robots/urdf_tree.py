@@ -8,6 +8,7 @@ closed chains), so these are refused here, with the joint to fix.
 
 from __future__ import annotations
 
+import math
 import xml.etree.ElementTree as ET
 
 from ..exceptions import URDFError
@@ -46,6 +47,7 @@ def check_joint_tree(xml: str, source: str) -> None:
                 "a URDF is a tree (no closed chains): remove one of them",
             )
         parent_of[child_link] = (name, parent_link)
+        _check_axis(joint, name, source)
     for start in parent_of:
         seen, link = {start}, start
         while link in parent_of:
@@ -55,3 +57,20 @@ def check_joint_tree(xml: str, source: str) -> None:
                     source, f"the joints form a loop through joint {joint_name!r}; a URDF must be a tree"
                 )
             seen.add(link)
+
+
+def _check_axis(joint: ET.Element, name: str, source: str) -> None:
+    """A moving joint's ``<axis xyz>`` must be three finite numbers, not all zero (it would never move)."""
+    axis = joint.find("axis")
+    if joint.get("type") in ("fixed", "floating", "planar") or axis is None or axis.get("xyz") is None:
+        return
+    try:
+        values = [float(v) for v in (axis.get("xyz") or "").split()]
+    except ValueError:
+        values = []
+    if len(values) != 3 or not all(math.isfinite(v) for v in values) or not any(values):
+        raise URDFError(
+            source,
+            f"joint {name!r} has axis xyz={axis.get('xyz')!r}: a {joint.get('type')} joint needs a nonzero, "
+            "finite axis (three numbers), or it never moves its child; fix the axis or make the joint fixed",
+        )

@@ -36,7 +36,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import InvalidInputError, WorkspaceError
-from ..validation import as_box, as_vector
+from ..validation import as_box, as_count, as_joint_range
 from .robot import Robot
 
 #: Extents of the paper's cube over the PowerCube's reach (0.3815 + 0.3085 + 0.2656 m).
@@ -100,10 +100,8 @@ def sample_workspace(
     Returns:
         ``(X, c)`` of shapes ``(samples, 3)`` and ``(samples,)``.
     """
-    if int(samples) != samples or samples < 1:
-        raise InvalidInputError(f"samples must be a positive integer, got {samples}")
-    q_lo = robot.lower if joint_lower is None else as_vector(joint_lower, robot.nq, "joint_lower")
-    q_hi = robot.upper if joint_upper is None else as_vector(joint_upper, robot.nq, "joint_upper")
+    samples = as_count(samples, "samples")
+    q_lo, q_hi = as_joint_range(joint_lower, joint_upper, (robot.lower, robot.upper))
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     X, J = robot.kinematics_batch(rng.uniform(q_lo, q_hi, size=(int(samples), robot.nq)))
     eigenvalues = np.linalg.eigvalsh(J @ J.transpose(0, 2, 1))  # ascending, sigma^2

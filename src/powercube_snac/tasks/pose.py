@@ -31,7 +31,7 @@ import pinocchio as pin
 
 from ..columns import Column, Figure
 from ..exceptions import InvalidInputError, WorkspaceError
-from ..validation import as_vector, is_real_number
+from ..validation import as_real_array, as_vector, is_real_number
 from .pose_space import PoseSpace
 from .task import POSITION, ErrorMeasure, ErrorRecord, Task, steps_summary
 
@@ -100,14 +100,9 @@ class PoseTask(Task):
         if isinstance(target, pin.SE3):
             matrix = np.asarray(target.homogeneous)
         else:
-            if np.iscomplexobj(target):  # type: ignore[arg-type]
-                raise InvalidInputError("a pose target must be real, got complex numbers")
-            try:
-                matrix = np.asarray(target, dtype=float)
-            except (TypeError, ValueError, OverflowError) as exc:
-                raise InvalidInputError(
-                    "a pose target must be a 4 x 4 homogeneous transform or a pinocchio.SE3"
-                ) from exc
+            matrix = as_real_array(
+                target, "a pose target must be a 4 x 4 homogeneous transform or a pinocchio.SE3", "target"
+            )
         if matrix.shape != (4, 4):
             raise InvalidInputError(
                 f"a pose target must be a 4 x 4 homogeneous transform or a pinocchio.SE3, got shape "

@@ -38,7 +38,7 @@ from tqdm import tqdm
 from .. import paper
 from ..controllers.snac import SNAC
 from ..costs import Cost, make_cost
-from ..critic import FuzzyCritic
+from ..critic import MAX_GRID, FuzzyCritic
 from ..environment import describe_environment
 from ..exceptions import InvalidInputError, NotRedundantError, TrainingWarning
 from ..robots.robot import Robot
@@ -84,7 +84,7 @@ def train(
             is ``powercube_snac.experiments.paper_setup().box``.
         targets: Random targets to train on (the paper: 500 000).
         seed: Seed; the same seed gives the same weights, bit for bit.
-        grid: Gaussian centres per axis.
+        grid: Gaussian centres per axis, 2 to :data:`MAX_GRID`.
         K: Feedback gain; 0.5 (quadratic) or 0.1 (joint-limit) by default.
         progress: Show a progress bar (default: when stderr is a terminal).
         callback: Called as ``callback(done, total)`` after each finished target.
@@ -100,8 +100,7 @@ def train(
         InvalidInputError: A non-positive budget or another bad setting.
         WorkspaceError: The box is (partly) outside the reachable workspace.
     """
-    if robot.nq < 4:
-        raise NotRedundantError(robot.nq)
+    _check_call(robot, callback)
     space = as_task(task).training_space(robot)
     config = _config(space, targets, seed, settings)
     the_cost = _training_cost(robot, cost, grid, K)
@@ -129,6 +128,16 @@ def train(
     critic.info["box"] = {"lower": lower.tolist(), "upper": upper.tolist()}
     critic.info["environment"] = describe_environment()
     return SNAC(robot, critic, the_cost)
+
+
+def _check_call(robot: object, callback: object) -> None:
+    """Refuse what :func:`train` cannot train on or report to."""
+    if not isinstance(robot, Robot):
+        raise InvalidInputError(f"train needs a powercube_snac.Robot, got {type(robot).__name__}")
+    if robot.nq < 4:
+        raise NotRedundantError(robot.nq)
+    if callback is not None and not callable(callback):
+        raise InvalidInputError(f"callback must be callable as callback(done, total), got {callback!r}")
 
 
 def _warn_if_running_away(run: _Run, after: HeldOut) -> None:
@@ -167,8 +176,10 @@ def _training_cost(robot: Robot, cost: str | Cost, grid: object, K: float | None
         InvalidInputError: A grid that is not an integer >= 2, a K outside (0, 1], or a
             cost for another number of joints.
     """
-    if isinstance(grid, bool) or not isinstance(grid, (int, np.integer)) or grid < 2:
-        raise InvalidInputError(f"grid must be an integer >= 2, got {grid!r}")
+    if isinstance(grid, bool) or not isinstance(grid, (int, np.integer)) or not 2 <= grid <= MAX_GRID:
+        raise InvalidInputError(
+            f"grid must be an integer in [2, {MAX_GRID}] (centres per axis), got {grid!r}"
+        )
     if K is not None and not (is_real_number(K) and 0.0 < K <= 1.0):
         raise InvalidInputError(f"feedback gain K must be a number in (0, 1], got {K!r}")
     the_cost = make_cost(robot, cost, **({} if K is None else {"feedback_gain": K}))
