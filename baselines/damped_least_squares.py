@@ -21,7 +21,7 @@ class DampedLeastSquares(Controller):
 
     The m x m damped normal equations (m = 3 for the position task, 6 for the
     pose task) are solved by Cholesky: LAPACK's ``dposv`` in the numpy kernel,
-    the compiled kernel's own 3 x 3 solve (position task only).
+    the compiled kernel's own m x m solve.
 
     Attributes:
         gain: K.
@@ -53,7 +53,7 @@ class DampedLeastSquares(Controller):
             kernel: Backend: ``"auto"`` (compiled if built), ``"numpy"`` or ``"compiled"``.
             task: ``"position"`` (the tip position, the default), ``"pose"`` (position and
                 orientation, 6-D) or a :class:`~powercube_snac.tasks.Task`; the law runs on
-                its error ``x_d - x`` and Jacobian (other tasks than the position: numpy kernel).
+                its error ``x_d - x`` and Jacobian, in either kernel.
         """
         super().__init__(robot, kernel=kernel, task=task)
         self.gain = check_gain(gain)

@@ -45,7 +45,7 @@ class MinimumNorm(Controller):
     equations ``J J^T y = K e`` and takes ``J^T y`` (the same step where J has
     full rank; where ``J J^T`` is not numerically positive definite the SVD
     answers). The numpy kernel calls LAPACK (``dgesdd``, ``dposv``), the
-    compiled one its own 3 x 3 solves (``powercube_snac.kernels``; position task only).
+    compiled one its own m x m solves (``powercube_snac.kernels``; m = 3 for the position, 6 for the pose).
 
     Attributes:
         gain: K, the share of the error corrected per step.
@@ -77,7 +77,7 @@ class MinimumNorm(Controller):
             kernel: Backend: ``"auto"`` (compiled if built), ``"numpy"`` or ``"compiled"``.
             task: ``"position"`` (the tip position, the default), ``"pose"`` (position and
                 orientation, 6-D) or a :class:`~powercube_snac.tasks.Task`; the law runs on
-                its error ``x_d - x`` and Jacobian (other tasks than the position: numpy kernel).
+                its error ``x_d - x`` and Jacobian, in either kernel.
 
         Raises:
             UnknownNameError: Unknown ``method`` or ``kernel``.

@@ -73,7 +73,7 @@ class NullspaceGradient(Controller):
             kernel: Backend: ``"auto"`` (compiled if built), ``"numpy"`` or ``"compiled"``.
             task: ``"position"`` (the tip position, the default), ``"pose"`` (position and
                 orientation, 6-D) or a :class:`~powercube_snac.tasks.Task`; the law runs on
-                its error ``x_d - x`` and Jacobian (other tasks than the position: numpy kernel).
+                its error ``x_d - x`` and Jacobian, in either kernel.
         """
         super().__init__(robot, kernel=kernel, task=task)
         self.gain = check_gain(gain)

@@ -83,7 +83,7 @@ class QP(Controller):
             kernel: Backend of the input checks of ``step`` (the QP itself is qpsolvers').
             task: ``"position"`` (the tip position, the default), ``"pose"`` (position and
                 orientation, 6-D) or a :class:`~powercube_snac.tasks.Task`; the law runs on
-                its error ``x_d - x`` and Jacobian (other tasks than the position: numpy kernel).
+                its error ``x_d - x`` and Jacobian, in either kernel.
 
         Raises:
             SolverNotFound: ``solver`` is not installed.

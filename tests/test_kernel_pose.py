@@ -128,15 +128,11 @@ def test_check_pose_does_not_raise_on_ragged_input() -> None:
         assert kernels.make_kernel(kernel).check_pose(ragged, ROTATION_TOLERANCE) is None
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=ValueError,
-    reason="PoseTask.check_target calls np.iscomplexobj before its try: numpy's ValueError escapes "
-    "(to be fixed with the slow validator, issue 23 stage 2)",
-)
 def test_the_slow_validator_explains_a_ragged_target() -> None:
     with pytest.raises(ps.InvalidInputError, match="4 x 4 homogeneous transform"):
         PoseTask().check_target([[1.0, 0.0], [0.0]])
+    with pytest.raises(ps.InvalidInputError, match="must be real"):
+        PoseTask().check_target(np.eye(4) * (1 + 0j))
 
 
 # -- log3 ----------------------------------------------------------------------------------

@@ -27,6 +27,8 @@ from powercube_snac.controllers import CONTROLLERS, controller_class, default_co
 from powercube_snac.controllers.peers import PEERS, TOOL_SITE, mujoco_xml
 from powercube_snac.robots.examples import example_robot
 from powercube_snac.tasks import PoseTask, pose_targets
+from test_kernel_laws import compiled_only, relative_error
+from test_kernel_laws_pose import tolerance
 
 EPISODES = 8
 STEPS = 60
@@ -82,7 +84,7 @@ def run(controller: ps.Controller, q0: np.ndarray, target: pin.SE3, steps: int =
 @pytest.mark.parametrize(("name", "options", "bar"), BASELINES, ids=lambda v: str(v) if v else "")
 def test_every_baseline_reaches_pose_targets(robot, episodes, name, options, bar) -> None:
     controller = _classes()[name](robot, task="pose", **options)
-    assert controller.task == PoseTask() and controller.kernel.name == "numpy"
+    assert controller.task == PoseTask() and controller.kernel.name == ps.kernels.available_kernels()[0]
     errors = np.array(
         [list(PoseTask().errors(robot, run(controller, q0, t), t).values()) for q0, t in episodes]
     )
@@ -157,12 +159,67 @@ def test_bad_pose_targets_are_refused(robot, name, target, match) -> None:
 
 
 @pytest.mark.parametrize("name", list(_classes()))
-def test_the_compiled_kernel_is_refused_for_pose(robot, name) -> None:
-    with pytest.raises(
-        ps.InvalidInputError, match=r"compiled kernel solves 3-D position tasks only; use kernel='numpy'"
-    ):
-        _classes()[name](robot, task="pose", kernel="compiled")
-    assert _classes()[name](robot, task="pose").kernel.name == "numpy"
+def test_both_kernels_take_the_pose_task(robot, name) -> None:
+    kernels = ps.kernels.available_kernels()
+    assert _classes()[name](robot, task="pose").kernel.name == kernels[0]  # "auto": the preferred one
+    for kernel in kernels:
+        assert _classes()[name](robot, task="pose", kernel=kernel).kernel.name == kernel
+
+
+def test_a_task_larger_than_the_compiled_laws_is_refused() -> None:
+    if "compiled" not in ps.kernels.available_kernels():
+        pytest.skip("compiled kernel not built")
+    compiled = ps.kernels.make_kernel("compiled")
+    assert compiled.max_task_dim == 6 and compiled.solves(6) and not compiled.solves(7)
+    with pytest.raises(ps.InvalidInputError, match=r"up to 6 dimensions, not 7; use kernel='numpy'"):
+        ps.kernels.make_kernel("compiled", dim=7)
+    assert ps.kernels.make_kernel("auto", dim=7).name == "numpy"
+
+
+@compiled_only
+@pytest.mark.parametrize(
+    ("name", "options"),
+    [("minimum-norm", {}), ("minimum-norm", {"method": "cholesky"}), ("damped-least-squares", {})],
+    ids=["svd", "cholesky", "damped"],
+)
+def test_compiled_pose_steps_are_the_numpy_ones(robot, episodes, name, options) -> None:
+    """Along the numpy controller's episodes the compiled one steps alike (the 6-D laws' bounds)."""
+    cls = _classes()[name]
+    numpy_, compiled = (cls(robot, task="pose", kernel=k, **options) for k in ("numpy", "compiled"))
+    damped, task = name == "damped-least-squares", PoseTask()
+    for q0, target in episodes[:3]:
+        q = q0.copy()
+        for _ in range(20):
+            ref, dq = numpy_.step(q, target.homogeneous), compiled.step(q, target.homogeneous)
+            J = task.kinematics(robot, q, target)[1]
+            bound = 1e-12 if damped else tolerance(J, squared=bool(options))
+            assert relative_error(dq, ref) <= bound, (name, options)
+            q = q + ref
+
+
+@pytest.mark.parametrize("kernel", ps.kernels.available_kernels())
+def test_a_target_array_changed_in_place_is_read_anew(robot, episodes, kernel) -> None:
+    controller = ps.baselines.MinimumNorm(robot, task="pose", kernel=kernel)
+    (q0, first), (_, second) = episodes[:2]
+    target = first.homogeneous
+    before = controller.step(q0, target)
+    target[:] = second.homogeneous  # the same object, new values
+    np.testing.assert_array_equal(controller.step(q0, target), controller.step(q0, second.homogeneous))
+    assert not np.array_equal(controller.step(q0, target), before)
+    target[0, 0] = 2.0  # and still checked at every step
+    with pytest.raises(ps.InvalidInputError, match="not a rotation"):
+        controller.step(q0, target)
+
+
+@pytest.mark.parametrize("kernel", ps.kernels.available_kernels())
+def test_an_se3_target_is_still_checked(robot, episodes, kernel) -> None:
+    controller = ps.baselines.MinimumNorm(robot, task="pose", kernel=kernel)
+    q0, goal = episodes[0]
+    np.testing.assert_array_equal(controller.step(q0, goal), controller.step(q0, goal.homogeneous))
+    bad = pin.SE3(goal)
+    bad.rotation = 2.0 * goal.rotation
+    with pytest.raises(ps.InvalidInputError, match="not a rotation"):
+        controller.step(q0, bad)
 
 
 # -- the peers: Pink and mink as controllers ----------------------------------------------------------

@@ -20,6 +20,7 @@ from powercube_snac.kernels import numpy_ as numpy_kernel
 from powercube_snac.tasks import pose_targets
 from powercube_snac.training.config import TrainingReport
 from powercube_snac.training.episodes import held_out_episodes, held_out_set
+from test_kernel_laws import relative_error
 
 #: A budget that trains in seconds (the held-out measure runs twice over held_out episodes).
 SMALL = {"targets": 600, "held_out": 100, "targets_per_pass": 200, "seed": 0}
@@ -196,12 +197,14 @@ def test_step_is_eq_13_on_the_6_d_error(robot: ps.Robot, trained: ps.SNAC, goal:
     np.testing.assert_array_equal(trained.step(q, goal.homogeneous), trained.step(q, goal))
 
 
-def test_pose_snac_runs_in_the_numpy_kernel(robot: ps.Robot, trained: ps.SNAC) -> None:
-    assert trained.kernel.name == "numpy" and trained.task.name == "pose"
+def test_pose_snac_runs_in_either_kernel(robot: ps.Robot, trained: ps.SNAC, goal: pin.SE3) -> None:
+    kernels = ps.kernels.available_kernels()
+    assert trained.kernel.name == kernels[0] and trained.task.name == "pose"
     assert "task='pose'" in repr(trained)
-    if "compiled" in ps.kernels.available_kernels():
-        with pytest.raises(ps.InvalidInputError, match="kernel='numpy'"):
-            ps.SNAC(robot, trained.critic, kernel="compiled")
+    q = np.array([0.1, 0.7, 0.0, 1.1, 0.2, 0.5, 0.0])
+    steps = {k: ps.SNAC(robot, trained.critic, kernel=k).step(q, goal) for k in kernels}
+    for dq in steps.values():  # eq. (13) at the 6-D error in both kernels: the law's bound at m = 6
+        assert relative_error(dq, steps["numpy"]) <= 1e-12
 
 
 @pytest.mark.parametrize(

@@ -73,25 +73,20 @@ class Controller(abc.ABC):
                 ``"numpy"`` or ``"compiled"``.
             task: ``"position"`` (the tip position, 3-D, the default), ``"pose"``
                 (position and orientation, 6-D, :class:`~powercube_snac.tasks.PoseTask`)
-                or a :class:`~powercube_snac.tasks.Task`. Other tasks than the position
-                run in the numpy kernel (``"auto"`` picks it).
+                or a :class:`~powercube_snac.tasks.Task`. Both kernels solve both; a
+                task larger than the compiled kernel's laws take (6-D) runs in the
+                numpy kernel (``"auto"`` picks it).
 
         Raises:
             UnknownNameError: ``kernel`` is not a backend name.
             KernelNotBuiltError: ``kernel="compiled"`` but the extension was not built.
+            InvalidInputError: ``kernel="compiled"`` for a task larger than its laws take.
         """
         if not isinstance(robot, Robot):
             raise InvalidInputError(f"robot must be a powercube_snac.Robot, got {type(robot).__name__}")
         self.robot = robot
         self.task = as_task(task)
-        if self.task.dim != 3 and kernel != "numpy":
-            if kernel == "compiled":
-                raise InvalidInputError(
-                    f"the compiled kernel solves 3-D position tasks only; use kernel='numpy' (or "
-                    f"'auto') for the {self.task.name!r} task"
-                )
-            kernel = "numpy" if kernel == "auto" else kernel  # an unknown name is refused below
-        self.kernel = make_kernel(kernel)
+        self.kernel = make_kernel(kernel, dim=self.task.dim)
         self._check = self.kernel.check_vector
         self._nq = robot.nq
         self._inputs = self.task.stepper(robot, self.kernel)

@@ -90,7 +90,7 @@ class SNAC(Controller):
         Raises:
             UnknownNameError: ``kernel`` is not a backend name.
             KernelNotBuiltError: ``kernel="compiled"`` but the extension was not built.
-            InvalidInputError: ``kernel="compiled"`` for a pose critic (3-D only).
+            InvalidInputError: ``kernel="compiled"`` for a task larger than its laws take (6-D).
             TaskMismatchError: ``task`` is not the critic's task.
         """
         if task is not None:
@@ -114,7 +114,7 @@ class SNAC(Controller):
             if safeguard and cost.bounded
             else None
         )
-        # Other tasks than the position run in the numpy kernel (Controller), whose law takes any m.
+        # The law takes the task's m (3 or 6; a larger task runs in the numpy kernel, see Controller).
         self._law = self.kernel.snac_law
         constant = cost.constant_R
         # A constant R is inverted once (eq. 13's R^-1); R(theta) is divided by, every step.

@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import importlib.util
 
-from ..exceptions import KernelNotBuiltError, UnknownNameError
+from ..exceptions import InvalidInputError, KernelNotBuiltError, UnknownNameError
 from . import numpy_
 from .kernel import Kernel
 
@@ -61,20 +61,31 @@ def available_kernels() -> list[str]:
     return sorted(KERNELS, key=lambda name: name != "compiled")
 
 
-def make_kernel(name: str = "auto") -> Kernel:
+def make_kernel(name: str = "auto", *, dim: int | None = None) -> Kernel:
     """The backend ``name``: ``"auto"`` (compiled if built, else numpy), ``"numpy"`` or ``"compiled"``.
+
+    With ``dim``, the backend must solve tasks of that dimension
+    (:meth:`Kernel.solves`): ``"auto"`` then picks the preferred one that does.
 
     Raises:
         UnknownNameError: ``name`` is none of :data:`KERNEL_NAMES`.
         KernelNotBuiltError: ``"compiled"`` was asked for but not built.
+        InvalidInputError: The backend asked for does not solve tasks of dimension ``dim``.
     """
     if name == "auto":
-        return KERNELS[available_kernels()[0]]
+        solving = [k for k in available_kernels() if dim is None or KERNELS[k].solves(dim)]
+        return KERNELS[solving[0]]
     if name not in KERNEL_NAMES:
         raise UnknownNameError("kernel", name, KERNEL_NAMES)
     if name not in KERNELS:
         raise KernelNotBuiltError(name, compiled_import_error or "unknown reason")
-    return KERNELS[name]
+    kernel = KERNELS[name]
+    if dim is not None and not kernel.solves(dim):
+        raise InvalidInputError(
+            f"the {name} kernel solves tasks of up to {kernel.max_task_dim} dimensions, not {dim}; "
+            "use kernel='numpy' (or 'auto')"
+        )
+    return kernel
 
 
 #: The backend the shared helpers (joint-limit cost, safeguard) use for single points.

@@ -618,5 +618,10 @@ PyInit__snac(void)
 {
     import_array();
     snac_pose_init();
-    return PyModule_Create(&module);
+    PyObject *m = PyModule_Create(&module);
+    /* The largest task dimension the laws solve: the controllers ask it before they pick this kernel. */
+    if (m != NULL && PyModule_AddIntConstant(m, "MAX_TASK", MAX_TASK) < 0) {
+        Py_CLEAR(m);
+    }
+    return m;
 }

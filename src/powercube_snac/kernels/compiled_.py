@@ -7,6 +7,8 @@ or was built from an older ``_snac.c`` that lacks one of the kernel's functions
 
 from __future__ import annotations
 
+from typing import Any
+
 from . import _snac  # type: ignore[attr-defined]
 from .kernel import Kernel
 
@@ -28,11 +30,12 @@ _FUNCTIONS = (
     "update_batch",
 )
 
-_missing = [name for name in _FUNCTIONS if not hasattr(_snac, name)]
+_missing = [name for name in (*_FUNCTIONS, "MAX_TASK") if not hasattr(_snac, name)]
 if _missing:
     raise ImportError(
         f"the built extension {_snac.__name__} is older than its source (it lacks {', '.join(_missing)}); "
         "rebuild it with `pip install -e .`"
     )
 
-KERNEL: Kernel = Kernel("compiled", *(getattr(_snac, name) for name in _FUNCTIONS))
+_functions: dict[str, Any] = {name: getattr(_snac, name) for name in _FUNCTIONS}
+KERNEL: Kernel = Kernel(name="compiled", max_task_dim=int(_snac.MAX_TASK), **_functions)

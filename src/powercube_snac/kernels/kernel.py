@@ -129,6 +129,9 @@ class Kernel:
         overshoot_guard: ``(x, x_d, J, dq) -> dq``, a copy scaled to the
             minimiser of the linearised error (the SNAC's overshoot guard), or
             ``None`` where ``dq`` does not reduce the linearised error at all.
+        max_task_dim: The largest task dimension m the laws solve (the compiled
+            kernel's 6), ``None`` for any: a controller of a larger task runs in
+            another kernel (``Controller``).
     """
 
     name: str
@@ -152,3 +155,8 @@ class Kernel:
     pose_inputs_from_data: PoseInputsFromData
     costate_batch: CostateBatch
     update_batch: UpdateBatch
+    max_task_dim: int | None = None
+
+    def solves(self, dim: int) -> bool:
+        """Whether the laws take a task of dimension ``dim``."""
+        return self.max_task_dim is None or dim <= self.max_task_dim

@@ -27,8 +27,10 @@ from ..exceptions import (
     URDFError,
     WorkspaceError,
 )
-from ..validation import as_box, as_seed, as_vector
+from ..validation import as_vector
 from .chain import chain_reduction, tip_frame_id
+from .pose_pass import PosePass
+from .sampling import sample_configurations
 from .source import RobotSource, locked_items, read_text
 from .urdf_tree import check_joint_tree
 
@@ -103,6 +105,15 @@ class Robot:
     def _new_data(self) -> pin.Data:
         data = self._local.data = self.model.createData()
         return data
+
+    def pose_pass(self) -> PosePass:
+        """The calling thread's pose pass: its own Data, views and step buffers (:class:`.PosePass`)."""
+        try:
+            pose: PosePass = self._local.pose
+            return pose
+        except AttributeError:
+            pose = self._local.pose = PosePass(self.model, self._frame_id)
+        return pose
 
     def __getstate__(self) -> dict[str, object]:
         """Pickle and deepcopy without the per-thread workspaces (they are remade on use)."""
@@ -299,7 +310,7 @@ class Robot:
 
     def positions(self, configurations: np.ndarray) -> np.ndarray:
         """Tip positions [m], shape ``(n, 3)``, of configurations of shape ``(n, nq)``."""
-        Q = self._check_batch(configurations)
+        Q = self.check_configurations(configurations)
         model, data, frame_id = self.model, self.data, self._frame_id
         out = np.empty((len(Q), 3))
         for i, q in enumerate(Q):
@@ -309,7 +320,7 @@ class Robot:
 
     def kinematics_batch(self, configurations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`kinematics` for ``(n, nq)`` configurations: ``(n, 3)`` and ``(n, 3, nq)``."""
-        Q = self._check_batch(configurations)
+        Q = self.check_configurations(configurations)
         X, J = np.empty((len(Q), 3)), np.empty((len(Q), 3, self.nq))
         self.kinematics_into(Q, X, J)
         return X, J
@@ -347,7 +358,8 @@ class Robot:
             P[i], Rot[i] = placement.translation, placement.rotation
             J[i] = pin.getFrameJacobian(model, data, frame_id, world)
 
-    def _check_batch(self, configurations: object) -> np.ndarray:
+    def check_configurations(self, configurations: object) -> np.ndarray:
+        """``configurations`` as a finite float array ``(n, nq)``, or :class:`InvalidInputError`."""
         Q = np.asarray(configurations, dtype=float)
         if Q.ndim != 2 or Q.shape[1] != self.nq:
             raise InvalidInputError(f"configurations must have shape (n, {self.nq}), got {Q.shape}")
@@ -415,32 +427,7 @@ class Robot:
             WorkspaceError: Too few draws land in the box (it is outside, or on
                 the edge of, the reachable workspace).
         """
-        if int(n) != n or n < 1:
-            raise InvalidInputError(f"n must be a positive integer, got {n}")
-        n = int(n)
-        lo, hi = as_box(box_lower, box_upper)
-        q_lo = self.lower if joint_lower is None else as_vector(joint_lower, self.nq, "joint_lower")
-        q_hi = self.upper if joint_upper is None else as_vector(joint_upper, self.nq, "joint_upper")
-        seed = as_seed(seed)
-        rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
-        budget = max_draws if max_draws is not None else 20000 * n + 10**6
-        accepted: list[np.ndarray] = []
-        found = draws = 0
-        while found < n:
-            if draws >= budget:
-                raise WorkspaceError(
-                    f"only {found} of {draws} random configurations of {self.name} put the tip "
-                    f"in the box {lo.tolist()} .. {hi.tolist()} [m]; the box is outside or at the "
-                    "edge of the reachable workspace. Move or enlarge it (see Robot.workspace_box)."
-                )
-            chunk = min(4096, budget - draws)
-            Q = rng.uniform(q_lo, q_hi, size=(chunk, self.nq))
-            X = self.positions(Q)
-            keep = Q[np.all((lo <= X) & (hi >= X), axis=1)]
-            accepted.append(keep)
-            found += len(keep)
-            draws += chunk
-        return np.concatenate(accepted)[:n]
+        return sample_configurations(self, n, box_lower, box_upper, seed, joint_lower, joint_upper, max_draws)
 
 
 def _read_only(values: np.ndarray) -> np.ndarray:

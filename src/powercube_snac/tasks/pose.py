@@ -33,9 +33,10 @@ from ..columns import Column, Figure
 from ..exceptions import InvalidInputError, WorkspaceError
 from ..validation import as_vector, is_real_number
 from .pose_space import PoseSpace
-from .task import POSITION, ErrorMeasure, ErrorRecord, Task, steps_summary
+from .task import POSITION, ErrorMeasure, ErrorRecord, Stepper, Task, steps_summary
 
 if TYPE_CHECKING:
+    from ..kernels import Kernel
     from ..robots.robot import Robot
 
 #: Largest deviation of R^T R from the identity (and of det R from 1) a target may have.
@@ -50,6 +51,8 @@ REPORTED_STEPS = (30, 60)
 #: cost's bounds: with one degree of redundancy a pose pins the arm down, and a target whose only
 #: solutions graze a bound is one the joint-limit cost makes (rightly) not worth reaching.
 TARGET_MARGIN = 0.05
+#: ``(value, tolerance) -> value or None``: a kernel's ``check_pose``.
+PoseCheck = Callable[[object, float], "np.ndarray | None"]
 #: Seeded configurations the inverse kinematics of the fixed pose starts from.
 FIXED_POSE_SEEDS = 32
 
@@ -100,14 +103,15 @@ class PoseTask(Task):
         if isinstance(target, pin.SE3):
             matrix = np.asarray(target.homogeneous)
         else:
-            if np.iscomplexobj(target):  # type: ignore[arg-type]
-                raise InvalidInputError("a pose target must be real, got complex numbers")
-            try:
-                matrix = np.asarray(target, dtype=float)
+            try:  # a ragged sequence fails already in iscomplexobj
+                complex_entries = np.iscomplexobj(target)  # type: ignore[arg-type]
+                matrix = np.asarray(target, dtype=complex if complex_entries else float)
             except (TypeError, ValueError, OverflowError) as exc:
                 raise InvalidInputError(
                     "a pose target must be a 4 x 4 homogeneous transform or a pinocchio.SE3"
                 ) from exc
+            if complex_entries:
+                raise InvalidInputError("a pose target must be real, got complex numbers")
         if matrix.shape != (4, 4):
             raise InvalidInputError(
                 f"a pose target must be a 4 x 4 homogeneous transform or a pinocchio.SE3, got shape "
@@ -214,6 +218,68 @@ class PoseTask(Task):
         J6[3:] *= self.length
         return x, J6, x_d
 
+    def stepper(self, robot: Robot, kernel: Kernel) -> Stepper:
+        """The target checked in one kernel call, one Pinocchio pass, the inputs in another.
+
+        A float64 4 x 4 array is checked by ``kernel.check_pose`` at every step
+        and read where it is (no copy and no cache: a target changed in place is
+        used with its new values); a ``pinocchio.SE3`` is checked through its
+        matrix; anything else goes to :meth:`check_target`, which converts it or
+        says what is wrong. The pass is the calling thread's
+        (:meth:`Robot.pose_pass <powercube_snac.robots.Robot.pose_pass>`): the
+        arrays returned are its buffers, valid until the thread's next step.
+        """
+        check, length, pose_pass = kernel.check_pose, self.length, robot.pose_pass
+        slow = self._target_matrix
+
+        def step_inputs(q: np.ndarray, target: object) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+            matrix = check(target, ROTATION_TOLERANCE)
+            if matrix is None:
+                matrix = slow(target, check)
+            return pose_pass().inputs(q, matrix, length, kernel)
+
+        return step_inputs
+
+    def target_checker(self, kernel: Kernel) -> Callable[[object], object]:
+        """:meth:`check_target` with the matrix checked in one ``kernel.check_pose`` call first.
+
+        A ``pinocchio.SE3`` whose matrix passes is returned as it is (checked
+        again at every call: no cache); an array that passes becomes a new SE3.
+        """
+        check = kernel.check_pose
+
+        def checked(target: object) -> pin.SE3:
+            if isinstance(target, pin.SE3):
+                if check(target.homogeneous, ROTATION_TOLERANCE) is not None:
+                    return target
+                return self.check_target(target)
+            matrix = check(target, ROTATION_TOLERANCE)
+            if matrix is None:
+                return self.check_target(target)
+            return pin.SE3(matrix[:3, :3].copy(), matrix[:3, 3].copy())
+
+        return checked
+
+    def _target_matrix(self, target: object, check: PoseCheck) -> np.ndarray:
+        """The checked 4 x 4 matrix of a target ``check`` did not take as it is (an SE3, a list, ...)."""
+        if isinstance(target, pin.SE3):
+            matrix: np.ndarray = target.homogeneous
+            if check(matrix, ROTATION_TOLERANCE) is not None:
+                return matrix
+        return self.step_target(self.check_target(target))
+
+    def error_batch(self, robot: Robot, Q: np.ndarray, target: object) -> np.ndarray:
+        """``e = x_d - x`` at ``Q`` for the checked target: one forward pass per row, no Jacobians."""
+        goal: pin.SE3 = target  # type: ignore[assignment,unused-ignore]
+        goal_rotation, goal_translation, length = goal.rotation, goal.translation, self.length
+        placement = robot.pose_pass().placement
+        out = np.empty((len(Q), 6))
+        for i, q in enumerate(robot.check_configurations(Q)):
+            rotation, translation = placement(q)
+            out[i, :3] = goal_translation - translation
+            out[i, 3:] = length * pin.log3(goal_rotation @ rotation.T)
+        return out
+
     def error_jacobian_batch(
         self, robot: Robot, Q: np.ndarray, target: object
     ) -> tuple[np.ndarray, np.ndarray]:
@@ -252,12 +318,20 @@ class PoseTask(Task):
     # -- errors, metrics, columns -----------------------------------------------------
     def errors(self, robot: Robot, q: object, target: object) -> dict[str, float]:
         """``{"position": ||p_d - p|| [m], "orientation": ||log3(R_d R^T)|| [rad]}``."""
+        table = self.error_table(robot, np.asarray(robot.check_configuration(q))[None], target)
+        return {name: float(values[0]) for name, values in table.items()}
+
+    def error_table(self, robot: Robot, Q: np.ndarray, target: object) -> dict[str, np.ndarray]:
+        """:meth:`errors` at every row of ``Q`` ``(n, nq)``: the target checked once, one pass per row."""
         goal = self.check_target(target)
-        placement, _ = robot.pose_kinematics(q)
-        return {
-            "position": float(np.linalg.norm(goal.translation - placement.translation)),
-            "orientation": float(np.linalg.norm(pin.log3(goal.rotation @ placement.rotation.T))),
-        }
+        goal_rotation, goal_translation = goal.rotation, goal.translation
+        placement, norm, log3 = robot.pose_pass().placement, np.linalg.norm, pin.log3
+        position, orientation = np.empty(len(Q)), np.empty(len(Q))
+        for i, q in enumerate(robot.check_configurations(Q)):
+            rotation, translation = placement(q)
+            position[i] = norm(goal_translation - translation)
+            orientation[i] = norm(log3(goal_rotation @ rotation.T))
+        return {"position": position, "orientation": orientation}
 
     def positioning_fields(self, runs: Sequence[ErrorRecord]) -> dict[str, Any]:
         """Median and max of the position [mm] and orientation [mrad] errors after 30 and 60 steps.

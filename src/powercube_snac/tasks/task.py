@@ -31,7 +31,8 @@ if TYPE_CHECKING:
     from ..robots.robot import Robot
     from .space import TrainingSpace
 
-#: ``(q, target) -> (x, J, x_d)`` at a checked configuration: the kinematics a controller's step binds once.
+#: ``(q, target) -> (x, J, x_d)`` at a checked configuration: the kinematics a controller's step binds once
+#: (the arrays may be buffers of the calling thread that its next step overwrites).
 Stepper = Callable[[np.ndarray, object], tuple[np.ndarray, np.ndarray, np.ndarray]]
 
 
@@ -86,6 +87,10 @@ class Task(abc.ABC):
     @abc.abstractmethod
     def check_target(self, target: object) -> object:
         """The target in the form :meth:`kinematics` reads, or :class:`InvalidInputError`."""
+
+    def target_checker(self, kernel: Kernel) -> Callable[[object], object]:
+        """:meth:`check_target` as a controller binds it (with ``kernel``'s fast check, if any)."""
+        return self.check_target
 
     def step_target(self, target: object) -> object:
         """The checked ``target`` in the form a controller's ``step`` takes (the check's result)."""

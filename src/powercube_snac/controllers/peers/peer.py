@@ -139,6 +139,7 @@ class PeerController(Controller):
             )
         #: (position cost, orientation cost) of the frame task: 1 and l (0 for the position task).
         self.costs = costs
+        self._check_target = self.task.target_checker(self.kernel)
 
     def _solve_problem(self, problem: qpsolvers.Problem, q: np.ndarray) -> np.ndarray:
         """The step ``dtheta``, the solution of the peer's QP (``solve_ik`` without its limit log).
@@ -180,7 +181,7 @@ class PeerController(Controller):
         configuration = self._check(q, self._nq)
         if configuration is None:
             configuration = self.robot.check_configuration(q)
-        return self._solve(configuration, self.task.check_target(x_d))
+        return self._solve(configuration, self._check_target(x_d))
 
     def control_law(self, q: np.ndarray, x: np.ndarray, J: np.ndarray, x_d: np.ndarray) -> np.ndarray:
         """The peer's step toward the target whose task value is ``x_d`` (the peer redoes the kinematics).
