@@ -33,6 +33,7 @@ from .exceptions import (
     TaskMismatchError,
     UnknownNameError,
 )
+from .kernels import Kernel
 from .kernels import numpy_ as numpy_kernel
 from .tasks import Task, as_task
 from .validation import as_box
@@ -260,30 +261,60 @@ class FuzzyCritic:
         M = np.einsum("...r,...rij->...ij", firing.weights, self.flat_weights[firing.zones])
         return np.einsum("...ij,...j->...i", M, self.feedback_gain * np.asarray(e, dtype=float))
 
-    def update(self, firing: Firing, e: np.ndarray, residual: np.ndarray, step: np.ndarray) -> None:
+    def firing_and_costate(self, x: np.ndarray, e: np.ndarray, kernel: Kernel) -> tuple[Firing, np.ndarray]:
+        """:meth:`firing` and :meth:`costate_from_firing` of a batch in one ``kernel.costate_batch`` call.
+
+        The same numbers as those two methods (the numpy kernel's expressions are
+        theirs; the compiled kernel's follow numpy's order of operations, tested bit
+        for bit on training batches). Nothing is counted in :attr:`clamped_count`.
+
+        Args:
+            x: Task values whose first three entries are the tip position [m], ``(B, >= 3)``.
+            e: Errors e(k), ``(B, m)``.
+            kernel: The backend (``powercube_snac.kernels``).
+
+        Returns:
+            The firing rules at ``x`` and lambda_hat(k+1), ``(B, m)``.
+        """
+        n = len(x)
+        zones, memberships = np.empty((n, 8), dtype=np.int64), np.empty((n, 8))
+        clamped, lam = np.empty(n, dtype=bool), np.empty((n, self.dim))
+        weights, gain = self.flat_weights, self.feedback_gain
+        kernel.costate_batch(self._kernel_params, weights, x, e, gain, zones, memberships, clamped, lam)
+        return Firing(zones, memberships, clamped), lam
+
+    def update(
+        self,
+        firing: Firing,
+        e: np.ndarray,
+        residual: np.ndarray,
+        step: np.ndarray,
+        kernel: Kernel | None = None,
+    ) -> None:
         """Gradient step on the firing zones toward ``lambda_hat + residual``.
 
         For one sample, ``W_r += step * w_r * residual (K e)^T`` descends
         1/2 ||lambda_d - lambda_hat||^2 (``residual = lambda_d - lambda_hat``).
-        Batches (``(B, ...)``) add their samples' steps zone by zone.
+        Batches (``(B, ...)``) add their samples' steps zone by zone, in one
+        ``kernel.update_batch`` call (the numpy kernel by default).
 
         Args:
-            firing: Firing rules at the samples' positions, ``(B, 8)``.
+            firing: Firing rules at the samples' positions, ``(B, 8)`` (or ``(8,)``: one sample).
             e: Errors e(k), ``(B, m)``.
             residual: lambda_d(k+1) - lambda_hat(k+1), ``(B, m)``.
             step: Step size per sample, ``(B,)`` (learning rate, maybe normalised).
+            kernel: The backend (``powercube_snac.kernels``); ``None``: the numpy kernel.
         """
-        size = self.dim * self.dim
-        s = self.feedback_gain * np.asarray(e, dtype=float)
-        outer = (step[:, None, None] * residual[:, :, None]) * s[:, None, :]  # (B, m, m)
-        gradient = firing.weights[:, :, None] * outer.reshape(-1, 1, size)  # (B, 8, m * m)
-        zones = firing.zones.ravel()
-        flat = self.weights.reshape(-1, size)
-        counts = np.bincount(zones, minlength=self.zone_count)
-        touched = np.flatnonzero(counts)
-        for c in range(size):
-            sums = np.bincount(zones, weights=gradient[:, :, c].ravel(), minlength=self.zone_count)
-            flat[touched, c] += sums[touched]
+        m = self.dim
+        (numpy_kernel.KERNEL if kernel is None else kernel).update_batch(
+            self.flat_weights,
+            np.asarray(firing.zones).reshape(-1, 8),
+            np.asarray(firing.weights, dtype=float).reshape(-1, 8),
+            np.asarray(e, dtype=float).reshape(-1, m),
+            np.asarray(residual, dtype=float).reshape(-1, m),
+            np.asarray(step, dtype=float).reshape(-1),
+            self.feedback_gain,
+        )
         self.version += 1
 
     # -- persistence ----------------------------------------------------------------

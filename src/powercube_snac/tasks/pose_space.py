@@ -12,7 +12,6 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
-import pinocchio as pin
 
 from .space import TrainingSpace
 
@@ -89,26 +88,18 @@ class PoseSpace(TrainingSpace):
         return self.current_goals(Q)
 
     def kinematics_into(self, Q: np.ndarray, goals: np.ndarray, X: np.ndarray, J: np.ndarray) -> np.ndarray:
-        """:meth:`PoseTask.kinematics <powercube_snac.tasks.PoseTask.kinematics>` for a batch (to rounding).
+        """:meth:`PoseTask.kinematics <powercube_snac.tasks.PoseTask.kinematics>` for a batch, bit for bit.
 
-        One ``Robot.pose_kinematics_into`` pass, then ``x = [p, 0]``,
-        ``J = [J_v; l J_w]`` and ``x_d = [p_d, l log3(R_d R^T)]`` (Pinocchio's
-        ``log3`` row by row).
+        One Pinocchio pass per row (``Robot.pose_pass``) and one
+        ``kernel.pose_inputs_from_data`` call writing the row: ``x = [p, 0]``,
+        ``J = [J_v; l J_w]`` and ``x_d = [p_d, l log3(R_d R^T)]``.
         """
-        length = self.length
-        rotations = np.empty((len(Q), 3, 3))
-        self.robot.pose_kinematics_into(Q, X[:, :3], rotations, J)
-        X[:, 3:] = 0.0
-        J[:, 3:] *= length
         X_d = np.empty_like(X)
-        X_d[:, :3] = goals[:, :3, 3]
-        relative = goals[:, :3, :3] @ rotations.transpose(0, 2, 1)
-        log3 = pin.log3
-        for i, rotation in enumerate(relative):
-            X_d[i, 3:] = log3(rotation)
-        X_d[:, 3:] *= length
+        self.robot.pose_pass().inputs_into(Q, goals, self.length, self.kernel, X, J, X_d)
         return X_d
 
     def current_goals(self, Q: np.ndarray) -> np.ndarray:
-        """The tool placements as 4 x 4 transforms."""
-        return np.array([self.robot.pose_kinematics(q, check=False)[0].homogeneous for q in Q])
+        """The tool placements as 4 x 4 transforms (``Robot.pose_kinematics``'s, bit for bit)."""
+        H = np.empty((len(Q), 4, 4))
+        self.robot.pose_pass().placements_into(np.asarray(Q, dtype=float), H)
+        return H

@@ -14,6 +14,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..kernels import Kernel
+from ..kernels import numpy_ as numpy_kernel
+
 if TYPE_CHECKING:
     from ..robots.robot import Robot
     from .task import Task
@@ -32,6 +35,8 @@ class TrainingSpace(abc.ABC):
         safeguard: Whether training clips its steps as the controller's limit
             safeguard does (``TrainingConfig.safeguard=None``; an explicit
             choice is used as given). Off: the paper's rule.
+        kernel: The backend of the batched work (``powercube_snac.kernels``):
+            the numpy kernel, until training sets its ``TrainingConfig.kernel``.
     """
 
     goal_shape: tuple[int, ...]
@@ -41,6 +46,7 @@ class TrainingSpace(abc.ABC):
     def __init__(self, task: Task, robot: Robot) -> None:
         """Bind the task to the robot."""
         self.task, self.robot, self.dim = task, robot, task.dim
+        self.kernel: Kernel = numpy_kernel.KERNEL
 
     def prepare(self, pool: np.ndarray) -> None:  # noqa: B027 - a hook: position targets need no pool
         """Take the run's start configurations ``(n, nq)`` (in the box), once, before the first pass."""

@@ -8,7 +8,8 @@ from typing import Any
 import numpy as np
 
 from .. import paper
-from ..exceptions import InvalidInputError
+from ..exceptions import InvalidInputError, UnknownNameError
+from ..kernels import KERNEL_NAMES
 from ..validation import is_real_number
 
 #: Learning rate of the effective gain K W; the step on W is this / K^2.
@@ -53,6 +54,11 @@ class TrainingConfig:
             ``None`` (default): the task's choice, off for the position task
             (the paper's rule), on for the pose task
             (:mod:`powercube_snac.tasks.pose_space` says why).
+        kernel: The backend of the batched work (``powercube_snac.kernels``): the
+            critic's firing, costate and update and the task's inputs (the pose
+            task's after its Pinocchio pass). ``"auto"`` (the compiled one if built),
+            ``"numpy"`` or ``"compiled"``; both give the same critic (bit for bit
+            on the machines measured, to rounding in any case).
     """
 
     targets: int = paper.TRAINING_TARGETS
@@ -69,9 +75,12 @@ class TrainingConfig:
     held_out: int = 2000
     linearisation: str = "nearest"
     safeguard: bool | None = None
+    kernel: str = "auto"
 
     def check(self) -> None:
-        """Raise :class:`InvalidInputError` for unusable settings."""
+        """Raise :class:`InvalidInputError` for unusable settings (:class:`UnknownNameError` for a kernel)."""
+        if self.kernel not in KERNEL_NAMES:
+            raise UnknownNameError("kernel", self.kernel, KERNEL_NAMES)
         if self.linearisation not in LINEARISATIONS:
             raise InvalidInputError(
                 f"linearisation must be one of {', '.join(LINEARISATIONS)}, got {self.linearisation!r}"

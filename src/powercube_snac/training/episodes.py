@@ -104,13 +104,14 @@ def transition(
     """One lock step of the episodes at ``q``: the critic's step, the move, the costate target (eq. 9).
 
     ``guard`` (the ``LimitSafeguard`` bounds) clips the steps as the controller does.
+    The critic's batched work and the task's go through ``space.kernel``.
 
     Raises:
         TrainingDivergedError: A step is not finite (the weights blew up).
     """
+    kernel = space.kernel
     e = x_d - x
-    firing = critic.firing(x)
-    lam = critic.costate_from_firing(firing, e)
+    firing, lam = critic.firing_and_costate(x, e, kernel)
     dq, state = _weighted_steps(cost, q, np.einsum("bij,bi->bj", J, lam), state)
     if guard is not None:
         dq = numpy_kernel.clip_step(guard, 0.5, q, dq)
@@ -122,7 +123,9 @@ def transition(
     x_next, J_next = np.empty_like(x), np.empty_like(J)
     x_d_next = space.kinematics_into(q_next, goal, x_next, J_next)
     e_next = x_d_next - x_next
-    lam_d = e_next + critic.costate(x_next, e_next)  # eq. (9) with A = I, Q = I
+    next_firing, lam_next = critic.firing_and_costate(x_next, e_next, kernel)
+    critic.clamped_count += int(np.count_nonzero(next_firing.clamped))
+    lam_d = e_next + lam_next  # eq. (9) with A = I, Q = I
     return Transition(firing, e, lam, q_next, x_next, J_next, x_d_next, e_next, lam_d, state)
 
 

@@ -41,6 +41,7 @@ from ..costs import Cost, make_cost
 from ..critic import FuzzyCritic
 from ..environment import describe_environment
 from ..exceptions import InvalidInputError, NotRedundantError, TrainingWarning
+from ..kernels import make_kernel
 from ..robots.robot import Robot
 from ..robots.workspace import check_box, workspace_box
 from ..tasks import Task, TrainingSpace, as_task
@@ -220,6 +221,7 @@ def _prepare(
 ) -> _Run:
     """The start pool (drawn from ``rng``), the held-out set, the Riccati-initialised critic."""
     q_lo, q_hi = cost.joint_bounds(robot)
+    space.kernel = make_kernel(config.kernel, dim=space.dim)
     pool = robot.sample_configurations(
         min(config.pool, config.targets), lower, upper, seed=rng, joint_lower=q_lo, joint_upper=q_hi
     )
@@ -377,7 +379,7 @@ def _run(
         )
         residual = t.lam_d - t.lam
         step = nlms_step(lr, t.firing.weights, K * t.e) if config.normalized else np.full(len(live), lr)
-        critic.update(t.firing, t.e, residual, step)
+        critic.update(t.firing, t.e, residual, step, space.kernel)
         steps += len(live)
         outside += int(np.any((t.q_next <= q_lower) | (t.q_next >= q_upper), axis=1).sum())
         curriculum.count(batch.pass_id[live], residual, t.lam_d)
