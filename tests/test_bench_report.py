@@ -146,3 +146,26 @@ def test_bad_files(
         bench_report.load(path)
     assert bench_report.main([str(path)]) == 2
     assert message in capsys.readouterr().err
+
+
+def test_pose_steps_over_the_bare_6d_kinematics(tmp_path: Path) -> None:
+    benchmarks = [
+        entry("kinematics", "pinocchio-fk-jacobian", "kinematics", 1.0, tier="pinocchio"),
+        entry("pose-kinematics", "pinocchio-frame-jacobian-placement", "kinematics", 2.0, tier="pinocchio"),
+        entry("pose", "snac", "step", 5.0, tier="compiled"),
+        entry("pose", "minimum-norm-svd", "step", 7.0, tier="compiled"),
+        entry("pose", "minimum-norm-svd", "step", 140.0, tier="numpy"),
+        entry("pose", "pink", "step", 300.0, tier="qp"),
+    ]
+    path = tmp_path / "pose.json"
+    path.write_text(json.dumps({"benchmarks": benchmarks}))
+    text = bench_report.render(*bench_report.load(path))
+    pose = text.split("### pose\n")[1].split("### pose step against")[0]
+    assert pose.index("numpy tier:") < pose.index("compiled tier:") < pose.index("qp tier:")
+    assert "| minimum-norm-svd |  | 140 |  | 154 | 70.00 |" in pose  # over the 6-D kinematics (2 us)
+    assert "| pink |  | 300 |  | 330 | 150.00 |" in pose
+    goal = text.split("### pose step against the bare 6-D kinematics")[1]
+    assert "Bare Pinocchio 6-D kinematics (`computeFrameJacobian`, `updateFramePlacement`): 2.00 us" in goal
+    assert "| pose | snac | 5.00 | 2.50 | yes |" in goal
+    assert "| pose | minimum-norm-svd | 7.00 | 3.50 | no |" in goal
+    assert "numpy" not in goal and "pose-kinematics" not in text  # the yardstick has no table of its own

@@ -6,8 +6,11 @@ wrote. The output (Markdown) has, for Tables III and IV, one table per tier
 the time per operating point of every method, law and full step, and the full
 step over the bare Pinocchio FK + Jacobian call timed in the same run; then
 the SNAC's ratios to both pseudoinverse variants *within* each tier next to
-the paper's ratio, and the cross-tier ratios, labelled as such. Then the other
-groups' times, the DOF-scaling growth factors and the training throughput.
+the paper's ratio, and the cross-tier ratios, labelled as such. The pose steps
+(group ``pose``) get the same tier tables, over the bare 6-D kinematics
+(``computeFrameJacobian`` + ``updateFramePlacement``) timed in the same run.
+Then the other groups' times, the DOF-scaling growth factors and the training
+throughput.
 """
 
 from __future__ import annotations
@@ -44,6 +47,18 @@ TIER_REFERENCES: dict[str, tuple[tuple[str, ...], float]] = {
 
 #: The group and method of the bare Pinocchio FK + Jacobian reference.
 KINEMATICS = ("kinematics", "pinocchio-fk-jacobian")
+#: The group and method of the bare 6-D reference (``computeFrameJacobian`` + ``updateFramePlacement``).
+POSE_KINEMATICS = ("pose-kinematics", "pinocchio-frame-jacobian-placement")
+#: The group of the pose steps (every tier), judged against :data:`POSE_KINEMATICS`.
+POSE = "pose"
+
+#: Per group of full steps: its yardstick (group, method) and how the report names it.
+_FK_J = "Bare Pinocchio FK + Jacobian (`robot.kinematics(q, check=False)`)"
+YARDSTICKS: dict[str, tuple[tuple[str, str], str]] = {
+    "table3-minimum-norm": (KINEMATICS, _FK_J),
+    "table4-joint-limit": (KINEMATICS, _FK_J),
+    POSE: (POSE_KINEMATICS, "Bare Pinocchio 6-D kinematics (`computeFrameJacobian`, `updateFramePlacement`)"),
+}
 
 #: The goal for every full step in the compiled tier: within this factor of the bare kinematics.
 STEP_GOAL = 3.0
@@ -167,15 +182,15 @@ def _tiers(rows: list[Row], group: str) -> list[str]:
     return [t for t in TIERS if t in present] + sorted(present - set(TIERS))
 
 
-def kinematics_median(rows: list[Row]) -> float | None:
-    """Median of the bare FK + Jacobian call [us], if it was timed."""
-    chosen = [r for r in rows if (r.group, r.method) == KINEMATICS]
+def kinematics_median(rows: list[Row], reference: tuple[str, str] = KINEMATICS) -> float | None:
+    """Median of the bare kinematics call ``reference`` (group, method) [us], if it was timed."""
+    chosen = [r for r in rows if (r.group, r.method) == reference]
     return chosen[0].median_us if chosen else None
 
 
 def tier_tables(rows: list[Row], group: str) -> list[str]:
     """One table per tier: law and full-step medians and means, and the step over the bare kinematics."""
-    kinematics = kinematics_median(rows)
+    kinematics = kinematics_median(rows, YARDSTICKS.get(group, (KINEMATICS, ""))[0])
     out: list[str] = []
     for tier in _tiers(rows, group):
         by_key = {(r.method, r.way): r for r in rows if r.group == group and r.tier == tier}
@@ -238,13 +253,14 @@ def tier_ratios(rows: list[Row], group: str) -> list[str]:
     return out
 
 
-def step_goal(rows: list[Row]) -> list[str]:
-    """Every compiled-tier full step over the bare FK + Jacobian call, against the 3x goal."""
-    kinematics = kinematics_median(rows)
+def step_goal(rows: list[Row], groups: Sequence[str] = tuple(TIER_REFERENCES)) -> list[str]:
+    """Every compiled-tier full step of ``groups`` over their bare kinematics call, against the 3x goal."""
+    reference, name = YARDSTICKS[groups[0]]
+    kinematics = kinematics_median(rows, reference)
     if kinematics is None:
         return []
     chosen = sorted(
-        (r for r in rows if r.tier == "compiled" and r.way == "step" and r.group in TIER_REFERENCES),
+        (r for r in rows if r.tier == "compiled" and r.way == "step" and r.group in groups),
         key=lambda r: (r.group, r.median_us),
     )
     lines = [
@@ -258,7 +274,7 @@ def step_goal(rows: list[Row]) -> list[str]:
         for r in chosen
     ]
     header = ("group", "method", "step median [us]", "/ FK+J", f"within {STEP_GOAL:g}x")
-    head = f"Bare Pinocchio FK + Jacobian (`robot.kinematics(q, check=False)`): {_us(kinematics)} us median."
+    head = f"{name}: {_us(kinematics)} us median."
     return [head, "", *_table(header, lines)] if lines else [head]
 
 
@@ -333,13 +349,19 @@ def render(rows: list[Row], meta: dict[str, Any]) -> str:
     goal = step_goal(rows)
     if goal:
         out += ["### full step against the bare kinematics", "", *goal, ""]
+    if any(r.group == POSE for r in rows):
+        out += [f"### {POSE}", "", *tier_tables(rows, POSE)]
+        pose_goal = step_goal(rows, (POSE,))
+        if pose_goal:
+            out += ["### pose step against the bare 6-D kinematics", "", *pose_goal, ""]
     growth = dof_growth(rows)
     if growth:
         out += ["### dof-scaling (control law given x and J)", "", *growth, ""]
     training = training_table(rows)
     if training:
         out += ["### training", "", *training, ""]
-    others = sorted({r.group for r in rows} - {*REFERENCES, "dof-scaling", "training", KINEMATICS[0]})
+    shown = {*REFERENCES, "dof-scaling", "training", KINEMATICS[0], POSE, POSE_KINEMATICS[0]}
+    others = sorted({r.group for r in rows} - shown)
     for group in others:
         out += [f"### {group}", "", *point_table(rows, group), ""]
     return "\n".join(out).rstrip() + "\n"
