@@ -76,6 +76,7 @@ def test_batch_kinematics_match_single(robot: ps.Robot) -> None:
     Q = np.random.default_rng(1).uniform(robot.lower, robot.upper, size=(20, 7))
     X, J = robot.kinematics_batch(Q)
     np.testing.assert_allclose(robot.positions(Q), X, atol=1e-15)
+    np.testing.assert_array_equal(robot.positions(Q), [robot.position(q) for q in Q])  # bit for bit
     for q, x, j in zip(Q, X, J):
         x1, j1 = robot.kinematics(q)
         np.testing.assert_array_equal(x, x1)

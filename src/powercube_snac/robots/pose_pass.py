@@ -126,6 +126,25 @@ class PosePass:
             return placement.rotation.copy(order="K"), placement.translation.copy()
         return self.views.rotation, self.views.translation
 
+    def positions_into(self, Q: np.ndarray, out: np.ndarray) -> None:
+        """The tip positions [m] at the checked ``Q`` ``(n, nq)`` into ``out`` ``(n, 3)``.
+
+        ``Robot.position``'s bit for bit; read through the translation view
+        (no SE3 object per row) where there is one.
+        """
+        model, data, frame = self.model, self.data, self.frame
+        forward, update = pin.forwardKinematics, pin.updateFramePlacement
+        if self.views is None:
+            for i, q in enumerate(Q):
+                forward(model, data, q)
+                out[i] = update(model, data, frame).translation
+            return
+        translation = self.views.translation
+        for i, q in enumerate(Q):
+            forward(model, data, q)
+            update(model, data, frame)
+            out[i] = translation
+
     def placements_into(self, Q: np.ndarray, H: np.ndarray) -> None:
         """The tool placements at the checked ``Q`` ``(n, nq)`` as 4 x 4 transforms into ``H`` ``(n, 4, 4)``.
 

@@ -311,11 +311,8 @@ class Robot:
     def positions(self, configurations: np.ndarray) -> np.ndarray:
         """Tip positions [m], shape ``(n, 3)``, of configurations of shape ``(n, nq)``."""
         Q = self.check_configurations(configurations)
-        model, data, frame_id = self.model, self.data, self._frame_id
         out = np.empty((len(Q), 3))
-        for i, q in enumerate(Q):
-            pin.forwardKinematics(model, data, q)
-            out[i] = pin.updateFramePlacement(model, data, frame_id).translation
+        self.pose_pass().positions_into(Q, out)
         return out
 
     def kinematics_batch(self, configurations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
