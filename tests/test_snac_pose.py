@@ -442,3 +442,23 @@ def test_the_command_trains_a_pose_critic(
     assert "median error" in capsys.readouterr().out
     assert main(["--task", "position", "--length", "0.5", "--targets", "10"]) == 2
     assert "the 'position' task takes no parameters ['length']" in capsys.readouterr().err
+
+
+@pytest.mark.skipif("compiled" not in ps.kernels.available_kernels(), reason="compiled kernel not built")
+def test_training_gives_the_same_critic_in_both_kernels(robot: ps.Robot, trained: ps.SNAC) -> None:
+    """The batched kernels (firing + costate, update, the pose inputs) train the numpy kernel's critic.
+
+    Judged as tests/test_kernel_batch.py judges one batch (1e-12 of the weights' scale); on the
+    machines measured the two are equal bit for bit.
+    """
+    setup = ps.paper_setup()
+    cost = setup.cost(robot, "quadratic")
+    runs = {
+        kernel: ps.train(robot, cost, task="pose", cube=setup.box, progress=False, kernel=kernel, **SMALL)
+        for kernel in ("numpy", "compiled")
+    }
+    reference = runs["numpy"].critic.weights
+    assert trained.critic.info["training"]["config"]["kernel"] == "auto"
+    for snac in (runs["compiled"], trained):  # "auto" is the compiled kernel here
+        scale = float(np.abs(reference).max())
+        assert float(np.abs(snac.critic.weights - reference).max()) <= 1e-12 * scale

@@ -38,4 +38,4 @@ if _missing:
     )
 
 _functions: dict[str, Any] = {name: getattr(_snac, name) for name in _FUNCTIONS}
-KERNEL: Kernel = Kernel(name="compiled", max_task_dim=int(_snac.MAX_TASK), **_functions)
+KERNEL: Kernel = Kernel(name="compiled", max_task_dim=int(_snac.MAX_TASK), reads_data=True, **_functions)

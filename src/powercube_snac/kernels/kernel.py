@@ -132,6 +132,12 @@ class Kernel:
         max_task_dim: The largest task dimension m the laws solve (the compiled
             kernel's 6), ``None`` for any: a controller of a larger task runs in
             another kernel (``Controller``).
+        reads_data: Whether ``pose_inputs_from_data`` is the cheap way to the
+            pose inputs (the compiled kernel: one call reading Pinocchio's Data
+            in place). ``False`` (numpy): callers copy the frame Jacobian and
+            placement out of Pinocchio and call ``pose_inputs`` (or
+            ``pose_inputs_batch`` for a batch), whose arithmetic is vectorised;
+            the numbers are the same either way (``Robot.pose_pass``).
     """
 
     name: str
@@ -156,6 +162,7 @@ class Kernel:
     costate_batch: CostateBatch
     update_batch: UpdateBatch
     max_task_dim: int | None = None
+    reads_data: bool = False
 
     def solves(self, dim: int) -> bool:
         """Whether the laws take a task of dimension ``dim``."""

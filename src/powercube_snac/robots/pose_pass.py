@@ -4,15 +4,16 @@ A :class:`PosePass` holds a Pinocchio ``Data`` of its own, the views of it that
 ``Kernel.pose_inputs_from_data`` reads (:mod:`powercube_snac.kernels.data_views`)
 and the buffers the pose task's inputs ``(x, J, x_d)`` are written into:
 one ``computeJointJacobians`` and one ``updateFramePlacement``, then one kernel
-call, and nothing is copied out of Pinocchio or allocated. ``Robot.pose_pass()``
-gives each thread its own, made on the thread's first call, so a robot shared
+call, and nothing is copied out of Pinocchio or allocated (with a kernel
+that ``reads_data``; the numpy kernel's vectorised arithmetic is cheaper on
+copies: ``getFrameJacobian``, ``SE3.homogeneous``, then ``Kernel.pose_inputs``).
+``Robot.pose_pass()`` gives each thread its own, made on the thread's first call, so a robot shared
 by threads never mixes two configurations' numbers.
 
 The numbers are those of ``Robot.pose_kinematics`` bit for bit (the kernel
 forms the frame Jacobian as ``getFrameJacobian`` does; tested). Where the
 Pinocchio bindings hand out copies instead of views (``data_views`` is
-``None``), the same calls go through ``getFrameJacobian`` and
-``SE3.homogeneous`` and ``Kernel.pose_inputs``.
+``None``), the calls go through those copies too.
 """
 
 from __future__ import annotations
@@ -63,7 +64,7 @@ class PosePass:
         model, data, frame, views = self.model, self.data, self.frame, self.views
         pin.computeJointJacobians(model, data, q)
         placement = pin.updateFramePlacement(model, data, frame)
-        if views is None:  # Robot.pose_kinematics's calls
+        if views is None or not kernel.reads_data:  # Robot.pose_kinematics's calls
             J = pin.getFrameJacobian(model, data, frame, _WORLD)
             kernel.pose_inputs(placement.homogeneous, J, target, length, self.x, self.x_d)
             return self.x, J, self.x_d
@@ -95,7 +96,7 @@ class PosePass:
             X_d: Output ``(n, 6)``.
         """
         model, data, frame, views = self.model, self.data, self.frame, self.views
-        if views is None:
+        if views is None or not kernel.reads_data:
             placements = np.empty((len(Q), 4, 4))
             for i, q in enumerate(Q):
                 pin.computeJointJacobians(model, data, q)
