@@ -142,13 +142,12 @@ def test_pose_qp(benchmark, method, build, robot, pose_points) -> None:
     _time_steps(benchmark, build(robot), method, "qp", pose_points, pose_points.targets)
 
 
-@pytest.mark.benchmark(group="pose-array-target", **POSE_BENCHMARK)
 @pytest.mark.parametrize(("method", "build"), TIERED[1:2], ids=[m for m, _ in TIERED[1:2]])
 def test_pose_array_target(benchmark, method, build, robot, pose_points) -> None:
-    """A compiled step given the target as a float64 4 x 4 array (checked by ``check_pose`` as it is)."""
+    """A compiled step given the target as a float64 4 x 4 array (checked by ``check_pose`` where it lies)."""
     tier = TIERS[-1]
     arrays = [target.homogeneous for target in pose_points.targets]
-    _time_steps(benchmark, build(robot, tier), method, tier, pose_points, arrays)
+    _time_steps(benchmark, build(robot, tier), f"{method}-array-target", tier, pose_points, arrays)
 
 
 @pytest.mark.benchmark(group="pose-kinematics", **POSE_BENCHMARK)
