@@ -131,6 +131,8 @@ def test_check_pose_does_not_raise_on_ragged_input() -> None:
 def test_the_slow_validator_explains_a_ragged_target() -> None:
     with pytest.raises(ps.InvalidInputError, match="4 x 4 homogeneous transform"):
         PoseTask().check_target([[1.0, 0.0], [0.0]])
+    with pytest.raises(ps.InvalidInputError, match="must be real"):
+        PoseTask().check_target(np.eye(4) * (1 + 0j))
 
 
 # -- log3 ----------------------------------------------------------------------------------

@@ -44,6 +44,8 @@ _TEXT_FIELDS = ("format", "cost", "robot_identity", "robot_name", "info", "task"
 _DIGEST_FIELDS = ("checksum", "signature")
 #: Gaussian centres per axis a critic may have (training's ``grid`` bound too).
 MAX_GRID = 64
+#: Largest entry of K W a critic may hold: its costate, eq. (12), times J^T / R is the step.
+MAX_COSTATE_GAIN = 1e4
 #: The largest weights field: MAX_GRID^3 zones of a 6 x 6 (pose) costate gain, float64.
 MAX_WEIGHTS_BYTES = MAX_GRID**3 * 6 * 6 * 8
 #: The largest other field (a text field holds at most MAX_TEXT_CHARS characters of 4 bytes).
@@ -290,3 +292,28 @@ def _check_checksum(path: Path, fields: Mapping[str, np.ndarray], required: bool
         raise CriticFileError(
             str(path), "checksum mismatch: the file is corrupt or was edited; retrain or re-download it"
         )
+
+
+def check_weights(values: object, task: str, m: int, feedback_gain: float) -> np.ndarray:
+    """The weights of an ``m``-D critic as a float array, refused if unusable (with K)."""
+    weights = np.array(values, dtype=float)
+    if (
+        weights.ndim != 5
+        or weights.shape[3:] != (m, m)
+        or not 2 <= min(weights.shape[:3]) <= max(weights.shape[:3]) <= MAX_GRID
+    ):
+        raise InvalidInputError(
+            f"weights of a {task} critic must have shape (gx, gy, gz, {m}, {m}) with "
+            f"2 <= g <= {MAX_GRID}, got {weights.shape}"
+        )
+    if not np.isfinite(weights).all():
+        raise InvalidInputError("critic weights must be finite")
+    if not 0.0 < feedback_gain <= 1.0:
+        raise InvalidInputError(f"feedback gain K must be in (0, 1], got {feedback_gain}")
+    gain = float(np.abs(weights).max()) * feedback_gain
+    if gain > MAX_COSTATE_GAIN:
+        raise InvalidInputError(
+            f"critic weights K W reach {gain:.3g}: a step of such a critic turns a joint by thousands of "
+            f"radians (shipped critics stay below 30, the bound is {MAX_COSTATE_GAIN:g}); retrain it"
+        )
+    return weights
