@@ -18,9 +18,11 @@ from ..robots.examples import example_robot_data_path
 from ..robots.robot import Robot
 from ..robots.source import RobotSource
 from ..scenes import Scene
+from ..scenes.damper import SAFETY_DISTANCE
 from ..validation import is_real_number
 from .cost import Cost, InputWeights, SmoothWeights
 from .joint_limit import RULES, JointLimitCost
+from .quadratic import QuadraticCost
 
 if TYPE_CHECKING:
     from ..scenes import CollisionWorld
@@ -74,6 +76,7 @@ class ClearanceCost(Cost):
     """
 
     name = "clearance"
+    scene: Scene
     bounded = True
     switching = True
     needs_scene = True
@@ -192,6 +195,42 @@ class ClearanceCost(Cost):
             "feedback_gain": self.feedback_gain,
             "rule": self.rule,
         }
+
+    def in_scene(self, scene: Scene) -> ClearanceCost:
+        """The same cost (influence distance, bounds, K, rule) among ``scene``'s obstacles."""
+        return ClearanceCost(
+            self.robot,
+            scene,
+            influence_distance=self.influence_distance,
+            joint_limits=self.joint_limits,
+            lower=self.lower,
+            upper=self.upper,
+            feedback_gain=self.feedback_gain,
+            rule=self.rule,
+        )
+
+    def scene_free(self) -> Cost:
+        """Its joint-limit part: Zghal's cost on the same bounds, K and rule (the quadratic if without).
+
+        With an empty scene this cost's R is that cost's, bit for bit, so a critic
+        trained for it is the critic of this cost without obstacles.
+        """
+        if self.joint_limits:
+            return self._limits
+        return QuadraticCost(self.nq, feedback_gain=self.feedback_gain)
+
+    def admissible(self, robot: Robot, Q: np.ndarray) -> np.ndarray:
+        """Strictly inside the bounds and at least d_s clear (``scenes.damper.SAFETY_DISTANCE``).
+
+        Training episodes and experiment runs start from such configurations only:
+        one that starts in contact has an infinite R that pins it there.
+        """
+        rows = self._rows(Q)
+        inside = np.all((rows > self.lower) & (rows < self.upper), axis=-1)
+        clear = np.array(
+            [inside[k] and self.world.clearance(q) >= SAFETY_DISTANCE for k, q in enumerate(rows)]
+        )
+        return clear.reshape(np.shape(Q)[:-1])
 
     # -- the criterion ------------------------------------------------------------
     def joint_bounds(self, robot: Robot) -> tuple[np.ndarray, np.ndarray]:

@@ -20,6 +20,7 @@ from ..exceptions import InvalidInputError
 if TYPE_CHECKING:
     from ..kernels import Kernel
     from ..robots.robot import Robot
+    from ..scenes import Scene
 
 #: ``(q, state) -> (R diagonal, next state)``: R(theta) of one step, eq. (16) and the like.
 WeightsFunction = Callable[[np.ndarray, Any], tuple[np.ndarray, Any]]
@@ -76,6 +77,8 @@ class Cost(abc.ABC):
     needs_scene: ClassVar[bool] = False
 
     kernel_table: np.ndarray | None = None
+    #: The obstacles (and self-collision) the cost keeps the arm clear of; ``None``: a scene-free cost.
+    scene: Scene | None = None
     #: R depends on the direction of the step being taken (see :meth:`step_weights`).
     needs_direction: bool = False
 
@@ -113,6 +116,39 @@ class Cost(abc.ABC):
         The robot's limits unless the cost has bounds of its own.
         """
         return np.asarray(robot.lower), np.asarray(robot.upper)
+
+    def admissible(self, robot: Robot, Q: np.ndarray) -> np.ndarray:
+        """Which configurations ``Q`` ``(n, nq)`` a run or a training episode may start from, ``(n,)`` bool.
+
+        Inside the cost's joint bounds (where every sampled start already is); a
+        cost with a scene also asks for clearance.
+        """
+        lower, upper = self.joint_bounds(robot)
+        return np.all((Q >= lower) & (Q <= upper), axis=-1)
+
+    def gradient(self, q: np.ndarray) -> np.ndarray:
+        """dH/dtheta of the cost's criterion H(theta), shape of ``q`` (what a nullspace method descends).
+
+        Raises:
+            InvalidInputError: The cost has no criterion (R is not built from one).
+        """
+        raise InvalidInputError(
+            f"the {self.name!r} cost has no criterion H(theta) to descend; "
+            "use the joint-limit or the clearance cost"
+        )
+
+    def in_scene(self, scene: Scene) -> Cost:
+        """The same cost among ``scene``'s obstacles; a scene-free cost is itself in any scene."""
+        return self
+
+    def scene_free(self) -> Cost:
+        """The cost with its scene left out: the one whose critic this cost's SNAC runs.
+
+        A critic sees the tip and the error, never the obstacles, so a critic
+        trained without them serves a cost with them, R(theta) taken from this
+        cost. Itself for a scene-free cost.
+        """
+        return self
 
     @property
     def constant_R(self) -> np.ndarray | None:

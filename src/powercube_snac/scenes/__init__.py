@@ -6,12 +6,14 @@
 
 ``Scene`` holds the obstacles (:mod:`.obstacles`) and reads and writes its
 JSON file (:mod:`.scene`); ``CollisionWorld`` (:mod:`.world`) is a robot in a
-scene: the pairs it checks, their distances, witness points and gradients.
+scene: the pairs it checks, their distances, witness points and gradients;
+``Damper`` (:mod:`.damper`) the velocity damper of each close pair.
 The robot's own shapes come from :mod:`powercube_snac.robots.collision`.
 """
 
 from __future__ import annotations
 
+from .damper import Damper, DamperRows
 from .obstacles import OBSTACLES, Box, Capsule, Obstacle, Plane, Sphere, obstacle_from_dict
 from .scene import Scene
 from .world import CollisionWorld, Distances, Pair, collision_world
@@ -21,6 +23,8 @@ __all__ = [
     "Box",
     "Capsule",
     "CollisionWorld",
+    "Damper",
+    "DamperRows",
     "Distances",
     "Obstacle",
     "Pair",

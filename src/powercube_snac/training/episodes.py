@@ -9,6 +9,7 @@ runs the critic's closed loop on a fixed held-out set without learning.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -18,6 +19,7 @@ from ..critic import Firing, FuzzyCritic
 from ..exceptions import TrainingDivergedError
 from ..kernels import numpy_ as numpy_kernel
 from ..robots.robot import Robot
+from ..robots.sampling import sample_admissible
 from ..tasks import TrainingSpace, as_task
 
 #: Numerical floor of the NLMS normaliser.
@@ -208,5 +210,26 @@ def held_out_set(
     space = as_task("position").training_space(robot) if space is None else space
     rng = np.random.default_rng(20_240_611)
     q_lo, q_hi = cost.joint_bounds(robot)
-    q = robot.sample_configurations(n, lower, upper, seed=rng, joint_lower=q_lo, joint_upper=q_hi)
+    q = admitted_starts(robot, cost, n, lower, upper, rng)
     return q, space.held_out_targets(rng, n, lower, upper, q_lo, q_hi)
+
+
+def admitted_starts(
+    robot: Robot, cost: Cost, n: int, lower: np.ndarray, upper: np.ndarray, rng: np.random.Generator
+) -> np.ndarray:
+    """``n`` starts from ``rng``, the tip in the box, inside the cost's bounds, that the cost admits.
+
+    Collision-free for a cost with a scene (:meth:`Cost.admissible
+    <powercube_snac.costs.Cost.admissible>`); the plain sampler's draws otherwise.
+    """
+    q_lo, q_hi = cost.joint_bounds(robot)
+    return sample_admissible(
+        robot,
+        n,
+        lower,
+        upper,
+        seed=rng,
+        joint_lower=q_lo,
+        joint_upper=q_hi,
+        admissible=partial(cost.admissible, robot),
+    )

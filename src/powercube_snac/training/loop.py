@@ -46,7 +46,7 @@ from ..robots.workspace import check_box, workspace_box
 from ..tasks import Task, TrainingSpace, as_task
 from ..validation import as_box, is_real_number
 from .config import TrainingConfig, TrainingReport
-from .episodes import Batch, HeldOut, held_out_episodes, held_out_set, nlms_step, transition
+from .episodes import Batch, HeldOut, admitted_starts, held_out_episodes, held_out_set, nlms_step, transition
 from .start import initial_critic
 
 
@@ -219,10 +219,8 @@ def _prepare(
     grid: int,
 ) -> _Run:
     """The start pool (drawn from ``rng``), the held-out set, the Riccati-initialised critic."""
-    q_lo, q_hi = cost.joint_bounds(robot)
-    pool = robot.sample_configurations(
-        min(config.pool, config.targets), lower, upper, seed=rng, joint_lower=q_lo, joint_upper=q_hi
-    )
+    # Starts the cost admits (collision-free for a cost with a scene); the same draws otherwise.
+    pool = admitted_starts(robot, cost, min(config.pool, config.targets), lower, upper, rng)
     space.prepare(pool)
     held_q, held_goals = held_out_set(robot, lower, upper, cost, config.held_out, space=space)
     # A small budget makes a small pool; the held-out starts give the IK more seeds then.
