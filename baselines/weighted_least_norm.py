@@ -9,10 +9,13 @@ import numpy as np
 
 from powercube_snac import paper
 from powercube_snac.controller import Controller
+from powercube_snac.costs import Cost
 from powercube_snac.robots.robot import Robot
+from powercube_snac.safeguard import ClearanceSafeguard
+from powercube_snac.scenes import Damper, Scene
 from powercube_snac.tasks import Task
 
-from ._limits import limit_cost_and_safeguard
+from ._limits import clearance_cost, limit_cost_and_safeguard, scene_safeguard
 from .minimum_norm import TUNING_GAINS, check_gain, check_method
 
 
@@ -23,19 +26,24 @@ class WeightedLeastNorm(Controller):
     minimum-norm step is ``W^-1/2 (J W^-1/2)^+ K e`` (SVD), or
     ``W^-1 J^T (J W^-1 J^T)^-1 K e`` by Cholesky (``method="cholesky"``). A
     :class:`LimitSafeguard` covers the one unweighted step after a joint turns
-    back toward a limit.
+    back toward a limit. In a scene (``scene=`` or ``clearance=``) W is the
+    clearance cost's R (the same rule on Zghal's H plus the barrier in the
+    pairs' distances) and a :class:`~powercube_snac.safeguard.ClearanceSafeguard`
+    keeps every close pair's velocity damper.
 
     Attributes:
         gain: K.
         method: ``"svd"`` or ``"cholesky"`` (see :class:`MinimumNorm`).
-        cost: The joint-limit cost giving W and the bounds.
+        cost: The cost giving W (Zghal's on the bounds, or the clearance cost).
         safeguard: The step limiter.
+        clearance_safeguard: The damper safeguard in a scene, else ``None``.
     """
 
     name = "weighted-least-norm"
     paper_params: ClassVar[Mapping[str, float]] = {"gain": paper.K_QUADRATIC}
     tuning_grid: ClassVar[Mapping[str, tuple[float, ...]]] = {"gain": TUNING_GAINS}
     keeps_joint_bounds = True
+    keeps_clearance = True
 
     def __init__(
         self,
@@ -48,6 +56,10 @@ class WeightedLeastNorm(Controller):
         method: str = "svd",
         kernel: str = "auto",
         task: str | Task = "position",
+        scene: Scene | None = None,
+        clearance: Cost | None = None,
+        damper: Damper | None = None,
+        clearance_safeguard: bool = True,
     ) -> None:
         """Create the controller.
 
@@ -62,13 +74,23 @@ class WeightedLeastNorm(Controller):
             task: ``"position"`` (the tip position, the default), ``"pose"`` (position and
                 orientation, 6-D) or a :class:`~powercube_snac.tasks.Task`; the law runs on
                 its error ``x_d - x`` and Jacobian (other tasks than the position: numpy kernel).
+            scene: Obstacles (and self-collision) whose clearance W weighs.
+            clearance: A cost with a scene giving W instead (what ``make_controller``
+                passes); give ``scene`` or ``clearance``, not both.
+            damper: d_s, d_d and xi of the clearance safeguard.
+            clearance_safeguard: In a scene, shorten steps to keep the dampers.
         """
         super().__init__(robot, kernel=kernel, task=task)
         self.gain = check_gain(gain)
         self.rcond = float(rcond)
         self.method = method
         self._cholesky = check_method(method)
-        self.cost, self.safeguard = limit_cost_and_safeguard(robot, lower, upper, self.kernel.name)
+        limits, self.safeguard = limit_cost_and_safeguard(robot, lower, upper, self.kernel.name)
+        kept = clearance_cost(robot, scene, clearance, limits.lower, limits.upper)
+        self.cost: Cost = limits if kept is None else kept
+        self.clearance_safeguard: ClearanceSafeguard | None = scene_safeguard(
+            robot, kept, damper, clearance_safeguard, self.safeguard
+        )
         self._weights = self.cost.weights_function(self.kernel)
         self._task = self.kernel.task_step
         self._state: Any = None
@@ -79,7 +101,7 @@ class WeightedLeastNorm(Controller):
         self._state = self.cost.initial_state()
 
     def control_law(self, q: np.ndarray, x: np.ndarray, J: np.ndarray, x_d: np.ndarray) -> np.ndarray:
-        """Dtheta = W^-1/2 (J W^-1/2)^+ K e, then the safeguard."""
+        """Dtheta = W^-1/2 (J W^-1/2)^+ K e, then the safeguards."""
         W, self._state = self._weights(q, self._state)
-        dq = self._task(x, x_d, self.gain, J, W, 0.0, self.rcond, self._cholesky)
-        return self.safeguard(q, dq)
+        dq = self.safeguard(q, self._task(x, x_d, self.gain, J, W, 0.0, self.rcond, self._cholesky))
+        return dq if self.clearance_safeguard is None else self.clearance_safeguard(q, dq)

@@ -54,6 +54,8 @@ class Controller(abc.ABC):
     tuning_grid: ClassVar[Mapping[str, tuple[float, ...]]] = {}
     #: Built with the cost's joint bounds (``lower``, ``upper``): the limit-aware controllers.
     keeps_joint_bounds: ClassVar[bool] = False
+    #: Built with a cost that has a scene as ``clearance=cost``: the controllers that keep clear of it.
+    keeps_clearance: ClassVar[bool] = False
     #: Learns from measured transitions: runs only in experiments that feed it measurements.
     learns_online: ClassVar[bool] = False
     #: A peer library's controller (Pink, mink): in a comparison by default only where the
@@ -129,12 +131,17 @@ class Controller(abc.ABC):
         """The controller for ``robot`` under ``cost`` on ``task``: its paper setting updated by ``params``.
 
         ``critics`` serves the controllers that need a trained critic; the others
-        ignore it. Limit-aware controllers get the cost's joint bounds.
+        ignore it. Limit-aware controllers get the cost's joint bounds, and the
+        clearance-aware ones a cost with a scene as ``clearance=`` (its scene and criterion).
 
         Raises:
             InvalidInputError: A gain the controller does not have.
         """
-        bounds = dict(zip(("lower", "upper"), cost.joint_bounds(robot))) if cls.keeps_joint_bounds else {}
+        bounds: dict[str, Any] = (
+            dict(zip(("lower", "upper"), cost.joint_bounds(robot))) if cls.keeps_joint_bounds else {}
+        )
+        if cls.keeps_clearance and cost.scene is not None:
+            bounds["clearance"] = cost
         return cls(robot, task=task, **bounds, **cls.gains(params))  # type: ignore[arg-type]
 
     @classmethod

@@ -19,7 +19,8 @@ from ..costs import Cost, cost_from_params
 from ..critic import FuzzyCritic
 from ..exceptions import InvalidInputError, RobotMismatchError
 from ..robots.robot import Robot
-from ..safeguard import LimitSafeguard
+from ..safeguard import ClearanceSafeguard, LimitSafeguard
+from ..scenes import Damper
 from ..tasks import Task, as_task
 
 
@@ -33,6 +34,9 @@ class SNAC(Controller):
         safeguard: Step limiter keeping joints inside the joint-limit cost's
             bounds (``None`` for the quadratic cost); ``safeguard.activations``
             counts the steps it shortened.
+        clearance_safeguard: Under a cost with a scene, the step limiter keeping
+            every close pair's velocity damper (``None`` otherwise, see
+            :class:`~powercube_snac.safeguard.ClearanceSafeguard`).
         overshoot_guard: Whether steps are shortened where the linearised model
             says they overshoot (see ``__init__``).
         guard_activations: Steps the overshoot guard shortened so far.
@@ -57,6 +61,7 @@ class SNAC(Controller):
         overshoot_guard: bool = False,
         task: str | Task | dict[str, Any] | None = None,
         descent_fallback: bool = True,
+        damper: Damper | None = None,
     ) -> None:
         """Create the controller.
 
@@ -86,6 +91,8 @@ class SNAC(Controller):
                 On the pose task it acts on the 6-D error alike.
             task: If given, the task the critic must be for (a check: the task
                 always comes from the critic); ``None`` accepts the critic's.
+            damper: Settings of the clearance safeguard under a cost with a scene (and
+                ``safeguard``), :class:`~powercube_snac.scenes.Damper` (``None``: its defaults).
 
         Raises:
             UnknownNameError: ``kernel`` is not a backend name.
@@ -106,13 +113,10 @@ class SNAC(Controller):
         self.cost = cost
         self.overshoot_guard = bool(overshoot_guard)
         self.descent_fallback = bool(descent_fallback)
-        self.guard_activations = 0
-        self.descent_fallbacks = 0
+        self.guard_activations = self.descent_fallbacks = 0
         self._guard = self.kernel.overshoot_guard
-        self.safeguard = (
-            LimitSafeguard(*cost.joint_bounds(robot), kernel=self.kernel.name)
-            if safeguard and cost.bounded
-            else None
+        self.safeguard, self.clearance_safeguard = _safeguards(
+            robot, cost, safeguard, damper, self.kernel.name
         )
         # Other tasks than the position run in the numpy kernel (Controller), whose law takes any m.
         self._law = self.kernel.snac_law
@@ -208,6 +212,8 @@ class SNAC(Controller):
             dq = self._shorten(x, x_d, J, dq, R)
         if self.safeguard is not None:
             dq = self.safeguard(q, dq)
+        if self.clearance_safeguard is not None:
+            dq = self.clearance_safeguard(q, dq)
         if clamped:
             critic.clamped_count += 1
         return dq
@@ -307,6 +313,10 @@ def _critic_cost(robot: Robot, critic: FuzzyCritic, cost: Cost | None) -> Cost:
         cost = cost_from_params(critic.cost["name"], robot.nq, critic.cost["params"])
     if cost.nq != robot.nq:
         raise RobotMismatchError(f"cost is for {cost.nq} joints, robot has {robot.nq}")
+    if critic.cost and critic.cost.get("name") != cost.name and cost.scene_free() is not cost:
+        # A cost with a scene runs a critic trained without it: the critic of its scene-free part.
+        _critic_cost(robot, critic, cost.scene_free())
+        return cost
     if critic.cost and critic.cost.get("name") != cost.name:
         raise RobotMismatchError(
             f"critic was trained for the {critic.cost.get('name')!r} cost, not {cost.name!r}; "
@@ -322,6 +332,17 @@ def _critic_cost(robot: Robot, critic: FuzzyCritic, cost: Cost | None) -> Cost:
             + "); load the critic trained for this cost, or pass cost=None to use the critic's own"
         )
     return cost
+
+
+def _safeguards(
+    robot: Robot, cost: Cost, enabled: bool, damper: Damper | None, kernel: str
+) -> tuple[LimitSafeguard | None, ClearanceSafeguard | None]:
+    """The limit safeguard under a cost with bounds, the clearance safeguard under one with a scene."""
+    if not enabled:
+        return None, None
+    limits = LimitSafeguard(*cost.joint_bounds(robot), kernel=kernel) if cost.bounded else None
+    scene = cost.scene
+    return limits, None if scene is None else ClearanceSafeguard(scene.world(robot), damper, limits=limits)
 
 
 def _descent_step(e: np.ndarray, J: np.ndarray, inverse_R: np.ndarray, dq: np.ndarray) -> np.ndarray:

@@ -22,20 +22,28 @@ from ..robots.collision import z_axis_to
 if TYPE_CHECKING:
     from .world import CollisionWorld
 
-#: MuJoCo's GJK/EPA tolerance and iteration cap in the check.
-_CCD_TOLERANCE, _CCD_ITERATIONS = 1e-12, 10_000
+#: MuJoCo's GJK/EPA tolerance and iteration cap in the check (and in mink's model of a scene).
+CCD_TOLERANCE, CCD_ITERATIONS = 1e-12, 10_000
 
 
 def _numbers(values: object) -> str:
     return " ".join(f"{float(v):.17g}" for v in np.ravel(np.asarray(values, dtype=float)))
 
 
-def _geom(name: str, shape: Any, placement: pin.SE3, mujoco: Any) -> str:
-    """The MJCF of one coal primitive at ``placement``."""
+def geom_xml(name: str, shape: Any, placement: pin.SE3) -> str:
+    """The MJCF ``<geom>`` of one coal primitive at ``placement`` (in the frame of the body it is put in).
+
+    MuJoCo sizes are half-sizes; a coal half-space (the solid below n . x = d)
+    becomes a plane geom through n d with its z axis along n.
+
+    Raises:
+        InvalidInputError: The shape is not a box, cylinder, capsule, sphere or half-space.
+    """
     kind = type(shape).__name__
-    if kind == "Halfspace":  # the solid below n . x = d: a plane geom through n d, its z along n
+    if kind == "Halfspace":
         normal = np.asarray(shape.n, dtype=float)
-        return _placed(name, "plane", "0 0 1", normal * float(shape.d), z_axis_to(normal), mujoco)
+        plane = pin.SE3(z_axis_to(normal), normal * float(shape.d))
+        return _placed(name, "plane", "0 0 1", placement * plane)
     sizes = {
         "Box": lambda: shape.halfSide,
         "Cylinder": lambda: [shape.radius, shape.halfLength],
@@ -44,18 +52,16 @@ def _geom(name: str, shape: Any, placement: pin.SE3, mujoco: Any) -> str:
     }
     if kind not in sizes:
         raise InvalidInputError(
-            f"shape {name} is a {kind}; the MuJoCo check takes primitives only (use meshes='capsule')"
+            f"shape {name} is a {kind}; MuJoCo geoms are made of primitives only (use meshes='capsule')"
         )
-    size = _numbers(sizes[kind]())
-    return _placed(name, kind.lower(), size, placement.translation, placement.rotation, mujoco)
+    return _placed(name, kind.lower(), _numbers(sizes[kind]()), placement)
 
 
-def _placed(name: str, kind: str, size: str, position: Any, rotation: Any, mujoco: Any) -> str:
-    quaternion = np.zeros(4)
-    mujoco.mju_mat2Quat(quaternion, np.asarray(rotation, dtype=float).ravel())
+def _placed(name: str, kind: str, size: str, placement: pin.SE3) -> str:
+    x, y, z, w = pin.Quaternion(placement.rotation).coeffs()
     return (
-        f'<body pos="{_numbers(position)}" quat="{_numbers(quaternion)}">'
-        f'<geom name="{name}" type="{kind}" size="{size}"/></body>'
+        f'<geom name="{name}" type="{kind}" size="{size}" pos="{_numbers(placement.translation)}" '
+        f'quat="{_numbers([w, x, y, z])}"/>'
     )
 
 
@@ -84,9 +90,9 @@ def mujoco_distances(world: CollisionWorld, q: object) -> tuple[np.ndarray, np.n
     pin.forwardKinematics(robot.model, robot.data, robot.check_configuration(q))
     pin.updateGeometryPlacements(robot.model, robot.data, world.model, data)
     shapes = world.model.geometryObjects
-    bodies = "".join(_geom(f"g{k}", shape.geometry, data.oMg[k], mujoco) for k, shape in enumerate(shapes))
+    bodies = "".join(geom_xml(f"g{k}", shape.geometry, data.oMg[k]) for k, shape in enumerate(shapes))
     model = mujoco.MjModel.from_xml_string(f"<mujoco><worldbody>{bodies}</worldbody></mujoco>")
-    model.opt.ccd_tolerance, model.opt.ccd_iterations = _CCD_TOLERANCE, _CCD_ITERATIONS
+    model.opt.ccd_tolerance, model.opt.ccd_iterations = CCD_TOLERANCE, CCD_ITERATIONS
     mj_data = mujoco.MjData(model)
     mujoco.mj_forward(model, mj_data)
     distance, fromto = np.empty(len(world.pairs)), np.empty((len(world.pairs), 6))

@@ -11,14 +11,23 @@ import numpy as np
 import pinocchio as pin
 
 from ...robots.robot import Robot
-from .mujoco_model import TOOL_SITE, mujoco_xml
+from ...scenes.mujoco_twin import CCD_ITERATIONS, CCD_TOLERANCE
+from .mujoco_model import GEOM_PREFIX, TOOL_SITE, mujoco_xml
 from .peer import PeerController, optional
 
 
 class MinkController(PeerController):
     """mink's ``solve_ik`` on the MuJoCo model of :func:`mujoco_xml` (module docstring).
 
-    Limits: mink's configuration limit and a velocity limit at the robot's speed limits.
+    Limits: mink's configuration limit and a velocity limit at the robot's speed limits. In a
+    scene, a ``CollisionAvoidanceLimit`` on our pairs of geoms of the MuJoCo model (our
+    shapes, :func:`mujoco_xml` with the world), minimum distance d_s, detection
+    distance d_d, gain (1 - xi) dt (mink's row is -J dtheta <= gain (d - d_s) / dt).
+    mink leaves out the pairs of a body and its parent, which for it includes
+    the first moving body and the world's obstacles (:attr:`unguarded_pairs`).
+
+    Attributes:
+        unguarded_pairs: Our pairs mink's limit does not guard (empty without a scene).
     """
 
     name = "mink"
@@ -33,8 +42,11 @@ class MinkController(PeerController):
         mujoco = optional("mujoco", "the mink controller")
         mink = optional("mink", "the mink controller")
         super().__init__(robot, **kwargs)
-        self._mink = mink
-        self.mj_model = mujoco.MjModel.from_xml_string(mujoco_xml(robot, lower=self.lower, upper=self.upper))
+        self._mink, self._mujoco = mink, mujoco
+        world = self.world
+        xml = mujoco_xml(robot, lower=self.lower, upper=self.upper, world=world)
+        self.mj_model = mujoco.MjModel.from_xml_string(xml)
+        self.mj_model.opt.ccd_tolerance, self.mj_model.opt.ccd_iterations = CCD_TOLERANCE, CCD_ITERATIONS
         self._configuration = mink.Configuration(self.mj_model)
         position_cost, orientation_cost = self.costs
         self._frame = mink.FrameTask(
@@ -44,6 +56,32 @@ class MinkController(PeerController):
         self._tasks = [self._frame, self._posture]
         speeds = dict(zip(robot.joint_names, robot.velocity_limit.tolist()))
         self._limits = [mink.ConfigurationLimit(self.mj_model), mink.VelocityLimit(self.mj_model, speeds)]
+        self.unguarded_pairs: tuple[str, ...] = ()
+        if world is not None and world.pairs:
+            pairs = [
+                ([f"{GEOM_PREFIX}{p.first}"], [f"{GEOM_PREFIX}{p.second}"])
+                for p in world.model.collisionPairs
+            ]
+            limit = mink.CollisionAvoidanceLimit(
+                self.mj_model,
+                pairs,
+                gain=(1.0 - self.damper.xi) * self.dt,
+                minimum_distance_from_collisions=self.damper.safety_distance,
+                collision_detection_distance=self.damper.detection_distance,
+            )
+            guarded = {tuple(pair) for pair in limit.geom_id_pairs}
+            self.unguarded_pairs = tuple(
+                f"{pair.first}-{pair.second}"
+                for pair, ids in zip(world.pairs, world.model.collisionPairs)
+                if tuple(sorted((self._geom(ids.first), self._geom(ids.second)))) not in guarded
+            )
+            self._limits.append(limit)
+
+    def _geom(self, shape: int) -> int:
+        """The MuJoCo geom id of shape ``shape`` of the world."""
+        return int(
+            self._mujoco.mj_name2id(self.mj_model, self._mujoco.mjtObj.mjOBJ_GEOM, f"{GEOM_PREFIX}{shape}")
+        )
 
     def _placement(self, q: np.ndarray) -> pin.SE3:
         transform = self._configuration.get_transform_frame_to_world(TOOL_SITE, "site")

@@ -7,12 +7,20 @@ every link, fuses fixed links unless told not to and loads the meshes.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import pinocchio as pin
 
 from ...exceptions import InvalidInputError
 from ...robots.robot import Robot, tip_frame_id
+from ...scenes.mujoco_twin import geom_xml
 
+if TYPE_CHECKING:
+    from ...scenes import CollisionWorld
+
+#: Prefix of the geom of shape k of a collision world in the MuJoCo model: ``f"{GEOM_PREFIX}{k}"``.
+GEOM_PREFIX = "powercube_snac_shape_"
 #: Name of the tool frame the peers track: a site of the MuJoCo model of :func:`mujoco_xml`, and
 #: an operational frame added to Pink's copy of the Pinocchio model (the tip's own name may be
 #: ambiguous there, as in the Z1, where a joint and a body share it).
@@ -23,8 +31,24 @@ def _vector(values: np.ndarray) -> str:
     return " ".join(repr(float(v)) for v in values)
 
 
+def _world_geoms(world: CollisionWorld | None) -> dict[int, list[str]]:
+    """The MJCF geoms of every shape of ``world`` (robot shapes, obstacles), by the joint carrying them."""
+    geoms: dict[int, list[str]] = {}
+    if world is None:
+        return geoms
+    for k, shape in enumerate(world.model.geometryObjects):
+        line = geom_xml(f"{GEOM_PREFIX}{k}", shape.geometry, shape.placement)
+        geoms.setdefault(int(shape.parentJoint), []).append(line)
+    return geoms
+
+
 def mujoco_xml(
-    robot: Robot, *, site: str = TOOL_SITE, lower: np.ndarray | None = None, upper: np.ndarray | None = None
+    robot: Robot,
+    *,
+    site: str = TOOL_SITE,
+    lower: np.ndarray | None = None,
+    upper: np.ndarray | None = None,
+    world: CollisionWorld | None = None,
 ) -> str:
     """MJCF text of the robot's chain, from its Pinocchio model, with the tool frame as a site.
 
@@ -32,11 +56,17 @@ def mujoco_xml(
     frame, with a hinge (revolute) or slide (prismatic) joint on the joint's
     axis and the robot's limits (or ``lower``/``upper`` [rad]); the tool frame
     is the site ``site`` on the body of its joint. Each body has a small inertial (MuJoCo needs one on
-    moving bodies; the kinematics never read it).
+    moving bodies; the kinematics never read it). With ``world``, every shape of
+    the collision world is a geom ``GEOM_PREFIX + k`` (k its index in
+    ``world.model``) on the body of its joint, placed as Pinocchio places it, and
+    the obstacles and the base's shapes are geoms of the world body: MuJoCo's
+    distances are then those of the same primitives (capsules for meshes).
 
     Raises:
-        InvalidInputError: A joint is neither revolute nor prismatic about one axis.
+        InvalidInputError: A joint is neither revolute nor prismatic about one axis,
+            or a shape of ``world`` is not a primitive.
     """
+    geoms = _world_geoms(world)
     model = robot.model
     low = robot.lower if lower is None else lower
     high = robot.upper if upper is None else upper
@@ -47,6 +77,7 @@ def mujoco_xml(
         f'<mujoco model="{robot.name}">',
         '  <compiler angle="radian" autolimits="true"/>',
         "  <worldbody>",
+        *(f"    {line}" for line in geoms.get(0, [])),
     ]
     for j in range(1, model.njoints):
         joint = model.joints[j]
@@ -71,6 +102,7 @@ def mujoco_xml(
             f'{indent}  <inertial pos="0 0 0" mass="0.001" diaginertia="1e-6 1e-6 1e-6"/>',
             f'{indent}  <joint name="{model.names[j]}" type="{kind}" axis="{_vector(axis)}" '
             f'range="{_vector(np.array([low[j - 1], high[j - 1]]))}" limited="true"/>',
+            *(f"{indent}  {line}" for line in geoms.get(j, [])),
         ]
         if j == frame.parentJoint:
             x, y, z, w = pin.Quaternion(frame.placement.rotation).coeffs()

@@ -17,6 +17,16 @@ Pinocchio model with the tool frame added under a name of its own
 (:data:`~.mujoco_model.TOOL_SITE`); mink on a MuJoCo model written from that same
 Pinocchio model (:func:`~.mujoco_model.mujoco_xml`).
 
+In a scene (``scene=``, or ``clearance=`` a cost with one, as the comparison
+builds them), each peer keeps clear of it with its own tool, set to the
+velocity damper of the other clearance-aware controllers
+(:mod:`powercube_snac.scenes.damper`): Pink a ``SelfCollisionBarrier`` on the
+collision world's own ``GeometryModel`` (robot shapes and obstacles, our
+pairs), mink a ``CollisionAvoidanceLimit`` on our pairs of a MuJoCo model whose
+geoms are our shapes. Both libraries divide by the period dt in their own way;
+their gains are chosen so that each pair may close ``1 - xi`` of its way to
+d_s per step, as our damper allows.
+
 The peer libraries are optional (the ``bench`` extra): a controller whose
 library is missing raises :class:`~powercube_snac.PeerDependencyError` naming
 ``pip install "powercube-snac[bench]"``; :meth:`PeerController.available` says
@@ -39,6 +49,7 @@ import qpsolvers
 from ... import paper
 from ...baselines.minimum_norm import check_gain
 from ...controller import Controller
+from ...costs import Cost
 from ...exceptions import (
     ExperimentNotApplicable,
     InvalidInputError,
@@ -47,6 +58,7 @@ from ...exceptions import (
     SolverNotFound,
 )
 from ...robots.robot import Robot
+from ...scenes import CollisionWorld, Damper, Scene
 from ...tasks import Task
 from ...validation import as_vector
 
@@ -73,10 +85,13 @@ class PeerController(Controller):
         dt: The period of one step [s]; the peer's velocity times ``dt`` is the step.
         posture_cost: Weight of the posture task.
         solver: The qpsolvers backend.
+        world: The robot in the scene it keeps clear of (``None``: no scene).
+        damper: d_s, d_d and xi of its barrier or limit.
     """
 
     paper_params: ClassVar[Mapping[str, float]] = {"gain": paper.K_QUADRATIC, "posture_cost": POSTURE_COST}
     keeps_joint_bounds = True
+    keeps_clearance = True
     peer = True
     #: The optional modules the peer imports.
     modules: ClassVar[tuple[str, ...]] = ()
@@ -98,6 +113,9 @@ class PeerController(Controller):
         task: str | Task = "position",
         lower: object | None = None,
         upper: object | None = None,
+        scene: Scene | None = None,
+        clearance: Cost | None = None,
+        damper: Damper | None = None,
     ) -> None:
         """Create the controller.
 
@@ -113,6 +131,10 @@ class PeerController(Controller):
                 robot's limits by default; the joint-limit cost's bounds in a comparison,
                 as the limit-aware baselines get them).
             upper: Upper joint bounds [rad].
+            scene: Obstacles (and self-collision) to keep clear of.
+            clearance: A cost with a scene to keep clear of instead (what
+                ``make_controller`` passes); give ``scene`` or ``clearance``, not both.
+            damper: d_s, d_d and xi of the peer's barrier or limit.
 
         Raises:
             PeerDependencyError: The peer library is not installed.
@@ -139,6 +161,11 @@ class PeerController(Controller):
             )
         #: (position cost, orientation cost) of the frame task: 1 and l (0 for the position task).
         self.costs = costs
+        if scene is not None and clearance is not None:
+            raise InvalidInputError("pass scene= or clearance= (a cost with a scene), not both")
+        kept = clearance.scene if clearance is not None else scene
+        self.world: CollisionWorld | None = None if kept is None else kept.world(robot)
+        self.damper = Damper() if damper is None else damper
 
     def _solve_problem(self, problem: qpsolvers.Problem, q: np.ndarray) -> np.ndarray:
         """The step ``dtheta``, the solution of the peer's QP (``solve_ik`` without its limit log).

@@ -7,6 +7,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from ...robots.collision import new_geometry_data
 from ...robots.robot import Robot, tip_frame_id
 from .mujoco_model import TOOL_SITE
 from .peer import PeerController, optional
@@ -15,7 +16,12 @@ from .peer import PeerController, optional
 class PinkController(PeerController):
     """Pink's ``solve_ik`` on the robot's Pinocchio model (module docstring).
 
-    Pink's default limits: the configuration and the speed limits of the model.
+    Pink's default limits: the configuration and the speed limits of the model. In a
+    scene, a ``SelfCollisionBarrier`` over every pair of the collision world's
+    ``GeometryModel`` (obstacle pairs too), its distances in a ``GeometryData``
+    with our tolerances: h = d - d_s per pair, gain (1 - xi) / dt (Pink's row is
+    -J dtheta / dt <= gain h), no safe-displacement term (a pull toward standing
+    still that the other controllers do not have).
     """
 
     name = "pink"
@@ -38,7 +44,25 @@ class PinkController(PeerController):
         model.addFrame(
             pin.Frame(TOOL_SITE, tip.parentJoint, tip.parentFrame, tip.placement, pin.FrameType.OP_FRAME)
         )
-        self._configuration = pink.Configuration(model, model.createData(), pin.neutral(model))
+        world = self.world
+        self._configuration = pink.Configuration(
+            model,
+            model.createData(),
+            pin.neutral(model),
+            collision_model=None if world is None else world.model,
+            collision_data=None if world is None else new_geometry_data(world.model),
+        )
+        self._barriers = []
+        if world is not None and world.pairs:
+            barriers = optional("pink.barriers", "the Pink controller's collision barrier")
+            self._barriers = [
+                barriers.SelfCollisionBarrier(
+                    len(world.pairs),
+                    gain=(1.0 - self.damper.xi) / self.dt,
+                    safe_displacement_gain=0.0,
+                    d_min=self.damper.safety_distance,
+                )
+            ]
         position_cost, orientation_cost = self.costs
         self._frame = tasks.FrameTask(
             TOOL_SITE, position_cost=position_cost, orientation_cost=orientation_cost, gain=self.gain
@@ -54,4 +78,5 @@ class PinkController(PeerController):
         configuration.update(q)
         self._frame.set_target(self._goal(q, target))
         self._posture.set_target(q)
-        return self._solve_problem(self._pink.build_ik(configuration, self._tasks, self.dt), q)
+        problem = self._pink.build_ik(configuration, self._tasks, self.dt, barriers=self._barriers)
+        return self._solve_problem(problem, q)
