@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 import powercube_snac as ps
-from powercube_snac.commands.compare import build_parser
+from powercube_snac.commands.compare import build_parser, chosen_costs
 from powercube_snac.costs import COSTS, ClearanceCost, make_cost
-from powercube_snac.experiments import paper_setup
+from powercube_snac.experiments import default_experiments, paper_setup
 from powercube_snac.scenes import Box, Scene, Sphere
 
 # A ball beside the elbow of the configuration below, a box near the wrist.
@@ -39,8 +39,15 @@ def test_it_is_registered_and_needs_a_scene(robot: ps.Robot, cost: ClearanceCost
     assert COSTS["clearance"] is ClearanceCost and cost.needs_scene and cost.bounded
     with pytest.raises(ps.InvalidInputError, match=r"make_cost\(robot, 'clearance', scene=Scene"):
         make_cost(robot, "clearance")
-    # A run without a scene (compare's default costs) leaves it out.
-    assert build_parser().parse_args([]).costs == ["quadratic", "joint-limit"]
+    # A run without a scene (compare's default costs) leaves it out; a --scene or an experiment
+    # with scenes of its own adds it.
+    args = build_parser().parse_args([])
+    args.loaded_scene = None
+    setup = paper_setup()
+    names = [c.name for c in chosen_costs(args, robot, setup, default_experiments())]
+    assert names == ["quadratic", "joint-limit"]
+    with_scenes = [c.name for c in chosen_costs(args, robot, setup, ["scene-family"])]
+    assert with_scenes == ["quadratic", "joint-limit", "clearance"]
 
 
 def test_the_barrier_is_the_sum_over_close_pairs(robot: ps.Robot, cost: ClearanceCost) -> None:

@@ -7,7 +7,12 @@ section 8 (``--json``) and figures (``--plots``). ``--urdf PATH --tip FRAME``
 runs the same comparison on another arm. ``--task pose`` runs the pose
 experiments instead (position and orientation of the tool, issue 15) with every
 controller built for the pose task, and reports orientation errors [mrad]
-beside position errors [mm].
+beside position errors [mm]. ``--scene FILE`` puts a scene's obstacles around
+the arm in every experiment: the clearance cost joins the costs (its
+controllers keep clear of the scene) and every row gains ``collision_runs`` and
+``min_clearance_mm``; the experiments with scenes of their own
+(``ellipse-obstacle``, ``shelf``, ``scene-family``, ``self-collision``) run when
+named in ``--experiments``.
 """
 
 from __future__ import annotations
@@ -43,10 +48,19 @@ from ..controllers import CONTROLLERS, SNAC, controller_class, default_controlle
 from ..costs import COSTS, Cost
 from ..critic import FuzzyCritic
 from ..exceptions import InvalidInputError, NotRedundantError, PowercubeSnacError
-from ..experiments import EXPERIMENTS, Settings, Setup, available_experiments, find_experiment, paper_setup
+from ..experiments import (
+    EXPERIMENTS,
+    Settings,
+    Setup,
+    available_experiments,
+    default_experiments,
+    find_experiment,
+    paper_setup,
+)
 from ..files import write_text_atomically
 from ..robots.robot import Robot
 from ..robots.workspace import workspace_box
+from ..scenes import Scene
 from ..tasks import TASKS, as_task
 from ..training.loop import train
 
@@ -56,6 +70,22 @@ def chosen_controllers(args: argparse.Namespace) -> list[str]:
     if getattr(args, "controllers", None):
         return list(args.controllers)
     return default_controllers(getattr(args, "task", "position"))
+
+
+def add_scene_options(parser: argparse.ArgumentParser) -> None:
+    """``--scene FILE`` (obstacles in every experiment) and ``--scenes N`` (the scene families' size)."""
+    parser.add_argument(
+        "--scene",
+        type=Path,
+        metavar="FILE",
+        help="a scene file (powercube_snac.scenes): its obstacles around the arm in every experiment",
+    )
+    parser.add_argument(
+        "--scenes",
+        type=positive_int,
+        default=50,
+        help="scenes of the scene-family and self-collision experiments [50]",
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -78,8 +108,13 @@ def build_parser() -> argparse.ArgumentParser:
         choices=sorted({*EXPERIMENTS, *(n for task in TASKS for n in available_experiments(task))}),
         help="experiments of the task [all of them]",
     )
-    scene_free = [name for name, cost in COSTS.items() if not cost.needs_scene]
-    parser.add_argument("--costs", nargs="+", default=scene_free, choices=list(COSTS))
+    parser.add_argument(
+        "--costs",
+        nargs="+",
+        choices=list(COSTS),
+        help="costs [without a scene; with --scene or an experiment with scenes, the clearance cost too]",
+    )
+    add_scene_options(parser)
     parser.add_argument(
         "--controllers",
         nargs="+",
@@ -134,7 +169,14 @@ def settings_from_args(args: argparse.Namespace, setup: Setup) -> Settings:
     starts = getattr(args, "ellipse_starts", None)
     starts = starts if starts is not None else (3 if args.quick else 20)
     return Settings.of(
-        setup, seed=args.seed, runs=runs, steps=steps, optimal=not args.no_optimal, ellipse_starts=starts
+        setup,
+        seed=args.seed,
+        runs=runs,
+        steps=steps,
+        optimal=not args.no_optimal,
+        ellipse_starts=starts,
+        scene=getattr(args, "loaded_scene", None),
+        scene_count=getattr(args, "scenes", 50),
     )
 
 
@@ -180,6 +222,18 @@ def snac_factory(robot: Robot, args: argparse.Namespace) -> tuple[CriticSource, 
     shipped = [] if another else shipped_for(robot, task)
 
     def factory(cost: Cost) -> SNAC:
+        if cost.scene_free() is not cost and not (
+            cost.name in loaded and loaded[cost.name].cost.scene == cost.scene
+        ):
+            # A critic sees no obstacles: the scene-free cost's critic, R(theta) from this cost.
+            free = factory(cost.scene_free())
+            return SNAC(
+                robot,
+                _fresh(free.critic),
+                cost,
+                overshoot_guard=free.overshoot_guard,
+                descent_fallback=free.descent_fallback,
+            )
         if cost.name in loaded:
             # The critic's own cost: a joint-limit critic trained with another --rule keeps it.
             return SNAC(robot, _fresh(loaded[cost.name].critic), overshoot_guard=args.overshoot_guard)
@@ -216,7 +270,7 @@ def _experiments(args: argparse.Namespace) -> list[str]:
     task = as_task(args.task)
     own = available_experiments(task)
     if args.experiments is None:
-        return own
+        return default_experiments(task)
     other = [name for name in args.experiments if name not in own and name not in EXPERIMENTS]
     other += [n for n in args.experiments if n in EXPERIMENTS and not EXPERIMENTS[n].runs_for(task)]
     if other:
@@ -227,19 +281,34 @@ def _experiments(args: argparse.Namespace) -> list[str]:
     return [find_experiment(name, task).row_name(task) for name in args.experiments]
 
 
+def chosen_costs(args: argparse.Namespace, robot: Robot, setup: Setup, experiments: list[str]) -> list[Cost]:
+    """The ``--costs`` (by default the scene-free ones, and those with a scene where there is one).
+
+    A cost with a scene is built in the ``--scene`` (empty without one: the
+    experiments with scenes of their own put it in each of theirs).
+    """
+    scene = args.loaded_scene if args.loaded_scene is not None else Scene()
+    with_scenes = args.loaded_scene is not None or any(
+        not find_experiment(e, args.task).by_default for e in experiments
+    )
+    names = args.costs or [n for n, cls in COSTS.items() if with_scenes or not cls.needs_scene]
+    return [setup.cost(robot, n, **({"scene": scene} if COSTS[n].needs_scene else {})) for n in names]
+
+
 @warnings_as_lines()
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command; returns the exit status."""
     args = build_parser().parse_args(argv)
     args.controllers = chosen_controllers(args)
     try:
+        args.loaded_scene = None if args.scene is None else Scene.load(args.scene)
         robot = load_robot(args.urdf, args.tip, args.robot)
         factory, setup = snac_factory(robot, args)
         settings = settings_from_args(args, setup)
         if not args.no_tuned:
             settings = replace(settings, tuned=load_tuned(robot, args.tuned))
-        costs = [setup.cost(robot, name) for name in args.costs]
         experiments = _experiments(args)
+        costs = chosen_costs(args, robot, setup, experiments)
         total = len(experiments) * len(costs) * len(args.controllers)
         if settings.optimal:
             total += sum(find_experiment(e, args.task).optimal for e in experiments) * len(costs)
@@ -272,4 +341,4 @@ def main(argv: Sequence[str] | None = None) -> int:
     return 0
 
 
-__all__ = ["build_parser", "main", "settings_from_args", "snac_factory"]
+__all__ = ["add_scene_options", "build_parser", "chosen_costs", "main", "settings_from_args", "snac_factory"]

@@ -13,6 +13,7 @@ from typing import Any
 from ..columns import Row
 from ..controllers import CONTROLLERS
 from ..experiments import ExperimentResult, find_experiment
+from ..experiments.clearance import clearance_columns
 from .labels import TOLERANCE, verdict
 from .run import Comparison
 
@@ -81,7 +82,10 @@ def experiment_table(comparison: Comparison, experiment: str) -> str:
     results = [r for r in comparison.results if r.experiment == experiment]
     task = results[0].task
     record = find_experiment(experiment, task)
-    columns = record.columns(task)
+    columns = list(record.columns(task))
+    shown = {getattr(c, "fields", None) for c in columns}
+    if comparison.settings.scene is not None and "collision_runs" not in shown:  # run in the --scene
+        columns += clearance_columns()
     watched = comparison.settings.watched_joint
     label = watched.label if watched is not None else "joint"
     rows = []

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -14,6 +15,7 @@ from ..costs import Cost
 from ..environment import describe_environment
 from ..exceptions import ExperimentNotApplicable, PeerDependencyError, UnknownNameError
 from ..experiments import EXPERIMENTS, Experiment, ExperimentResult, Settings, find_experiment
+from ..experiments.clearance import measured
 from ..optimal import add_optimal_reference
 from ..robots.robot import Robot
 from ..tasks import Task, as_task
@@ -128,7 +130,13 @@ def _run_rows(
     for kind, params in [("paper", None)] + ([("tuned", tuned)] if tuned is not None else []):
         try:
             controller = make_controller(name, robot, cost, task=task, critics=critics, params=params)
-            result = experiment.run(controller, cost, settings)
+            # The row's controller for the cost in another scene (experiments with scenes of their own).
+            build = partial(make_controller, name, robot, task=task, critics=critics, params=params)
+            result = measured(
+                experiment.run(controller, cost, replace(settings, controller_for=build)),
+                robot,
+                settings.scene,
+            )
         except (ExperimentNotApplicable, PeerDependencyError) as exc:
             comparison.skipped.append(f"{label if kind == 'paper' else label + ' [tuned]'}: {exc}")
             continue
@@ -155,7 +163,8 @@ def run_comparison(
         critics: Builds the SNAC for a cost (``None`` to run baselines only); for the pose
             task, SNACs of the pose task.
         experiments: Names of experiments that run for the task (registry or row names,
-            :func:`~powercube_snac.experiments.available_experiments`); all of them by default.
+            :func:`~powercube_snac.experiments.available_experiments`); by default those
+            of :func:`~powercube_snac.experiments.default_experiments`.
         controllers: Names in :data:`~powercube_snac.controllers.CONTROLLERS` (a peer
             that is not installed is skipped with the reason); by default the task's
             (:func:`~powercube_snac.controllers.default_controllers`).
@@ -171,7 +180,7 @@ def run_comparison(
     settings = Settings() if settings is None else settings
     checked_task = as_task(task)
     chosen = (
-        [e for e in EXPERIMENTS.values() if e.runs_for(checked_task)]
+        [e for e in EXPERIMENTS.values() if e.runs_for(checked_task) and e.by_default]
         if experiments is None
         else [find_experiment(name, checked_task) for name in experiments]
     )

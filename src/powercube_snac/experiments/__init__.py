@@ -13,16 +13,19 @@ from __future__ import annotations
 
 from ..exceptions import UnknownNameError
 from ..tasks import Task, as_task
+from .clearance import SceneCase
 from .experiment import Experiment, Runner, row_name
 from .families import ELLIPSE_STARTS, TRACKING, ellipse_from_starts, tracking_family
 from .metrics import (
     FamilyMetrics,
     Metrics,
     PositioningMetrics,
+    SceneFamilyMetrics,
     StartsMetrics,
     StereoMetrics,
     TrackingMetrics,
 )
+from .obstacles import ELLIPSE_OBSTACLE, SCENE_FAMILY, SELF_COLLISION, SHELF
 from .paths import EllipsePath, ellipse_start
 from .positioning import FIXED_TARGET, RANDOM_TARGETS, fixed_target, random_targets, run_positioning
 from .records import ExperimentResult, Trajectory
@@ -42,6 +45,10 @@ EXPERIMENTS: dict[str, Experiment] = {
         ELLIPSE_STARTS,
         STEREO_ELLIPSE,
         TRACKING,
+        ELLIPSE_OBSTACLE,
+        SHELF,
+        SCENE_FAMILY,
+        SELF_COLLISION,
     )
 }
 
@@ -50,6 +57,12 @@ def available_experiments(task: str | Task = "position") -> list[str]:
     """The row names of the experiments that run for ``task``, in report order."""
     checked = as_task(task)
     return [e.row_name(checked) for e in EXPERIMENTS.values() if e.runs_for(checked)]
+
+
+def default_experiments(task: str | Task = "position") -> list[str]:
+    """The row names of the experiments a comparison of ``task`` runs when it names none."""
+    checked = as_task(task)
+    return [e.row_name(checked) for e in EXPERIMENTS.values() if e.runs_for(checked) and e.by_default]
 
 
 def find_experiment(name: str, task: str | Task = "position") -> Experiment:
@@ -74,6 +87,8 @@ __all__ = [
     "Metrics",
     "PositioningMetrics",
     "Runner",
+    "SceneCase",
+    "SceneFamilyMetrics",
     "Settings",
     "Setup",
     "StartsMetrics",
@@ -82,6 +97,7 @@ __all__ = [
     "Trajectory",
     "WatchedJoint",
     "available_experiments",
+    "default_experiments",
     "ellipse",
     "ellipse_from_starts",
     "ellipse_start",

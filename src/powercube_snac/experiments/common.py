@@ -73,6 +73,9 @@ def common_metrics(
         "step_us_median": float(np.median(times)) if times.size else None,
         "runs": len(trajectories),
         "safeguard_activations": int(getattr(safeguard, "activations", 0)),
+        "clearance_safeguard_activations": int(
+            getattr(getattr(controller, "clearance_safeguard", None), "activations", 0)
+        ),
         "critic_clamped_steps": int(getattr(critic, "clamped_count", 0)),
         "notes": notes,
     }

@@ -48,6 +48,8 @@ class Experiment:
         tuned_on: The experiment whose tuning set gives its tuned gains; ``None``: untuned.
         measures: Whether it feeds measured transitions back to the controller (only such
             experiments run a controller that learns online).
+        by_default: Whether a comparison that names no experiments runs it (the experiments
+            with scenes of their own run only when named).
     """
 
     name: str
@@ -59,6 +61,7 @@ class Experiment:
     optimal: bool = False
     tuned_on: str | None = None
     measures: bool = False
+    by_default: bool = True
 
     def runs_for(self, task: Task) -> bool:
         """Whether the experiment runs for ``task``."""

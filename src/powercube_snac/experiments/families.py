@@ -175,7 +175,8 @@ def track_path(
     return PathRun(path, *run)
 
 
-def _quantiles(values: np.ndarray) -> dict[str, float]:
+def quantiles(values: np.ndarray) -> dict[str, float]:
+    """min, median, 95th percentile and max of ``values``."""
     return {
         "min": float(values.min()),
         "median": float(np.median(values)),
@@ -205,8 +206,8 @@ def tracking_family_metrics(controller: Controller, cost: Cost, runs: list[PathR
         "success_rate": float(converged.mean()) if converged.size else 0.0,
         "paths": len(runs),
         "paths_within_12mm": float(np.mean(per_max <= MAX_ERROR_BAR_MM)),
-        "path_max_error_mm": _quantiles(per_max),
-        "path_rms_error_mm": _quantiles(per_rms),
+        "path_max_error_mm": quantiles(per_max),
+        "path_rms_error_mm": quantiles(per_rms),
         "instants_error_grew": int(sum(int(r.grew.sum()) for r in runs)),
         "paths_error_grew": int(sum(bool(r.grew.any()) for r in runs)),
         **common_metrics([r.trajectory for r in runs], lower, upper, controller),

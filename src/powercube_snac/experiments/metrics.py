@@ -64,7 +64,13 @@ class Metrics:
             they differ (positioning).
         step_us_median: Median wall time of a controller call [us].
         safeguard_activations: Steps the controller's limit safeguard shortened.
+        clearance_safeguard_activations: Steps its clearance safeguard changed (in a scene).
         critic_clamped_steps: Steps whose tip was outside the critic's box.
+        collision_runs: Runs with a configuration in collision (a negative clearance), the
+            start included; ``None`` for a row run without a scene
+            (:mod:`powercube_snac.experiments.clearance`).
+        collision_starts: Of them, the runs that start in collision.
+        min_clearance_mm: The smallest clearance of any configuration of any run [mm].
         notes: What the numbers need said beside them.
         task_fields: The task's own metrics, by JSON name (:meth:`Task.positioning_fields
             <powercube_snac.tasks.Task.positioning_fields>`, ...).
@@ -81,7 +87,11 @@ class Metrics:
     integral_cost_commanded: float | None = None
     step_us_median: float | None = None
     safeguard_activations: int = 0
+    clearance_safeguard_activations: int = 0
     critic_clamped_steps: int = 0
+    collision_runs: int | None = None
+    collision_starts: int | None = None
+    min_clearance_mm: float | None = None
     notes: list[str] = field(default_factory=list)
     task_fields: Mapping[str, Any] = field(default_factory=dict)
 
@@ -213,6 +223,25 @@ class FamilyMetrics(TrackingMetrics):
     path_rms_error_mm: dict[str, float] | None = None
     instants_error_grew: int | None = None
     paths_error_grew: int | None = None
+
+
+@dataclass(frozen=True)
+class SceneFamilyMetrics(FamilyMetrics):
+    """Tracking in many scenes: how many scenes each controller crosses clear, and tracks.
+
+    Attributes:
+        scenes: Scenes (one path each).
+        scenes_collision_free: Share of the scenes whose run never collides.
+        scenes_tracked: Share of the scenes whose run never collides and keeps its largest
+            tracking error within the family's bar (12 mm, as without obstacles).
+        scene_min_clearance_mm: Distribution (min, median, p95, max) of each scene's
+            smallest clearance [mm].
+    """
+
+    scenes: int | None = None
+    scenes_collision_free: float | None = None
+    scenes_tracked: float | None = None
+    scene_min_clearance_mm: dict[str, float] | None = None
 
 
 @dataclass(frozen=True)

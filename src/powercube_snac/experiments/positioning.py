@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections import Counter
 from collections.abc import Sequence
+from functools import partial
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -19,9 +20,14 @@ from ..columns import Column, Figure, JointRange, Ratio
 from ..controller import Controller
 from ..costs import Cost
 from ..exceptions import InvalidInputError, StepFailure
+from ..robots.robot import Robot
+from ..robots.sampling import sample_admissible
+from ..scenes import Scene
+from ..scenes.damper import SAFETY_DISTANCE
 from ..tasks import Task
+from .clearance import clearances
 from .common import common_metrics, move, timed_step
-from .experiment import Experiment, row_name
+from .experiment import Experiment
 from .metrics import PositioningMetrics
 from .records import ExperimentResult, Trajectory, finite_or_none
 from .status import run_status
@@ -31,6 +37,8 @@ if TYPE_CHECKING:
 
 #: Steps a positioning run may take.
 STEPS = 150
+#: Least clearance of a start in a scene [m].
+START_CLEARANCE = 2 * SAFETY_DISTANCE
 
 
 def run_positioning(
@@ -114,23 +122,29 @@ def positioning_result(
 ) -> ExperimentResult:
     """Positioning runs as one row of experiment ``name`` (its task's prefix added)."""
     metrics = positioning_metrics(controller, cost, trajectories, steps)
-    return ExperimentResult(
-        row_name(controller.task, name),
-        cost.name,
-        controller.name,
-        tuple(trajectories),
-        metrics,
-        task=controller.task,
-    )
+    return ExperimentResult.of_runs(name, controller, cost, trajectories, metrics)
 
 
 def starts_in_box(
-    controller: Controller, cost: Cost, n: int, seed: int, box: tuple[object, object]
+    controller: Controller,
+    cost: Cost,
+    n: int,
+    seed: int,
+    box: tuple[object, object],
+    scene: Scene | None = None,
 ) -> np.ndarray:
-    """Seeded starts inside the experiment's joint bounds whose tip lies in ``box``."""
-    lower, upper = cost.joint_bounds(controller.robot)
-    return controller.robot.sample_configurations(
-        n, *box, seed=np.random.default_rng([seed, 0]), joint_lower=lower, joint_upper=upper
+    """Seeded starts inside the experiment's joint bounds, the tip in ``box``, 20 mm clear of ``scene``."""
+    robot = controller.robot
+    lower, upper = cost.joint_bounds(robot)
+
+    return sample_admissible(
+        robot,
+        n,
+        *box,
+        seed=np.random.default_rng([seed, 0]),
+        joint_lower=lower,
+        joint_upper=upper,
+        admissible=None if scene is None else partial(_clear_of, robot, scene),
     )
 
 
@@ -144,6 +158,7 @@ def fixed_target(
     steps: int = STEPS,
     seed: int = 0,
     box: tuple[object, object] = (paper.CUBE_LOWER, paper.CUBE_UPPER),
+    scene: Scene | None = None,
 ) -> ExperimentResult:
     """One target, seeded random starts whose tip lies in ``box`` (Figs. 3 and 11).
 
@@ -159,11 +174,12 @@ def fixed_target(
         steps: Steps per run.
         seed: Seed of the starts; the same seed gives every controller the same starts.
         box: Box the starting tips lie in [m].
+        scene: Obstacles the starts keep 20 mm clear of (``None``: none).
     """
     robot = controller.robot
     if target is None:
         target = controller.task.fixed_target(robot, position, cost.joint_bounds(robot), box)  # type: ignore[arg-type]
-    starts_q = starts_in_box(controller, cost, starts, seed, box)
+    starts_q = starts_in_box(controller, cost, starts, seed, box, scene)
     runs = [run_positioning(controller, cost, q0, target, steps=steps) for q0 in starts_q]
     return positioning_result("fixed-target", controller, cost, runs, steps)
 
@@ -176,10 +192,14 @@ def random_targets(
     steps: int = STEPS,
     seed: int = 0,
     box: tuple[object, object] = (paper.CUBE_LOWER, paper.CUBE_UPPER),
+    scene: Scene | None = None,
 ) -> ExperimentResult:
-    """Random targets of the task whose tip lies in ``box``, each from its own start (Figs. 5 and 13)."""
+    """Random targets of the task whose tip lies in ``box``, each from its own start (Figs. 5 and 13).
+
+    The starts keep 20 mm clear of ``scene`` (``None``: none); the targets are drawn as without it.
+    """
     robot = controller.robot
-    starts_q = starts_in_box(controller, cost, runs, seed, box)
+    starts_q = starts_in_box(controller, cost, runs, seed, box, scene)
     targets = controller.task.random_targets(
         robot, runs, np.random.default_rng([seed, 1]), box, cost.joint_bounds(robot)
     )
@@ -187,6 +207,11 @@ def random_targets(
         run_positioning(controller, cost, q0, target, steps=steps) for q0, target in zip(starts_q, targets)
     ]
     return positioning_result("random-targets", controller, cost, trajectories, steps)
+
+
+def _clear_of(robot: Robot, scene: Scene, Q: np.ndarray) -> np.ndarray:
+    """Whether each configuration of ``Q`` is :data:`START_CLEARANCE` clear of ``scene``."""
+    return clearances(robot, scene, Q) >= START_CLEARANCE
 
 
 def positioning_columns(task: Task) -> list[Column]:
@@ -204,12 +229,19 @@ def positioning_columns(task: Task) -> list[Column]:
 
 def _run_fixed(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult:
     return fixed_target(
-        controller, cost, position=s.fixed_target, starts=s.runs, steps=s.steps, seed=s.seed, box=s.box
+        controller,
+        cost,
+        position=s.fixed_target,
+        starts=s.runs,
+        steps=s.steps,
+        seed=s.seed,
+        box=s.box,
+        scene=s.scene,
     )
 
 
 def _run_random(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult:
-    return random_targets(controller, cost, runs=s.runs, steps=s.steps, seed=s.seed, box=s.box)
+    return random_targets(controller, cost, runs=s.runs, steps=s.steps, seed=s.seed, box=s.box, scene=s.scene)
 
 
 _POSE_NOTE = "errors median / max over the runs; integral cost of the 6-D pose error (orientation weighted "

@@ -3,14 +3,18 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..tasks import ErrorRecord, Task, as_task
 from .metrics import Metrics
+
+if TYPE_CHECKING:
+    from ..controller import Controller
+    from ..costs import Cost
 
 
 @dataclass(frozen=True)
@@ -104,6 +108,21 @@ class ExperimentResult:
     settings: str | None = "paper"
     params: dict[str, Any] = field(default_factory=dict)
     task: Task = field(default_factory=as_task)
+
+    @classmethod
+    def of_runs(
+        cls,
+        name: str,
+        controller: Controller,
+        cost: Cost,
+        trajectories: Sequence[Trajectory],
+        metrics: Metrics,
+    ) -> ExperimentResult:
+        """The row of experiment ``name`` (the task prefix added): ``controller``'s runs under ``cost``."""
+        task = controller.task
+        return cls(
+            task.experiment_prefix + name, cost.name, controller.name, tuple(trajectories), metrics, task=task
+        )
 
     @property
     def label(self) -> str:

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -13,6 +13,11 @@ from .paths import STARTS as ELLIPSE_STARTS
 from .paths import EllipsePath
 from .setup import Setup, WatchedJoint
 from .stereo import StereoSetup
+
+if TYPE_CHECKING:
+    from ..controller import Controller
+    from ..costs import Cost
+    from ..scenes import Scene
 
 
 @dataclass(frozen=True)
@@ -42,6 +47,17 @@ class Settings:
         figures: The paper's figures of the setup's experiments, keyed by (experiment,
             cost) (:data:`powercube_snac.paper.FIGURES` for the paper's setup; empty for
             another arm's).
+        scene: Obstacles around the arm in every experiment without scenes of its own
+            (``compare --scene FILE``): its rows gain the collision metrics, its starts
+            are collision-free (:mod:`powercube_snac.experiments.clearance`). ``None``: none.
+        scene_bounds: Joint bounds [rad] of the starts and IK checks of the experiments
+            with scenes of their own, the same for every cost (the setup's strictest:
+            the paper's theta_4 bound); ``None``: the robot's limits.
+        scene_count: Scenes of the seeded scene families.
+        controller_for: Builds the row's controller for a cost in another scene (the
+            comparison passes ``make_controller`` for the row); an experiment with scenes
+            of its own builds one per scene with it. ``None``: the controller given runs
+            in every scene as it is.
     """
 
     seed: int = 0
@@ -58,6 +74,10 @@ class Settings:
     tuned: Mapping[tuple[str, str, str], Mapping[str, float]] | None = None
     watched_joint: WatchedJoint | None = None
     figures: Mapping[tuple[str, str], Mapping[str, Any]] = field(default_factory=dict)
+    scene: Scene | None = None
+    scene_bounds: tuple[np.ndarray, np.ndarray] | None = None
+    scene_count: int = 50
+    controller_for: Callable[[Cost], Controller] | None = None
 
     @classmethod
     def of(cls, setup: Setup, **run: Any) -> Settings:
@@ -72,5 +92,6 @@ class Settings:
             ellipse=setup.ellipse,
             watched_joint=setup.watched_joint,
             figures=setup.figures,
+            scene_bounds=setup.scene_bounds,
             **run,
         )

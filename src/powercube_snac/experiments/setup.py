@@ -54,6 +54,9 @@ class Setup:
         watched_joint: The joint the tables and figures watch; ``None``: none.
         figures: The paper's figures of these experiments by (experiment, cost); empty
             for a setup the paper did not run.
+        scene_bounds: Joint bounds [rad] the experiments with scenes of their own keep
+            every cost's starts and IK checks in (the strictest of the costs'); ``None``:
+            the robot's limits.
     """
 
     box: tuple[np.ndarray, np.ndarray]
@@ -62,6 +65,7 @@ class Setup:
     cost_params: Mapping[str, Mapping[str, Any]] = field(default_factory=lambda: MappingProxyType({}))
     watched_joint: WatchedJoint | None = None
     figures: Mapping[tuple[str, str], Mapping[str, Any]] = field(default_factory=lambda: MappingProxyType({}))
+    scene_bounds: tuple[np.ndarray, np.ndarray] | None = None
 
     @classmethod
     def fitted(cls, lower: object, upper: object) -> Setup:
@@ -75,11 +79,14 @@ class Setup:
         relative = (paper.FIXED_TARGET - paper.CUBE_LOWER) / (paper.CUBE_UPPER - paper.CUBE_LOWER)
         return cls(box=(lo, hi), fixed_target=lo + relative * (hi - lo), ellipse=EllipsePath.fitted(lo, hi))
 
-    def cost(self, robot: Robot, name: str | Cost) -> Cost:
-        """The cost ``name`` for ``robot`` with this setup's parameters (a cost is returned as is)."""
+    def cost(self, robot: Robot, name: str | Cost, **params: Any) -> Cost:
+        """The cost ``name`` for ``robot``: this setup's parameters, then ``params`` (a cost: as it is).
+
+        ``params`` gives what the setup cannot, such as the clearance cost's ``scene``.
+        """
         if isinstance(name, Cost):
             return name
-        return make_cost(robot, name, **dict(self.cost_params.get(name, {})))
+        return make_cost(robot, name, **{**self.cost_params.get(name, {}), **params})
 
 
 #: theta_4, the joint of eq. (20): its range in the tables, its bound in the figures.
@@ -93,9 +100,15 @@ def _paper_setup() -> Setup:
         box=(paper.CUBE_LOWER.copy(), paper.CUBE_UPPER.copy()),
         fixed_target=paper.FIXED_TARGET.copy(),
         ellipse=EllipsePath(),
-        cost_params=MappingProxyType({"joint-limit": MappingProxyType({"lower": lower, "upper": upper})}),
+        cost_params=MappingProxyType(
+            {
+                "joint-limit": MappingProxyType({"lower": lower, "upper": upper}),
+                "clearance": MappingProxyType({"lower": lower, "upper": upper}),
+            }
+        ),
         watched_joint=THETA4,
         figures=MappingProxyType(paper.FIGURES),
+        scene_bounds=(lower, upper),
     )
 
 
