@@ -87,9 +87,14 @@ class Score:
     @classmethod
     def of(cls, result: ExperimentResult) -> Score:
         """The score of an experiment's runs."""
-        costs = np.array([t.cost for t in result.trajectories])
-        finite = costs[np.isfinite(costs)]
-        return cls(int(costs.size - finite.size), float(finite.mean()) if finite.size else math.inf)
+        return cls.of_costs([t.cost for t in result.trajectories])
+
+    @classmethod
+    def of_costs(cls, costs: Sequence[float]) -> Score:
+        """The score of runs' integral costs (``inf``: a run that reached a joint bound)."""
+        values = np.array(costs, dtype=float)
+        finite = values[np.isfinite(values)]
+        return cls(int(values.size - finite.size), float(finite.mean()) if finite.size else math.inf)
 
     def key(self) -> tuple[int, float]:
         """The tuple that orders scores."""
@@ -151,6 +156,11 @@ def grid(controller: str) -> list[dict[str, float]]:
     return [dict(zip(names, values)) for values in itertools.product(*tuned[controller].values())]
 
 
+def best_setting(scores: Sequence[Score]) -> int:
+    """The index of the best score (lowest :meth:`Score.key`); ties keep the first in grid order."""
+    return min(range(len(scores)), key=lambda i: scores[i].key())
+
+
 def tuning_settings(setup: Setup | None = None) -> Settings:
     """The experiments' settings on the tuning set, placed by ``setup`` (the paper's by default)."""
     return Settings.of(
@@ -183,7 +193,7 @@ def tune(
 
     settings_tried = grid(controller)
     scores = [score(params) for params in settings_tried]
-    best = min(range(len(scores)), key=lambda i: scores[i].key())
+    best = best_setting(scores)
     return Choice(
         experiment,
         cost.name,

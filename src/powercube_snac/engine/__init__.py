@@ -30,6 +30,7 @@ from __future__ import annotations
 from .executor import Executor
 from .in_process_ import InProcess
 from .keys import Job, Keyed, canonical, canonical_json, package_digest
+from .lazy import LazyExecutor
 from .ledger import Ledger, LedgerEntry
 from .options import add_engine_options, executor_from_args
 from .registry import (
@@ -52,6 +53,7 @@ __all__ = [
     "InProcess",
     "Job",
     "Keyed",
+    "LazyExecutor",
     "Ledger",
     "LedgerEntry",
     "ResultStore",

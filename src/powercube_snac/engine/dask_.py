@@ -22,7 +22,8 @@ from typing import Any
 
 import distributed
 
-from ..exceptions import ClusterError, InvalidInputError
+from ..exceptions import ClusterError
+from .checks import check_cluster_options
 from .executor import Executor
 from .keys import package_digest, package_version
 
@@ -61,13 +62,7 @@ class DaskExecutor(Executor):
             ClusterError: No scheduler answers at ``address``, it has no worker, or a worker
                 runs another version of the package.
         """
-        if workers is not None and (int(workers) != workers or workers < 1):
-            raise InvalidInputError(f"workers must be a positive integer, got {workers}")
-        if workers is not None and address is not None:
-            raise InvalidInputError(
-                f"workers sizes a local cluster; the cluster at {address} has the workers it has "
-                "(start more with `dask worker ADDRESS`)"
-            )
+        check_cluster_options(address, workers)
         self._cluster: distributed.LocalCluster | None = None
         self._timeout = float(timeout)
         if address is None:

@@ -41,6 +41,13 @@ class Executor(abc.ABC):
         results: dict[int, Any] = dict(self.as_completed(function, items))
         return [results[i] for i in range(len(items))]
 
+    def start(self) -> Executor:
+        """The executor that computes: this one (a :class:`~.lazy.LazyExecutor` makes its own now).
+
+        :func:`~powercube_snac.engine.run_jobs` calls it once a job is left to compute.
+        """
+        return self
+
     def describe(self) -> str:
         """One line: what runs the calls (shown above the progress bar)."""
         return f"{self.name}: {self.workers} worker(s)"

@@ -40,8 +40,11 @@ def add_engine_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def executor_from_args(args: argparse.Namespace) -> Executor:
-    """The executor the options of :func:`add_engine_options` ask for.
+def executor_from_args(args: argparse.Namespace, *, lazy: bool = True) -> Executor:
+    """The executor the options of :func:`add_engine_options` ask for, checked now.
+
+    By default it starts when a job is left to compute (``lazy``): a rerun whose every
+    result is in the ``--store`` starts no cluster.
 
     Raises:
         InvalidInputError: ``--in-process`` with ``--cluster`` or ``--workers``.
@@ -54,4 +57,4 @@ def executor_from_args(args: argparse.Namespace) -> Executor:
                 "--in-process runs here, one job at a time; leave --cluster and --workers out"
             )
         return make_executor("in-process")
-    return make_executor(address=args.cluster, workers=args.workers)
+    return make_executor(address=args.cluster, workers=args.workers, lazy=lazy)

@@ -13,10 +13,13 @@ from __future__ import annotations
 
 import os
 import warnings
+from functools import partial
 
 from ..exceptions import EngineNotInstalledError, EngineWarning, InvalidInputError, UnknownNameError
+from .checks import check_cluster_options
 from .executor import Executor
 from .in_process_ import InProcess
+from .lazy import LazyExecutor
 
 #: Environment variable holding a running cluster's scheduler address (``tcp://host:8786``).
 CLUSTER_VARIABLE = "POWERCUBE_SNAC_CLUSTER"
@@ -42,7 +45,7 @@ def available_executors() -> list[str]:
 
 
 def make_executor(
-    name: str | None = None, *, address: str | None = None, workers: int | None = None
+    name: str | None = None, *, address: str | None = None, workers: int | None = None, lazy: bool = False
 ) -> Executor:
     """The executor ``name``; by default Dask's (a local cluster, or the cluster at ``address``).
 
@@ -52,12 +55,14 @@ def make_executor(
         address: A running Dask scheduler to join (default: :data:`CLUSTER_VARIABLE` if
             set, else a local cluster is started).
         workers: Worker processes of a local cluster (default: every core).
+        lazy: Check the choice now but start the executor when a job is left to compute
+            (a :class:`~powercube_snac.engine.lazy.LazyExecutor`; the warning comes then).
 
     Raises:
         UnknownNameError: ``name`` is not an executor.
         EngineNotInstalledError: ``"dask"`` or an address without the engine.
         InvalidInputError: ``workers`` or an address for the in-process executor.
-        ClusterError: The cluster at ``address`` cannot be used.
+        ClusterError: The cluster at ``address`` cannot be used (when it starts, if ``lazy``).
     """
     known = (InProcess.name, "dask")
     if name is not None and name not in known:
@@ -72,13 +77,26 @@ def make_executor(
         return InProcess()
     if "dask" not in EXECUTORS:
         if name is None and address is None and workers in (None, 1):
-            note = f"the parallel engine is not installed: `{INSTALL_ENGINE}` runs on every core"
-            warnings.warn(EngineWarning(f"running in-process on 1 core; {note}"), stacklevel=2)
-            return InProcess(note=note)
+            return (
+                LazyExecutor(_without_engine, planned="in-process: 1 worker") if lazy else _without_engine()
+            )
         needed = (
             f"joining the cluster at {address}"
             if address
             else ("the 'dask' executor" if name else f"a local cluster of {workers} workers")
         )
         raise EngineNotInstalledError(needed, str(ENGINE_MISSING))
-    return EXECUTORS["dask"](address, workers=workers)  # type: ignore[call-arg]
+    dask = EXECUTORS["dask"]
+    if not lazy:
+        return dask(address, workers=workers)  # type: ignore[call-arg]
+    check_cluster_options(address, workers)
+    where = f"cluster at {address}" if address else f"local cluster of {workers or 'every core'} worker(s)"
+    make = partial(dask, address, workers=workers)  # type: ignore[call-arg]
+    return LazyExecutor(make, planned=f"dask: {where}")
+
+
+def _without_engine() -> InProcess:
+    """The in-process executor where the engine is not installed, with the warning saying how to get it."""
+    note = f"the parallel engine is not installed: `{INSTALL_ENGINE}` runs on every core"
+    warnings.warn(EngineWarning(f"running in-process on 1 core; {note}"), stacklevel=3)
+    return InProcess(note=note)

@@ -14,7 +14,7 @@ import contextlib
 import sys
 import uuid
 import warnings
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
@@ -34,6 +34,7 @@ def run_jobs(
     store: ResultStore | str | Path | None = None,
     progress: bool | None = None,
     desc: str = "jobs",
+    on_result: Callable[[str, bool], None] | None = None,
 ) -> list[Any]:
     """Every job's result, in job order: reused from ``store`` where valid, else computed.
 
@@ -45,6 +46,8 @@ def run_jobs(
         progress: Show jobs done / total and the time left on stderr (default: when
             stderr is a terminal), under one line saying what computes them.
         desc: Label of the progress bar.
+        on_result: Called as ``on_result(key, reused)`` once per distinct job when its result is
+            known: the stored ones first (``reused``), then each computed one as it is stored.
 
     Raises:
         InvalidInputError: An item of ``jobs`` is not a job.
@@ -65,15 +68,19 @@ def run_jobs(
     with store.lock() if store is not None else contextlib.nullcontext():
         run = uuid.uuid4().hex[:12]
         results = _reuse(store, unique, run) if store is not None else {}
+        if on_result is not None:
+            for key in results:
+                on_result(key, True)
         pending = [job for key, job in unique.items() if key not in results]
         if pending:
             owned = executor is None
             executor = executor if executor is not None else make_executor()
             try:
+                computing = executor.start()
                 bar = tqdm(total=len(unique), initial=len(results), unit="job", desc=desc, disable=not show)
                 if show:
-                    bar.write(executor.describe(), file=sys.stderr)
-                _compute(executor, pending, store, run, results, bar)
+                    bar.write(computing.describe(), file=sys.stderr)
+                _compute(computing, pending, store, run, results, bar, on_result)
                 bar.close()
             finally:
                 if owned:
@@ -110,6 +117,7 @@ def _compute(
     run: str,
     results: dict[str, Any],
     bar: tqdm,
+    on_result: Callable[[str, bool], None] | None,
 ) -> None:
     """Compute ``pending`` on ``executor``; store and record each result as it comes back."""
     if store is not None:
@@ -121,3 +129,5 @@ def _compute(
             store.ledger.record(run, "finish", [job.key])
         results[job.key] = result
         bar.update(1)
+        if on_result is not None:
+            on_result(job.key, False)
