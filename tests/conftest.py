@@ -13,6 +13,7 @@ import pytest
 import fuzzing
 import powercube_snac as ps
 import soaking
+from clusters import two_nodes  # noqa: F401  (the cluster tests' fixture)
 from powercube_snac.controller import CriticSource
 from powercube_snac.controllers import default_controllers, make_controller
 from powercube_snac.costs import make_cost

@@ -54,6 +54,19 @@ class PositionTask(Task):
         lower, upper = as_box(*box)
         return rng.uniform(lower, upper, size=(n, 3))
 
+    def reachable_targets(
+        self,
+        robot: Robot,
+        n: int,
+        rng: np.random.Generator,
+        box: tuple[Any, Any],
+        bounds: tuple[np.ndarray, np.ndarray],
+    ) -> np.ndarray:
+        """Tips of configurations uniform inside ``bounds`` whose tip lies in ``box``, ``(n, 3)`` [m]."""
+        lower, upper = bounds
+        Q = robot.sample_configurations(n, *box, seed=rng, joint_lower=lower, joint_upper=upper)
+        return robot.positions(Q)
+
     def path_targets(
         self, robot: Robot, points: np.ndarray, q0: np.ndarray, angles: np.ndarray
     ) -> np.ndarray:

@@ -119,6 +119,22 @@ class Task(abc.ABC):
     ) -> Sequence[Any] | np.ndarray:
         """``n`` random targets whose tip lies in ``box`` [m], reachable inside ``bounds`` [rad]."""
 
+    def reachable_targets(
+        self,
+        robot: Robot,
+        n: int,
+        rng: np.random.Generator,
+        box: tuple[Any, Any],
+        bounds: tuple[np.ndarray, np.ndarray],
+    ) -> Sequence[Any] | np.ndarray:
+        """``n`` targets each reached at a seeded configuration inside ``bounds`` whose tip lies in ``box``.
+
+        The benchmark's targets (a random configuration's tool placement, as IK
+        benchmarks draw them). The default is :meth:`random_targets`, for tasks whose
+        random targets are reachable by construction.
+        """
+        return self.random_targets(robot, n, rng, box, bounds)
+
     @abc.abstractmethod
     def path_targets(
         self, robot: Robot, points: np.ndarray, q0: np.ndarray, angles: np.ndarray
