@@ -2,9 +2,9 @@
 
 One module per command, each with its ``build_parser`` and ``main(argv) ->
 status``; :data:`COMMANDS` names them. The three documented entry points keep
-their own module names: ``python -m powercube_snac.compare``, ``.training`` and
-``.view`` (thin modules that call :mod:`.compare`, :mod:`.train` and
-:mod:`.view`).
+their own module names: ``python -m powercube_snac.compare``, ``.benchmark``,
+``.training`` and ``.view`` (thin modules that call :mod:`.compare`,
+:mod:`.benchmark`, :mod:`.train` and :mod:`.view`).
 
 >>> from powercube_snac.commands import COMMANDS
 >>> "compare" in COMMANDS and "train" in COMMANDS
@@ -18,6 +18,7 @@ from collections.abc import Callable, Sequence
 
 from . import (
     bench_report,
+    benchmark,
     compare,
     curriculum,
     fronts,
@@ -34,6 +35,7 @@ from . import (
 #: Every command by name: its ``main(argv) -> exit status``.
 COMMANDS: dict[str, Callable[[Sequence[str] | None], int]] = {
     "compare": compare.main,
+    "benchmark": benchmark.main,
     "train": train.main,
     "view": view.main,
     "tune": tune.main,

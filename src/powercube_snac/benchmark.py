@@ -1,0 +1,10 @@
+"""``python -m powercube_snac.benchmark``: the benchmark of every arm (:mod:`.commands.benchmark`)."""
+
+from __future__ import annotations
+
+import sys
+
+from .commands.benchmark import main
+
+if __name__ == "__main__":
+    sys.exit(main())
