@@ -91,11 +91,8 @@ def _row(cell: dict[str, Any], measures: Sequence[tuple[str, str]]) -> str:
     steps = f"{_number(m['steps_median'], 0)} / {_number(m['steps_p95'], 0)}"
     errors = [_number(m[f"{measure}_error_{unit}_p90"], 3) for measure, unit in measures]
     ratio = m["cost_ratio_to_optimal_median"]
-    ratio_text = (
-        "–"
-        if ratio is None
-        else f"{ratio:.3f}" + (f" ({m['infinite_cost_runs']} inf)" if m["infinite_cost_runs"] else "")
-    )
+    infinite = f" ({m['infinite_cost_runs']} inf)" if m["infinite_cost_runs"] else ""
+    ratio_text = ("–" if ratio is None else f"{ratio:.3f}") + infinite
     cells = [
         cell["robot"],
         cell["cost"],
