@@ -17,6 +17,7 @@ with shapes, dtypes, finiteness and identity (:mod:`powercube_snac.critic_file`)
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -25,7 +26,7 @@ import numpy as np
 import scipy.linalg
 
 from . import paper
-from .critic_file import critic_arguments, read_fields, write_fields
+from .critic_file import check_weights, critic_arguments, read_fields, write_fields
 from .exceptions import (
     CriticFileError,
     InvalidInputError,
@@ -33,6 +34,7 @@ from .exceptions import (
     TaskMismatchError,
     UnknownNameError,
 )
+from .kernels import Kernel
 from .kernels import numpy_ as numpy_kernel
 from .tasks import Task, as_task
 from .validation import as_box
@@ -116,16 +118,7 @@ class FuzzyCritic:
         """
         self.task = as_task(task)
         m = self.dim = self.task.dim
-        weights = np.array(weights, dtype=float)
-        if weights.ndim != 5 or weights.shape[3:] != (m, m) or min(weights.shape[:3]) < 2:
-            raise InvalidInputError(
-                f"weights of a {self.task.name} critic must have shape (gx, gy, gz, {m}, {m}) with "
-                f"g >= 2, got {weights.shape}"
-            )
-        if not np.isfinite(weights).all():
-            raise InvalidInputError("critic weights must be finite")
-        if not 0.0 < feedback_gain <= 1.0:
-            raise InvalidInputError(f"feedback gain K must be in (0, 1], got {feedback_gain}")
+        weights = check_weights(weights, self.task.name, m, feedback_gain)
         self.lower, self.upper = as_box(lower, upper, "critic box")
         self.grid = np.array(weights.shape[:3])
         self.spacing = (self.upper - self.lower) / (self.grid - 1)
@@ -260,39 +253,83 @@ class FuzzyCritic:
         M = np.einsum("...r,...rij->...ij", firing.weights, self.flat_weights[firing.zones])
         return np.einsum("...ij,...j->...i", M, self.feedback_gain * np.asarray(e, dtype=float))
 
-    def update(self, firing: Firing, e: np.ndarray, residual: np.ndarray, step: np.ndarray) -> None:
+    def firing_and_costate(self, x: np.ndarray, e: np.ndarray, kernel: Kernel) -> tuple[Firing, np.ndarray]:
+        """:meth:`firing` and :meth:`costate_from_firing` of a batch in one ``kernel.costate_batch`` call.
+
+        The same numbers as those two methods (the numpy kernel's expressions are
+        theirs; the compiled kernel's follow numpy's order of operations, tested bit
+        for bit on training batches). Nothing is counted in :attr:`clamped_count`.
+
+        Args:
+            x: Task values whose first three entries are the tip position [m], ``(B, >= 3)``.
+            e: Errors e(k), ``(B, m)``.
+            kernel: The backend (``powercube_snac.kernels``).
+
+        Returns:
+            The firing rules at ``x`` and lambda_hat(k+1), ``(B, m)``.
+        """
+        n = len(x)
+        zones, memberships = np.empty((n, 8), dtype=np.int64), np.empty((n, 8))
+        clamped, lam = np.empty(n, dtype=bool), np.empty((n, self.dim))
+        weights, gain = self.flat_weights, self.feedback_gain
+        kernel.costate_batch(self._kernel_params, weights, x, e, gain, zones, memberships, clamped, lam)
+        return Firing(zones, memberships, clamped), lam
+
+    def update(
+        self,
+        firing: Firing,
+        e: np.ndarray,
+        residual: np.ndarray,
+        step: np.ndarray,
+        kernel: Kernel | None = None,
+    ) -> None:
         """Gradient step on the firing zones toward ``lambda_hat + residual``.
 
         For one sample, ``W_r += step * w_r * residual (K e)^T`` descends
         1/2 ||lambda_d - lambda_hat||^2 (``residual = lambda_d - lambda_hat``).
-        Batches (``(B, ...)``) add their samples' steps zone by zone.
+        Batches (``(B, ...)``) add their samples' steps zone by zone, in one
+        ``kernel.update_batch`` call (the numpy kernel by default).
 
         Args:
-            firing: Firing rules at the samples' positions, ``(B, 8)``.
+            firing: Firing rules at the samples' positions, ``(B, 8)`` (or ``(8,)``: one sample).
             e: Errors e(k), ``(B, m)``.
             residual: lambda_d(k+1) - lambda_hat(k+1), ``(B, m)``.
             step: Step size per sample, ``(B,)`` (learning rate, maybe normalised).
+            kernel: The backend (``powercube_snac.kernels``); ``None``: the numpy kernel.
         """
-        size = self.dim * self.dim
-        s = self.feedback_gain * np.asarray(e, dtype=float)
-        outer = (step[:, None, None] * residual[:, :, None]) * s[:, None, :]  # (B, m, m)
-        gradient = firing.weights[:, :, None] * outer.reshape(-1, 1, size)  # (B, 8, m * m)
-        zones = firing.zones.ravel()
-        flat = self.weights.reshape(-1, size)
-        counts = np.bincount(zones, minlength=self.zone_count)
-        touched = np.flatnonzero(counts)
-        for c in range(size):
-            sums = np.bincount(zones, weights=gradient[:, :, c].ravel(), minlength=self.zone_count)
-            flat[touched, c] += sums[touched]
+        m = self.dim
+        (numpy_kernel.KERNEL if kernel is None else kernel).update_batch(
+            self.flat_weights,
+            np.asarray(firing.zones).reshape(-1, 8),
+            np.asarray(firing.weights, dtype=float).reshape(-1, 8),
+            np.asarray(e, dtype=float).reshape(-1, m),
+            np.asarray(residual, dtype=float).reshape(-1, m),
+            np.asarray(step, dtype=float).reshape(-1),
+            self.feedback_gain,
+        )
         self.version += 1
 
     # -- persistence ----------------------------------------------------------------
-    def save(self, path: str | Path) -> Path:
+    def save(self, path: str | Path, *, key: bytes | str | None = None) -> Path:
         """Write the critic to an ``.npz`` file, atomically (temporary file + rename).
+
+        Args:
+            path: The file.
+            key: If given (at least 16 bytes), sign the file with it (HMAC-SHA256),
+                so that :meth:`load` with the same key can tell it was not edited
+                by someone without the key.
 
         Returns:
             The path written.
+
+        Raises:
+            InvalidInputError: The critic names no robot (:meth:`load` would refuse the file).
         """
+        if not self.robot_identity:
+            raise InvalidInputError(
+                "a saved critic names the robot it was trained for: set critic.robot_identity = "
+                "robot.identity (and robot_name) first; SNAC.save and ps.train do"
+            )
         payload = {
             "weights": self.weights,
             "lower": self.lower,
@@ -305,7 +342,7 @@ class FuzzyCritic:
             "info": np.array(json.dumps(self.info, sort_keys=True)),
             "task": np.array(json.dumps(self.task.params(), sort_keys=True)),
         }
-        return write_fields(path, payload)
+        return write_fields(path, payload, key=key)
 
     @classmethod
     def load(
@@ -315,6 +352,7 @@ class FuzzyCritic:
         robot_identity: str | None = None,
         task: str | Task | dict[str, Any] | None = None,
         require_checksum: bool = True,
+        key: bytes | str | None = None,
     ) -> FuzzyCritic:
         """Read a critic written by :meth:`save`, validating every field.
 
@@ -332,18 +370,32 @@ class FuzzyCritic:
             require_checksum: Refuse a file without a checksum (written before
                 checksums were added). Pass ``False`` once for such a file you
                 trust, and :meth:`save` it again.
+            key: If given, accept only a file signed with this key (:meth:`save`).
+
+        The checksum catches corruption, not a file edited on purpose (whoever
+        edits it can recompute it); a signature made with a shared ``key`` does.
+        Whatever the file holds, nothing is decompressed beyond the size a critic
+        of at most 64 centres per axis needs.
 
         Raises:
-            CriticFileError: Missing, corrupt (checksum mismatch) or foreign file.
+            CriticFileError: Missing, corrupt (checksum mismatch), too large,
+                foreign, or (with a ``key``) not signed with it.
             RobotMismatchError: Trained for another kinematic chain.
             TaskMismatchError: Trained for another task than ``task``.
         """
+        if not isinstance(path, (str, os.PathLike)):
+            raise CriticFileError(repr(path), "a critic file is named by a path (str or pathlib.Path)")
         path = Path(path)
-        fields = read_fields(path, require_checksum=require_checksum)
+        fields = read_fields(path, require_checksum=require_checksum, key=key)
         try:
             critic = cls(**critic_arguments(path, fields))
         except (InvalidInputError, UnknownNameError) as exc:
             raise CriticFileError(str(path), f"invalid contents ({exc}); retrain it") from exc
+        if not critic.robot_identity:
+            raise CriticFileError(
+                str(path),
+                "names no robot (its robot identity is empty); a saved critic must: retrain or re-save it",
+            )
         if robot_identity is not None and critic.robot_identity != robot_identity:
             raise RobotMismatchError(
                 f"critic {path} was trained for robot {critic.robot_name!r} (chain {critic.robot_identity}), "

@@ -62,7 +62,7 @@ class DaskExecutor(Executor):
             ClusterError: No scheduler answers at ``address``, it has no worker, or a worker
                 runs another version of the package.
         """
-        check_cluster_options(address, workers)
+        workers = check_cluster_options(address, workers)
         self._cluster: distributed.LocalCluster | None = None
         self._timeout = float(timeout)
         if address is None:

@@ -89,7 +89,7 @@ def make_executor(
     dask = EXECUTORS["dask"]
     if not lazy:
         return dask(address, workers=workers)  # type: ignore[call-arg]
-    check_cluster_options(address, workers)
+    workers = check_cluster_options(address, workers)
     where = f"cluster at {address}" if address else f"local cluster of {workers or 'every core'} worker(s)"
     make = partial(dask, address, workers=workers)  # type: ignore[call-arg]
     return LazyExecutor(make, planned=f"dask: {where}")

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import os
 import threading
 from collections.abc import Mapping
 from pathlib import Path
@@ -27,8 +28,10 @@ from ..exceptions import (
     URDFError,
     WorkspaceError,
 )
-from ..validation import as_box, as_seed, as_vector
+from ..validation import as_real_array, as_vector
 from .chain import chain_reduction, tip_frame_id
+from .pose_pass import PosePass
+from .sampling import sample_configurations
 from .source import RobotSource, locked_items, read_text
 from .urdf_tree import check_joint_tree
 
@@ -104,6 +107,15 @@ class Robot:
         data = self._local.data = self.model.createData()
         return data
 
+    def pose_pass(self) -> PosePass:
+        """The calling thread's pose pass: its own Data, views and step buffers (:class:`.PosePass`)."""
+        try:
+            pose: PosePass = self._local.pose
+            return pose
+        except AttributeError:
+            pose = self._local.pose = PosePass(self.model, self._frame_id)
+        return pose
+
     def __getstate__(self) -> dict[str, object]:
         """Pickle and deepcopy without the per-thread workspaces (they are remade on use)."""
         state = self.__dict__.copy()
@@ -146,6 +158,8 @@ class Robot:
             TipFrameError: No joint moves ``tip`` (it is fixed to the world).
             JointLimitError: A chain joint is continuous, multi-DOF or unlimited.
         """
+        if not isinstance(path, (str, os.PathLike)):
+            raise InvalidInputError(f"path must name a URDF file (str or pathlib.Path), got {path!r}")
         path = Path(path)
         xml = read_text(path)
         check_joint_tree(xml, str(path))
@@ -233,8 +247,8 @@ class Robot:
 
     # -- kinematics -----------------------------------------------------------------
     def check_configuration(self, q: object) -> np.ndarray:
-        """Return ``q`` as a finite vector of shape ``(nq,)`` or raise :class:`InvalidInputError`."""
-        return as_vector(q, self.nq, "configuration q")
+        """``q`` as a finite ``(nq,)`` vector, its squared norm finite, or :class:`InvalidInputError`."""
+        return as_vector(q, self.nq, "configuration q", finite_norm=True)
 
     def kinematics(self, q: object, *, check: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Tip position and positional Jacobian in one Pinocchio pass.
@@ -299,17 +313,14 @@ class Robot:
 
     def positions(self, configurations: np.ndarray) -> np.ndarray:
         """Tip positions [m], shape ``(n, 3)``, of configurations of shape ``(n, nq)``."""
-        Q = self._check_batch(configurations)
-        model, data, frame_id = self.model, self.data, self._frame_id
+        Q = self.check_configurations(configurations)
         out = np.empty((len(Q), 3))
-        for i, q in enumerate(Q):
-            pin.forwardKinematics(model, data, q)
-            out[i] = pin.updateFramePlacement(model, data, frame_id).translation
+        self.pose_pass().positions_into(Q, out)
         return out
 
     def kinematics_batch(self, configurations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`kinematics` for ``(n, nq)`` configurations: ``(n, 3)`` and ``(n, 3, nq)``."""
-        Q = self._check_batch(configurations)
+        Q = self.check_configurations(configurations)
         X, J = np.empty((len(Q), 3)), np.empty((len(Q), 3, self.nq))
         self.kinematics_into(Q, X, J)
         return X, J
@@ -347,8 +358,9 @@ class Robot:
             P[i], Rot[i] = placement.translation, placement.rotation
             J[i] = pin.getFrameJacobian(model, data, frame_id, world)
 
-    def _check_batch(self, configurations: object) -> np.ndarray:
-        Q = np.asarray(configurations, dtype=float)
+    def check_configurations(self, configurations: object) -> np.ndarray:
+        """``configurations`` as a finite float array ``(n, nq)``, or :class:`InvalidInputError`."""
+        Q = as_real_array(configurations, f"configurations must be an (n, {self.nq}) array", "configurations")
         if Q.ndim != 2 or Q.shape[1] != self.nq:
             raise InvalidInputError(f"configurations must have shape (n, {self.nq}), got {Q.shape}")
         if not np.isfinite(Q).all():
@@ -415,32 +427,7 @@ class Robot:
             WorkspaceError: Too few draws land in the box (it is outside, or on
                 the edge of, the reachable workspace).
         """
-        if int(n) != n or n < 1:
-            raise InvalidInputError(f"n must be a positive integer, got {n}")
-        n = int(n)
-        lo, hi = as_box(box_lower, box_upper)
-        q_lo = self.lower if joint_lower is None else as_vector(joint_lower, self.nq, "joint_lower")
-        q_hi = self.upper if joint_upper is None else as_vector(joint_upper, self.nq, "joint_upper")
-        seed = as_seed(seed)
-        rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
-        budget = max_draws if max_draws is not None else 20000 * n + 10**6
-        accepted: list[np.ndarray] = []
-        found = draws = 0
-        while found < n:
-            if draws >= budget:
-                raise WorkspaceError(
-                    f"only {found} of {draws} random configurations of {self.name} put the tip "
-                    f"in the box {lo.tolist()} .. {hi.tolist()} [m]; the box is outside or at the "
-                    "edge of the reachable workspace. Move or enlarge it (see Robot.workspace_box)."
-                )
-            chunk = min(4096, budget - draws)
-            Q = rng.uniform(q_lo, q_hi, size=(chunk, self.nq))
-            X = self.positions(Q)
-            keep = Q[np.all((lo <= X) & (hi >= X), axis=1)]
-            accepted.append(keep)
-            found += len(keep)
-            draws += chunk
-        return np.concatenate(accepted)[:n]
+        return sample_configurations(self, n, box_lower, box_upper, seed, joint_lower, joint_upper, max_draws)
 
 
 def _read_only(values: np.ndarray) -> np.ndarray:

@@ -39,8 +39,10 @@ from .. import paper
 from ..controllers.snac import SNAC
 from ..costs import Cost, make_cost
 from ..critic import FuzzyCritic
+from ..critic_file import MAX_GRID
 from ..environment import describe_environment
 from ..exceptions import InvalidInputError, NotRedundantError, TrainingWarning
+from ..kernels import make_kernel
 from ..robots.robot import Robot
 from ..robots.workspace import check_box, workspace_box
 from ..tasks import Task, TrainingSpace, as_task
@@ -84,7 +86,7 @@ def train(
             is ``powercube_snac.experiments.paper_setup().box``.
         targets: Random targets to train on (the paper: 500 000).
         seed: Seed; the same seed gives the same weights, bit for bit.
-        grid: Gaussian centres per axis.
+        grid: Gaussian centres per axis, 2 to :data:`MAX_GRID`.
         K: Feedback gain; 0.5 (quadratic) or 0.1 (joint-limit) by default.
         progress: Show a progress bar (default: when stderr is a terminal).
         callback: Called as ``callback(done, total)`` after each finished target.
@@ -100,8 +102,7 @@ def train(
         InvalidInputError: A non-positive budget or another bad setting.
         WorkspaceError: The box is (partly) outside the reachable workspace.
     """
-    if robot.nq < 4:
-        raise NotRedundantError(robot.nq)
+    _check_call(robot, callback)
     space = as_task(task).training_space(robot)
     config = _config(space, targets, seed, settings)
     the_cost = _training_cost(robot, cost, grid, K)
@@ -129,6 +130,16 @@ def train(
     critic.info["box"] = {"lower": lower.tolist(), "upper": upper.tolist()}
     critic.info["environment"] = describe_environment()
     return SNAC(robot, critic, the_cost)
+
+
+def _check_call(robot: object, callback: object) -> None:
+    """Refuse what :func:`train` cannot train on or report to."""
+    if not isinstance(robot, Robot):
+        raise InvalidInputError(f"train needs a powercube_snac.Robot, got {type(robot).__name__}")
+    if robot.nq < 4:
+        raise NotRedundantError(robot.nq)
+    if callback is not None and not callable(callback):
+        raise InvalidInputError(f"callback must be callable as callback(done, total), got {callback!r}")
 
 
 def _warn_if_running_away(run: _Run, after: HeldOut) -> None:
@@ -167,8 +178,10 @@ def _training_cost(robot: Robot, cost: str | Cost, grid: object, K: float | None
         InvalidInputError: A grid that is not an integer >= 2, a K outside (0, 1], or a
             cost for another number of joints.
     """
-    if isinstance(grid, bool) or not isinstance(grid, (int, np.integer)) or grid < 2:
-        raise InvalidInputError(f"grid must be an integer >= 2, got {grid!r}")
+    if isinstance(grid, bool) or not isinstance(grid, (int, np.integer)) or not 2 <= grid <= MAX_GRID:
+        raise InvalidInputError(
+            f"grid must be an integer in [2, {MAX_GRID}] (centres per axis), got {grid!r}"
+        )
     if K is not None and not (is_real_number(K) and 0.0 < K <= 1.0):
         raise InvalidInputError(f"feedback gain K must be a number in (0, 1], got {K!r}")
     the_cost = make_cost(robot, cost, **({} if K is None else {"feedback_gain": K}))
@@ -220,6 +233,7 @@ def _prepare(
 ) -> _Run:
     """The start pool (drawn from ``rng``), the held-out set, the Riccati-initialised critic."""
     q_lo, q_hi = cost.joint_bounds(robot)
+    space.kernel = make_kernel(config.kernel, dim=space.dim)
     pool = robot.sample_configurations(
         min(config.pool, config.targets), lower, upper, seed=rng, joint_lower=q_lo, joint_upper=q_hi
     )
@@ -377,7 +391,7 @@ def _run(
         )
         residual = t.lam_d - t.lam
         step = nlms_step(lr, t.firing.weights, K * t.e) if config.normalized else np.full(len(live), lr)
-        critic.update(t.firing, t.e, residual, step)
+        critic.update(t.firing, t.e, residual, step, space.kernel)
         steps += len(live)
         outside += int(np.any((t.q_next <= q_lower) | (t.q_next >= q_upper), axis=1).sum())
         curriculum.count(batch.pass_id[live], residual, t.lam_d)
