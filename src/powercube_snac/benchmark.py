@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-import sys
-
+from .cli import run_command
 from .commands.benchmark import main
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run_command(main)
