@@ -22,8 +22,8 @@ from typing import Any
 
 import distributed
 
-from ..exceptions import ClusterError, InvalidInputError
-from ..validation import as_count
+from ..exceptions import ClusterError
+from .checks import check_cluster_options
 from .executor import Executor
 from .keys import package_digest, package_version
 
@@ -62,13 +62,7 @@ class DaskExecutor(Executor):
             ClusterError: No scheduler answers at ``address``, it has no worker, or a worker
                 runs another version of the package.
         """
-        if workers is not None:
-            workers = as_count(workers, "workers")
-        if workers is not None and address is not None:
-            raise InvalidInputError(
-                f"workers sizes a local cluster; the cluster at {address} has the workers it has "
-                "(start more with `dask worker ADDRESS`)"
-            )
+        workers = check_cluster_options(address, workers)
         self._cluster: distributed.LocalCluster | None = None
         self._timeout = float(timeout)
         if address is None:
