@@ -349,13 +349,13 @@ def test_an_unwritable_output_or_bad_port_is_refused_before_any_work(tmp_path: P
     a_file = tmp_path / "a-file"
     a_file.write_text("")
     argv = [word.replace("{file}", str(a_file)) for word in argv]
-    start = time.perf_counter()
     (status, out, err), _ = call(
         f"python -m powercube_snac {argv[0]}", lambda: run_main(COMMANDS[argv[0]], argv[1:])
     )
     assert status == 2, (out, err)
     assert err.startswith("error: ") and err.count("\n") == 1 and "Traceback" not in err, err
-    assert time.perf_counter() - start < 5  # refused at parsing: the work (minutes) never started
+    # The parser's own one-line error (CommandParser.error): refused while parsing, before any work.
+    assert err.rstrip().endswith("--help)"), err
     assert list(tmp_path.iterdir()) == [a_file]  # and nothing was left behind
 
 
