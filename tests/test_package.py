@@ -40,9 +40,10 @@ def test_every_warning_is_exported_and_a_user_warning(warning: type[Warning]) ->
     assert getattr(ps, warning.__name__) is warning and warning.__name__ in ps.__all__
 
 
-def test_every_error_the_readme_names_is_importable() -> None:
-    readme = (ROOT / "README.md").read_text(encoding="utf-8")
-    named = set(re.findall(r"`([A-Z][A-Za-z]+(?:Error|NotFound|NotApplicable|Failure))`", readme))
+def test_every_error_the_readme_and_the_docs_name_is_importable() -> None:
+    pages = [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
+    text = "\n".join(page.read_text(encoding="utf-8") for page in pages)
+    named = set(re.findall(r"`([A-Z][A-Za-z]+(?:Error|NotFound|NotApplicable|Failure))`", text))
     assert named and all(issubclass(getattr(ps, name), ps.PowercubeSnacError) for name in named)
 
 
@@ -238,9 +239,8 @@ def test_every_package_folder_is_shipped() -> None:
 
 
 def _layers() -> dict[str, int]:
-    """Module or folder -> its layer, read from the README's architecture table."""
-    readme = (ROOT / "README.md").read_text(encoding="utf-8")
-    section = readme[readme.index("## Architecture") :]
+    """Module or folder -> its layer, read from the architecture page's table (docs/architecture.md)."""
+    section = (ROOT / "docs" / "architecture.md").read_text(encoding="utf-8")
     layers: dict[str, int] = {}
     for line in section.splitlines():
         match = re.match(r"\| (\d+) [^|]+\| ([^|]+) \|", line)
@@ -251,7 +251,7 @@ def _layers() -> dict[str, int]:
 
 
 def _unit(path: Path) -> str:
-    """The README's name of the module's unit: its folder (``tasks/``) or its file (``critic.py``)."""
+    """The architecture table's name of a module's unit: its folder (``tasks/``) or file (``critic.py``)."""
     if path.parent.name == "baselines":
         return "baselines/"
     relative = path.relative_to(ROOT / "src" / "powercube_snac")
@@ -296,10 +296,10 @@ def _runtime_imports(path: Path) -> set[str]:
 
 
 def test_the_architecture_table_is_the_import_graph() -> None:
-    """Every module imports only from its own layer of the README's table or the layers below it."""
+    """Every module imports only from its own layer of the architecture table or the layers below it."""
     layers = _layers()
     units = {_unit(path) for path in PACKAGE}
-    assert units <= set(layers), f"not in the README's architecture table: {sorted(units - set(layers))}"
+    assert units <= set(layers), f"not in docs/architecture.md's table: {sorted(units - set(layers))}"
     upward = [
         f"{_unit(path)} (layer {layers[_unit(path)]}) imports {unit} (layer {layers[unit]})"
         for path in PACKAGE

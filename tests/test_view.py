@@ -2,7 +2,6 @@ from __future__ import annotations
 
 import io
 import json
-import os
 import re
 import subprocess
 import sys
@@ -15,6 +14,7 @@ import pinocchio as pin
 import pytest
 
 import powercube_snac as ps
+from browsing import browser_or_skip
 from powercube_snac import view
 from powercube_snac.controllers import make_controller
 from powercube_snac.exceptions import UnknownNameError, URDFError, ViewerDependencyError
@@ -22,7 +22,7 @@ from powercube_snac.experiments import fixed_target
 from powercube_snac.robots.examples import example_robot_data_path
 from powercube_snac.viewer import arm_geometry, page, serve
 from powercube_snac.viewer import geometry as page_geometry
-from powercube_snac.viewer.browser import chromium_path, open_page
+from powercube_snac.viewer.browser import open_page
 
 
 @pytest.fixture(scope="module")
@@ -167,23 +167,9 @@ def test_the_scene_holds_each_controllers_run(robot: ps.Robot, tmp_path: Path) -
 # --- in a real browser -----------------------------------------------------------------------------
 
 
-def _browser_or_skip() -> None:
-    """Skip without Chromium or Playwright, except in CI (.ci/run installs both): there it fails."""
-    try:
-        import playwright  # noqa: F401
-    except ImportError:
-        missing = "playwright"
-    else:
-        missing = "" if chromium_path() else "chromium"
-    if missing:
-        if os.environ.get("CI"):
-            pytest.fail(f"{missing} is missing in CI; .ci/run installs it")
-        pytest.skip(f"{missing} is not installed")
-
-
 @pytest.fixture(scope="module", params=["quadratic", "joint-limit"])
 def ellipse_page(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> Path:
-    _browser_or_skip()
+    browser_or_skip()
     out = tmp_path_factory.mktemp("view") / f"ellipse-{request.param}.html"
     argv = ["--experiment", "ellipse", "--cost", request.param, "--controllers", "snac,weighted-least-norm"]
     assert view.main([*argv, "--html", str(out)]) == 0

@@ -280,6 +280,12 @@ class BenchmarkFileError(_FileError):
     kind = "benchmark file"
 
 
+class ComparisonFileError(_FileError):
+    """A ``compare --json`` file is missing, unreadable or not a compare document."""
+
+    kind = "compare JSON file"
+
+
 class ViewerDependencyError(PowercubeSnacError, ImportError):
     """Something the 3-D viewer or its browser check needs is not installed."""
 

@@ -39,6 +39,7 @@ from ..cli import (
     report_error,
     warnings_as_lines,
 )
+from ..comparison.markdown import load_compare_json, markdown_tables, write_markdown
 from ..comparison.plots import write_plots
 from ..comparison.report import render
 from ..comparison.run import Comparison, run_comparison
@@ -88,6 +89,27 @@ def add_scene_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def add_output_options(parser: argparse.ArgumentParser) -> None:
+    """What the comparison writes: JSON, figures, Markdown tables; or the tables of an earlier JSON."""
+    parser.add_argument(
+        "--json", type=output_file, metavar="FILE", help="write the results as JSON (SPEC section 8)"
+    )
+    parser.add_argument("--plots", type=output_directory, metavar="DIR", help="write PNG figures into DIR")
+    parser.add_argument(
+        "--markdown",
+        type=output_directory,
+        metavar="DIR",
+        help="write the tables as Markdown into DIR, one EXPERIMENT.md each (the documentation's tables)",
+    )
+    parser.add_argument(
+        "--from-json",
+        type=Path,
+        metavar="FILE",
+        help="run nothing: read the tables of an earlier --json FILE (print them as Markdown, or "
+        "write them with --markdown DIR)",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The command-line interface."""
     parser = CommandParser(
@@ -132,10 +154,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="seeded starts of the ellipse-starts experiment [20; 3 --quick]",
     )
     parser.add_argument("--quick", action="store_true", help="a fast smoke run")
-    parser.add_argument(
-        "--json", type=output_file, metavar="FILE", help="write the results as JSON (SPEC section 8)"
-    )
-    parser.add_argument("--plots", type=output_directory, metavar="DIR", help="write PNG figures into DIR")
+    add_output_options(parser)
     add_robot_options(parser)
     parser.add_argument(
         "--no-optimal",
@@ -295,10 +314,25 @@ def chosen_costs(args: argparse.Namespace, robot: Robot, setup: Setup, experimen
     return [setup.cost(robot, n, **({"scene": scene} if COSTS[n].needs_scene else {})) for n in names]
 
 
+def tables_from_json(path: Path, folder: Path | None) -> int:
+    """``--from-json FILE``: the Markdown tables of an earlier run, printed or written into ``folder``."""
+    try:
+        document = load_compare_json(path)
+    except PowercubeSnacError as exc:
+        return report_error(exc)
+    if folder is None:
+        print("\n".join(f"## {name}\n\n{text}" for name, text in markdown_tables(document).items()))
+    for written in write_markdown(document, folder) if folder is not None else []:
+        print(f"wrote {written}")
+    return 0
+
+
 @warnings_as_lines()
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command; returns the exit status."""
     args = build_parser().parse_args(argv)
+    if args.from_json is not None:
+        return tables_from_json(args.from_json, args.markdown)
     args.controllers = chosen_controllers(args)
     try:
         args.loaded_scene = None if args.scene is None else Scene.load(args.scene)
@@ -338,6 +372,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.plots is not None:
         for path in write_plots(comparison, args.plots):
             print(f"wrote {path}")
+    for path in write_markdown(comparison.to_json(), args.markdown) if args.markdown is not None else []:
+        print(f"wrote {path}")
     return 0
 
 

@@ -16,6 +16,7 @@ from ..environment import describe_environment
 from ..exceptions import ExperimentNotApplicable, PeerDependencyError, UnknownNameError
 from ..experiments import EXPERIMENTS, Experiment, ExperimentResult, Settings, find_experiment
 from ..experiments.clearance import measured
+from ..experiments.setup import WatchedJoint
 from ..optimal import add_optimal_reference
 from ..robots.robot import Robot
 from ..tasks import Task, as_task
@@ -69,6 +70,7 @@ class Comparison:
                 "stereo": self.settings.stereo.to_json(),
                 "optimal": self.settings.optimal,
                 "ellipse_starts": self.settings.ellipse_starts,
+                "watched_joint": watched_json(self.settings.watched_joint),
                 "tuned": [
                     {"experiment": e, "cost": c, "controller": n, "params": dict(p)}
                     for (e, c, n), p in (self.settings.tuned or {}).items()
@@ -81,6 +83,13 @@ class Comparison:
             ],
             "meta": self.meta,
         }
+
+
+def watched_json(watched: WatchedJoint | None) -> dict[str, Any] | None:
+    """The joint the tables watch, as the compare JSON holds it (``None``: none)."""
+    if watched is None:
+        return None
+    return {"joint": watched.joint, "label": watched.label, "bound": watched.bound}
 
 
 def check_names(kind: str, names: Sequence[str], valid: Sequence[str]) -> list[str]:

@@ -31,6 +31,10 @@ CHROMIUM_ARGS = (
 )
 
 
+#: True once a viewer page has drawn its scene.
+VIEWER_READY = "window.powercubeView && window.powercubeView.ready"
+
+
 def chromium_path() -> str | None:
     """The system Chromium (Debian's ``chromium`` package), if installed."""
     return shutil.which("chromium") or shutil.which("chromium-browser")
@@ -66,9 +70,22 @@ class OpenedPage:
 
 @contextmanager
 def open_page(
-    html: Path, *, width: int = 1200, height: int = 750, timeout_s: float = 60.0
+    html: Path,
+    *,
+    width: int = 1200,
+    height: int = 750,
+    timeout_s: float = 60.0,
+    ready: str = VIEWER_READY,
 ) -> Iterator[OpenedPage]:
-    """Open ``html`` in headless Chromium and wait until its scene is drawn.
+    """Open ``html`` in headless Chromium and wait until ``ready`` holds (a viewer page: its scene is drawn).
+
+    Args:
+        html: The page.
+        width: Viewport width [px].
+        height: Viewport height [px].
+        timeout_s: How long to wait for ``ready`` [s].
+        ready: A JavaScript expression that is true once the page is ready (another page than
+            the viewer's: ``"document.readyState === 'complete'"``).
 
     Raises:
         ViewerDependencyError: Playwright or Chromium is not installed.
@@ -96,9 +113,7 @@ def open_page(
             page.on("request", lambda request: opened.requests.append(request.url))
             page.on("pageerror", lambda error: opened.errors.append(str(error)))
             page.goto(Path(html).resolve().as_uri())
-            page.wait_for_function(
-                "window.powercubeView && window.powercubeView.ready", timeout=timeout_s * 1e3
-            )
+            page.wait_for_function(ready, timeout=timeout_s * 1e3)
             yield opened
         finally:
             context.close()

@@ -1,0 +1,268 @@
+"""The documentation's own directives and checks (a local Sphinx extension).
+
+* ``example``: shows a script of ``examples/`` and the output of running it now
+  (``{example} pose.py --targets 2000``); a script that fails fails the build.
+* ``command-help``: a command's options, printed by its own argparse parser
+  (``{command-help} compare``).
+* At start, the results tables are written as Markdown from the committed
+  compare JSON of ``results/`` (``python -m powercube_snac.compare --from-json
+  F --markdown DIR``, the same code), so the pages that include them cannot go stale.
+* At the end of reading, every name of ``powercube_snac.__all__`` (and of the
+  public subpackages' ``__all__``) must have an API entry and every command a
+  ``command-help``: a missing one is a warning, so ``-W`` fails the build.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib
+import inspect
+import io
+import re
+import shlex
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+from docutils import nodes
+from sphinx.application import Sphinx
+from sphinx.environment import BuildEnvironment
+from sphinx.errors import PycodeError
+from sphinx.pycode import ModuleAnalyzer
+from sphinx.util import logging
+from sphinx.util.docutils import SphinxDirective
+
+import powercube_snac as ps
+from powercube_snac.commands import COMMANDS
+from powercube_snac.comparison.markdown import load_compare_json, write_markdown
+
+LOGGER = logging.getLogger(__name__)
+DOCS = Path(__file__).resolve().parents[1]
+EXAMPLES = DOCS.parent / "examples"
+#: The committed runs whose tables the pages include: JSON file -> folder of its Markdown.
+RESULTS = {"results/compare-position.json": "_generated/compare-position"}
+#: Subpackages whose ``__all__`` the API reference documents, beside the package's own.
+PUBLIC_PACKAGES = (
+    "baselines",
+    "benchmarking",
+    "commands",
+    "comparison",
+    "controllers",
+    "costs",
+    "engine",
+    "experiments",
+    "kernels",
+    "optimal",
+    "robots",
+    "scenes",
+    "tasks",
+    "training",
+    "viewer",
+)
+#: Seconds an example may run before the build gives up on it.
+EXAMPLE_TIMEOUT_S = 300
+
+
+class ExampleDirective(SphinxDirective):
+    """The source of an example and its output, run at build time."""
+
+    required_arguments = 1
+    final_argument_whitespace = True
+    has_content = False
+
+    def run(self) -> list[nodes.Node]:
+        """Run the script with its arguments; show its source and what it printed."""
+        script, *args = shlex.split(self.arguments[0])
+        path = EXAMPLES / script
+        if not path.is_file():
+            raise self.error(f"no example {script!r} in {EXAMPLES}")
+        self.env.note_dependency(str(path))
+        source = path.read_text(encoding="utf-8")
+        started = time.perf_counter()
+        with tempfile.TemporaryDirectory() as work:
+            done = subprocess.run(
+                [sys.executable, str(path), *args],
+                capture_output=True,
+                text=True,
+                cwd=work,
+                timeout=EXAMPLE_TIMEOUT_S,
+                check=False,
+            )
+        seconds = time.perf_counter() - started
+        self.env.powercube_example_seconds[" ".join([script, *args])] = seconds  # type: ignore[attr-defined]
+        if done.returncode != 0:
+            raise self.error(f"example {script} {' '.join(args)} failed:\n{done.stderr}")
+        LOGGER.info("example %s %s ran in %.1f s", script, " ".join(args), seconds)
+        command = " ".join(["python", f"examples/{script}", *args])
+        code = nodes.literal_block(source, source, language="python")
+        output = nodes.literal_block(done.stdout, done.stdout, language="text")
+        caption = nodes.paragraph(text=f"Its output, from {command} when these pages were built:")
+        return [code, caption, output]
+
+
+class CommandHelpDirective(SphinxDirective):
+    """A command's ``--help``, from its argparse parser."""
+
+    required_arguments = 1
+    has_content = False
+
+    def run(self) -> list[nodes.Node]:
+        """The parser's help text of the command named by the argument."""
+        name = self.arguments[0]
+        if name not in COMMANDS:
+            raise self.error(f"no command {name!r}; the commands are {', '.join(COMMANDS)}")
+        buffer = io.StringIO()
+        with contextlib.redirect_stdout(buffer), contextlib.suppress(SystemExit):
+            COMMANDS[name](["--help"])
+        self.env.powercube_commands.setdefault(self.env.docname, set()).add(name)  # type: ignore[attr-defined]
+        text = buffer.getvalue()
+        return [nodes.literal_block(text, text, language="text")]
+
+
+def home_modules() -> tuple[str, ...]:
+    """The modules whose ``__all__`` the API documents, the package first: a name's entry is in the first."""
+    return ("powercube_snac", *(f"powercube_snac.{package}" for package in PUBLIC_PACKAGES))
+
+
+def exported(module_name: str) -> list[str]:
+    """The ``__all__`` of a module."""
+    return list(getattr(importlib.import_module(module_name), "__all__", ()))
+
+
+def home_of(module_name: str, name: str) -> str:
+    """Where the API entry of ``module_name.name`` is: the first home module exporting the same object."""
+    target = getattr(importlib.import_module(module_name), name)
+    for home in home_modules():
+        module = importlib.import_module(home)
+        if name in getattr(module, "__all__", ()) and getattr(module, name) is target:
+            return f"{home}.{name}"
+    return f"{module_name}.{name}"
+
+
+def _auto(qualified: str) -> str:
+    """The autodoc directive of one object (a module is documented on its own page)."""
+    module_name, name = qualified.rsplit(".", 1)
+    target = getattr(importlib.import_module(module_name), name)
+    if inspect.isclass(target):
+        return f".. autoclass:: {qualified}"
+    if callable(target):
+        return f".. autofunction:: {qualified}"
+    lines = data_docs(name, target)
+    return "\n".join(
+        [f".. py:data:: {name}", f"   :module: {module_name}", "", *(f"   {line}" for line in lines)]
+    )
+
+
+def data_docs(name: str, target: object) -> list[str]:
+    """The ``#:`` comment of a module constant, read where it is assigned (re-exports have none)."""
+    for module_name, module in sorted(sys.modules.items()):
+        if not module_name.startswith("powercube_snac") or vars(module).get(name) is not target:
+            continue
+        try:
+            docs = ModuleAnalyzer.for_module(module_name).find_attr_docs()
+        except PycodeError:
+            continue
+        if ("", name) in docs:
+            return [escape_bars(line) for line in docs["", name]]
+    return []
+
+
+#: ``|x|`` outside inline literals: an absolute value in these docstrings, never a substitution.
+ABSOLUTE = re.compile(r"(?<![\\`|])\|([^|\s`][^|`]*?[^|\s`\\]|[^|\s`\\])\|(?![`|])")
+
+
+def escape_absolute_values(
+    app: Sphinx, what: str, name: str, obj: object, options: object, lines: list[str]
+) -> None:
+    """Escape the bars of ``|dH/dtheta_i|`` in docstrings so reStructuredText shows them as written."""
+    lines[:] = [escape_bars(line) for line in lines]
+
+
+def escape_bars(line: str) -> str:
+    """``line`` with the bars of its absolute values escaped, inline literals left as they are."""
+    parts = line.split("``")
+    parts[::2] = [ABSOLUTE.sub(r"\\|\1\\|", part) for part in parts[::2]]
+    return "``".join(parts)
+
+
+class ApiMembersDirective(SphinxDirective):
+    """The entries of a module's ``__all__``: each documented once, at its home, linked from the others."""
+
+    required_arguments = 1
+    has_content = False
+
+    def run(self) -> list[nodes.Node]:
+        """Autodoc the names this module is the home of; a list of links to the others."""
+        module_name = self.arguments[0]
+        lines, elsewhere = [f".. automodule:: {module_name}", "   :no-members:", ""], []
+        for name in exported(module_name):
+            target = getattr(importlib.import_module(module_name), name)
+            if inspect.ismodule(target):
+                elsewhere.append(f"* :mod:`{name} <{target.__name__}>`")
+                continue
+            home = home_of(module_name, name)
+            if home == f"{module_name}.{name}":
+                lines += [_auto(home), ""]
+            else:
+                elsewhere.append(f"* ``{name}``: :py:obj:`{home}`")
+        if elsewhere:
+            lines += ["Also exported here, documented where they live:", "", *elsewhere, ""]
+        # The pages are Markdown: the generated reStructuredText goes in an eval-rst block.
+        return self.parse_text_to_nodes("\n".join(["```{eval-rst}", *lines, "```"]))
+
+
+def write_result_tables(app: Sphinx) -> None:
+    """The Markdown tables of every committed run, written before the pages are read."""
+    for source, folder in RESULTS.items():
+        write_markdown(load_compare_json(DOCS / source), DOCS / folder)
+
+
+def start_environment(app: Sphinx, env: BuildEnvironment, docnames: list[str]) -> None:
+    """The records of the commands shown (by page) and of the examples run in this build."""
+    if not hasattr(env, "powercube_commands"):
+        env.powercube_commands = {}  # type: ignore[attr-defined]
+    env.powercube_example_seconds = {}  # type: ignore[attr-defined]
+
+
+def forget_page(app: Sphinx, env: BuildEnvironment, docname: str) -> None:
+    """A page about to be reread shows its commands again."""
+    getattr(env, "powercube_commands", {}).pop(docname, None)
+
+
+def public_names() -> list[str]:
+    """Every public name that must have an API entry: ``powercube_snac.X`` and ``powercube_snac.pkg.Y``."""
+    names = [f"powercube_snac.{name}" for name in ps.__all__]
+    for package in PUBLIC_PACKAGES:
+        module: Any = importlib.import_module(f"powercube_snac.{package}")
+        names += [f"powercube_snac.{package}.{name}" for name in getattr(module, "__all__", ())]
+    return names
+
+
+def check_everything_documented(app: Sphinx, env: BuildEnvironment) -> None:
+    """A warning for each public name without an API entry and each command without its options."""
+    documented = set(env.get_domain("py").objects)  # type: ignore[attr-defined]
+    for name in public_names():
+        if name not in documented and home_of(*name.rsplit(".", 1)) not in documented:
+            LOGGER.warning("public name %s has no API entry (add it to docs/api/)", name)
+    shown = set().union(*env.powercube_commands.values())  # type: ignore[attr-defined]
+    for name in COMMANDS:
+        if name not in shown:
+            LOGGER.warning("command %s has no page (add a command-help directive to docs/cli.md)", name)
+    for example, seconds in sorted(env.powercube_example_seconds.items()):  # type: ignore[attr-defined]
+        LOGGER.info("example timing: %s %.1f s", example, seconds)
+
+
+def setup(app: Sphinx) -> dict[str, Any]:
+    """Register the directives and the hooks."""
+    app.add_directive("example", ExampleDirective)
+    app.add_directive("command-help", CommandHelpDirective)
+    app.add_directive("api-members", ApiMembersDirective)
+    app.connect("builder-inited", write_result_tables)
+    app.connect("autodoc-process-docstring", escape_absolute_values)
+    app.connect("env-before-read-docs", start_environment)
+    app.connect("env-purge-doc", forget_page)
+    app.connect("env-check-consistency", check_everything_documented)
+    return {"version": "1", "parallel_read_safe": False, "env_version": 1}

@@ -1,0 +1,159 @@
+"""The compare tables as Markdown, from the JSON of a run (``compare --from-json F --markdown DIR``).
+
+The documentation includes these files, so its results tables come from a
+committed run and cannot go stale. The rows are rendered by the same columns,
+figures and verdicts as the printed tables (:mod:`.report`); a row of the JSON
+answers for its metrics by their JSON names, as a run's result does.
+
+>>> document = {"robot": "powercube", "results": [], "settings": {}, "paper": []}
+>>> list(markdown_tables(document))
+['PAPER']
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from ..exceptions import ComparisonFileError
+from ..experiments.setup import WatchedJoint
+from ..files import write_text_atomically
+from ..tasks import as_task
+from .report import RULE, ExperimentTable, TableRow, build_table, row_figures
+
+#: The keys every row of the compare JSON's ``results`` has (SPEC section 8).
+ROW_KEYS = ("experiment", "cost", "controller", "task", "metrics")
+
+
+def _fail(path: Path, reason: str) -> ComparisonFileError:
+    return ComparisonFileError(
+        str(path), f"{reason}; write it with `python -m powercube_snac.compare --json FILE`"
+    )
+
+
+def load_compare_json(path: str | Path) -> dict[str, Any]:
+    """Read and check a ``compare --json`` file.
+
+    Raises:
+        ComparisonFileError: The file is missing, is not JSON, or is not a compare document.
+    """
+    path = Path(path)
+    try:
+        document = json.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise _fail(path, f"cannot be read ({exc.strerror})") from exc
+    except json.JSONDecodeError as exc:
+        raise _fail(path, f"is not JSON (line {exc.lineno}: {exc.msg})") from exc
+    if not isinstance(document, dict) or not isinstance(document.get("results"), list):
+        raise _fail(path, "has no 'results' list")
+    for number, row in enumerate(document["results"]):
+        missing = [key for key in ROW_KEYS if not isinstance(row, dict) or key not in row]
+        if missing:
+            raise _fail(path, f"result {number} lacks {', '.join(missing)}")
+    return document
+
+
+def _tupled(value: Any) -> Any:
+    """JSON lists back to the tuples the paper's ranges are (``(1.04, 1.53)``)."""
+    return tuple(value) if isinstance(value, list) else value
+
+
+def paper_figures_of(document: Mapping[str, Any]) -> dict[tuple[str, str], dict[str, Any]]:
+    """The paper's figures of a compare document, by (experiment, cost)."""
+    return {
+        (entry["experiment"], entry["cost"]): {k: _tupled(v) for k, v in entry["figures"].items()}
+        for entry in document.get("paper", [])
+    }
+
+
+def json_row(row: Mapping[str, Any], figures: Mapping[tuple[str, str], Mapping[str, Any]]) -> TableRow:
+    """The table row of one row of the compare JSON."""
+    metrics = dict(row["metrics"])
+    tuned = row.get("settings") == "tuned"
+    return TableRow(
+        row["cost"],
+        row["controller"],
+        f"{row['controller']} [tuned]" if tuned else row["controller"],
+        row.get("params", {}),
+        metrics.get,
+        metrics.get("notes") or [],
+        row_figures(figures, row["experiment"], row["cost"], row["controller"]),
+    )
+
+
+def tables_of(document: Mapping[str, Any]) -> list[ExperimentTable]:
+    """One table per experiment row name of a compare document, in the run's order."""
+    figures = paper_figures_of(document)
+    watched_json = document.get("settings", {}).get("watched_joint")
+    watched = None if watched_json is None else WatchedJoint(**watched_json)
+    rows = document["results"]
+    tables = []
+    for experiment in dict.fromkeys(row["experiment"] for row in rows):
+        mine = [row for row in rows if row["experiment"] == experiment]
+        task = as_task({"name": mine[0]["task"], **mine[0].get("task_params", {})})
+        in_scene = any(row["metrics"].get("collision_runs") is not None for row in mine)
+        table_rows = [json_row(row, figures) for row in mine]
+        tables.append(build_table(experiment, task, table_rows, watched, in_scene))
+    return tables
+
+
+def _cell(text: str) -> str:
+    return text.replace("|", "\\|")
+
+
+def markdown_table(table: ExperimentTable) -> str:
+    """One experiment's table in Markdown: the caption, the table, the verdicts and the notes."""
+    lines = [] if table.caption is None else [f"*{table.caption}*", ""]
+    lines += ["| " + " | ".join(_cell(h) for h in table.header) + " |"]
+    lines += ["|" + "---|" * len(table.header)]
+    lines += ["| " + " | ".join(_cell(c) for c in row) + " |" for row in table.cells]
+    if table.verdicts:
+        lines += ["", RULE[0].upper() + RULE[1:], ""] + [f"* {v.line()}" for v in table.verdicts]
+    if table.notes:
+        lines += ["", "Notes:", ""] + [f"* {note}" for note in table.notes]
+    return "\n".join(lines) + "\n"
+
+
+def paper_table(tables: list[ExperimentTable]) -> str:
+    """Every paper figure of a run in one Markdown table: the paper's, ours and the verdict."""
+    lines = ["| experiment | cost | controller | figure | paper | ours | verdict |", "|" + "---|" * 7]
+    for table in tables:
+        for v in table.verdicts:
+            cells = (table.experiment, v.cost, v.controller, v.text, str(v.paper), v.ours, v.verdict)
+            lines.append("| " + " | ".join(_cell(c) for c in cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+#: The name of the file (``PAPER.md``) and key of the table of every paper figure.
+PAPER = "PAPER"
+
+
+def markdown_tables(document: Mapping[str, Any]) -> dict[str, str]:
+    """Every table of a compare document in Markdown, by experiment row name; ``PAPER``: the figures."""
+    tables = tables_of(document)
+    return {**{t.experiment: markdown_table(t) for t in tables}, PAPER: paper_table(tables)}
+
+
+def write_markdown(document: Mapping[str, Any], folder: str | Path) -> list[Path]:
+    """Write one ``EXPERIMENT.md`` per experiment of ``document`` into ``folder``; the paths written."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    written = []
+    for experiment, text in markdown_tables(document).items():
+        path = folder / f"{experiment}.md"
+        write_text_atomically(path, text)
+        written.append(path)
+    return written
+
+
+__all__ = [
+    "PAPER",
+    "load_compare_json",
+    "markdown_table",
+    "markdown_tables",
+    "paper_table",
+    "tables_of",
+    "write_markdown",
+]
