@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -38,6 +39,8 @@ def quick_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, Path, str
                 str(out / "results.json"),
                 "--plots",
                 str(out / "plots"),
+                "--markdown",
+                str(out / "markdown"),
             ]
         )
     assert status == 0
@@ -100,6 +103,49 @@ def test_tables_name_the_paper(quick_run: tuple[dict, Path, str]) -> None:
         assert title in text
     assert "reached: within 10% of the paper's value" in text
     assert "paper" in text and "snac" in text and "weighted-least-norm" in text
+
+
+def _text_cells(text: str, experiment: str) -> list[list[str]]:
+    """The cells of one printed table (columns are padded with two spaces or more)."""
+    lines = text.split(f"== {experiment} ==\n", 1)[1].splitlines()
+    rule = next(i for i, line in enumerate(lines) if line.startswith("---"))
+    rows = []
+    for line in lines[rule + 1 :]:
+        if not line.strip() or line.startswith(" "):
+            break
+        rows.append(re.split(r"\s{2,}", line.strip()))
+    return rows
+
+
+def _markdown_cells(markdown: str) -> list[list[str]]:
+    rows = [line for line in markdown.splitlines() if line.startswith("| ")][1:]  # without the header
+    return [[cell.strip() for cell in row.strip("| ").split(" | ")] for row in rows]
+
+
+def test_markdown_tables_are_the_printed_tables(quick_run: tuple[dict, Path, str], tmp_path: Path) -> None:
+    """--markdown writes the printed tables' cells; --from-json writes the same files from the JSON."""
+    document, plots, text = quick_run
+    written = plots.parent / "markdown"
+    experiments = list(dict.fromkeys(row["experiment"] for row in document["results"]))
+    assert {p.stem for p in written.iterdir()} == {*experiments, "PAPER"}
+    for experiment in experiments:
+        markdown = (written / f"{experiment}.md").read_text()
+        assert _markdown_cells(markdown) == _text_cells(text, experiment), experiment
+    assert main(["--from-json", str(plots.parent / "results.json"), "--markdown", str(tmp_path)]) == 0
+    for path in written.iterdir():
+        assert (tmp_path / path.name).read_text() == path.read_text()
+    paper = (written / "PAPER.md").read_text()
+    assert "| fixed-target | quadratic | snac | steps to 0.1 mm (median) | 20 |" in paper
+
+
+def test_from_json_refuses_what_is_not_a_compare_document(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    bad = tmp_path / "bench.json"
+    bad.write_text('{"benchmarks": []}')
+    assert main(["--from-json", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "compare JSON file" in err and "has no 'results' list" in err and "compare --json FILE" in err
 
 
 def test_plots_are_written(quick_run: tuple[dict, Path, str]) -> None:

@@ -1,0 +1,97 @@
+"""The documentation site builds with warnings as errors, documents every public name and command, renders.
+
+One build per session (the ``built_docs`` fixture), with the README's command
+``python -m sphinx -W -b html docs OUT``: a broken internal link, a public name
+without an API entry, a command without its page, a docstring that does not
+parse or an example that fails is a warning, so the build fails.
+"""
+
+from __future__ import annotations
+
+import io
+import posixpath
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from browsing import browser_or_skip
+from powercube_snac.commands import COMMANDS
+from powercube_snac.viewer.browser import open_page
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "docs" / "_ext"))
+import powercube_docs  # noqa: E402 (the docs' own extension, beside conf.py)
+
+pytestmark = pytest.mark.slow  # one build of the site: about 1 min of CPU (the examples run in it)
+
+
+@pytest.fixture(scope="session")
+def built_docs(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The site, built once per session as the README says."""
+    out = tmp_path_factory.mktemp("docs") / "html"
+    command = [sys.executable, "-m", "sphinx", "-W", "-q", "-b", "html", str(ROOT / "docs"), str(out)]
+    done = subprocess.run(command, capture_output=True, text=True, check=False, timeout=1200)
+    assert done.returncode == 0, f"the docs build failed:\n{done.stderr}"
+    return out
+
+
+def _documented(html: Path) -> set[str]:
+    """Every Python object of the site's inventory (``objects.inv``)."""
+    from sphinx.util.inventory import InventoryFile
+
+    content = (html / "objects.inv").read_bytes()
+    if hasattr(InventoryFile, "loads"):  # Sphinx >= 8.2
+        data = getattr(InventoryFile.loads(content, uri=""), "data", None)
+    else:
+        data = InventoryFile.load(io.BytesIO(content), "", posixpath.join)
+    assert data, "objects.inv holds no objects"
+    return {name for kind, entries in data.items() if kind.startswith("py:") for name in entries}
+
+
+def test_the_build_passes_with_warnings_as_errors(built_docs: Path) -> None:
+    pages = {p.relative_to(built_docs).as_posix() for p in built_docs.rglob("*.html")}
+    assert {"index.html", "cli.html", "tables.html", "api/package.html", "tutorials/pose.html"} <= pages
+
+
+def test_every_public_name_has_an_api_entry(built_docs: Path) -> None:
+    documented = _documented(built_docs)
+    names = powercube_docs.public_names()
+    assert len(names) > 200 and "powercube_snac.pretrained" in names
+    homes = {name: powercube_docs.home_of(*name.rsplit(".", 1)) for name in names}
+    missing = [name for name in names if not {name, homes[name]} & documented]
+    assert missing == []
+
+
+def test_every_command_has_its_options_on_the_cli_page(built_docs: Path) -> None:
+    page = (built_docs / "cli.html").read_text(encoding="utf-8")
+    for name in COMMANDS:
+        assert f'id="{name}"' in page, name
+    for prog in ("python -m powercube_snac.compare", "python -m powercube_snac tune", "--from-json"):
+        assert prog in page
+
+
+def test_the_tutorials_show_their_output(built_docs: Path) -> None:
+    page = (built_docs / "tutorials" / "quickstart.html").read_text(encoding="utf-8")
+    assert "SNAC error [mm] after 10, 20, 40, 60 steps:" in page  # printed by the run, not in the source
+
+
+def test_the_tables_come_from_the_committed_run(built_docs: Path) -> None:
+    page = (built_docs / "tables.html").read_text(encoding="utf-8")
+    assert "weighted-least-norm [tuned]" in page and "steps to 0.1 mm (median)" in page
+
+
+@pytest.mark.parametrize(
+    ("page", "heading", "entries"),
+    [
+        ("index.html", "powercube-snac", "article .toctree-wrapper li"),  # the table of contents
+        ("api/package.html", "powercube_snac", "dl.py dt.sig"),  # one per public name
+    ],
+)
+def test_the_pages_render_in_chromium(built_docs: Path, page: str, heading: str, entries: str) -> None:
+    browser_or_skip()
+    with open_page(built_docs / page, ready="document.readyState === 'complete'") as opened:
+        assert opened.page.locator("h1").first.inner_text().startswith(heading)
+        assert opened.page.locator(entries).count() >= 10
+        assert opened.errors == []

@@ -1,0 +1,73 @@
+"""comparison.markdown: the compare tables as Markdown from a compare JSON file, and its checks."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+import powercube_snac as ps
+from powercube_snac.comparison.markdown import PAPER, load_compare_json, markdown_tables
+
+ROW = {
+    "experiment": "fixed-target",
+    "cost": "quadratic",
+    "controller": "snac",
+    "task": "position",
+    "settings": "paper",
+    "params": {"gain": 0.5},
+    "metrics": {"steps_to_0.1mm_median": 25.0, "joint_min_rad": [0.0] * 7, "joint_max_rad": [1.0] * 7},
+}
+
+
+def _document(*rows: dict) -> dict:
+    return {
+        "robot": "powercube",
+        "results": list(rows),
+        "settings": {"watched_joint": {"joint": 3, "label": "theta4", "bound": 1.25}},
+        "paper": [
+            {"experiment": "fixed-target", "cost": "quadratic", "figures": {"steps_to_0.1mm_median": 20}}
+        ],
+    }
+
+
+def test_a_row_of_the_json_gets_its_cells_and_the_papers_verdict() -> None:
+    tables = markdown_tables(_document(ROW, {**ROW, "controller": "minimum-norm"}))
+    assert list(tables) == ["fixed-target", PAPER]
+    rows = [line for line in tables["fixed-target"].splitlines() if line.startswith("| quadratic")]
+    assert rows[0].startswith("| quadratic | snac | K=0.5 | 25.0 | 20 |")
+    assert rows[1].startswith("| quadratic | minimum-norm | K=0.5 | 25.0 | - |")  # not the paper's method
+    assert "(0.00, 1.00)" in rows[0]  # theta4, the watched joint of the settings
+    assert "snac steps to 0.1 mm (median): paper 20, ours 25.00: missed" in tables["fixed-target"]
+    line = "| fixed-target | quadratic | snac | steps to 0.1 mm (median) | 20 | 25.00 | missed |"
+    assert line in tables[PAPER]
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("not json", "is not JSON"),
+        ('{"benchmarks": []}', "has no 'results' list"),
+        ('{"results": [{"experiment": "fixed-target"}]}', "result 0 lacks cost, controller, task, metrics"),
+    ],
+)
+def test_a_file_that_is_not_a_compare_document_is_refused(tmp_path: Path, text: str, message: str) -> None:
+    path = tmp_path / "compare.json"
+    path.write_text(text)
+    with pytest.raises(ps.ComparisonFileError, match=message) as raised:
+        load_compare_json(path)
+    assert "python -m powercube_snac.compare --json FILE" in str(raised.value)
+    assert isinstance(raised.value, ValueError) and raised.value.path == str(path)
+
+
+def test_a_missing_file_says_so(tmp_path: Path) -> None:
+    with pytest.raises(ps.ComparisonFileError, match="cannot be read"):
+        load_compare_json(tmp_path / "none.json")
+
+
+def test_the_committed_run_loads() -> None:
+    path = Path(__file__).parents[1] / "docs" / "results" / "compare-position.json"
+    document = load_compare_json(path)
+    assert document == json.loads(path.read_text())
+    assert document["settings"]["runs"] == 50 and document["settings"]["steps"] == 150
