@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 import powercube_snac as ps
-from powercube_snac.comparison.markdown import PAPER, load_compare_json, markdown_tables
+from powercube_snac.comparison.markdown import COSTS, PAPER, load_compare_json, markdown_tables
 
 ROW = {
     "experiment": "fixed-target",
@@ -34,7 +34,7 @@ def _document(*rows: dict) -> dict:
 
 def test_a_row_of_the_json_gets_its_cells_and_the_papers_verdict() -> None:
     tables = markdown_tables(_document(ROW, {**ROW, "controller": "minimum-norm"}))
-    assert list(tables) == ["fixed-target", PAPER]
+    assert list(tables) == ["fixed-target", PAPER, COSTS]
     rows = [line for line in tables["fixed-target"].splitlines() if line.startswith("| quadratic")]
     assert rows[0].startswith("| quadratic | snac | K=0.5 | 25.0 | 20 |")
     assert rows[1].startswith("| quadratic | minimum-norm | K=0.5 | 25.0 | - |")  # not the paper's method
@@ -42,6 +42,21 @@ def test_a_row_of_the_json_gets_its_cells_and_the_papers_verdict() -> None:
     assert "snac steps to 0.1 mm (median): paper 20, ours 25.00: missed" in tables["fixed-target"]
     line = "| fixed-target | quadratic | snac | steps to 0.1 mm (median) | 20 | 25.00 | missed |"
     assert line in tables[PAPER]
+
+
+def test_the_cost_table_puts_paper_and_tuned_side_by_side_and_says_why_a_cost_is_infinite() -> None:
+    metrics = {"integral_cost": 0.146, "runs": 50, "integral_cost_finite_runs": 50}
+    tuned = {**metrics, "integral_cost": 0.1}
+    infinite = {"integral_cost": None, "runs": 50, "integral_cost_finite_runs": 10}
+    rows = [
+        {**ROW, "controller": "minimum-norm", "metrics": metrics},
+        {**ROW, "controller": "minimum-norm", "settings": "tuned", "metrics": tuned},
+        {**ROW, "cost": "joint-limit", "controller": "minimum-norm", "metrics": infinite},
+    ]
+    table = markdown_tables(_document(*rows))[COSTS].splitlines()
+    assert table[0] == "| experiment | cost | minimum-norm |"
+    assert table[2] == "| fixed-target | quadratic | 0.146 / 0.1 |"
+    assert table[3] == "| fixed-target | joint-limit | ∞ (40/50) |"
 
 
 @pytest.mark.parametrize(

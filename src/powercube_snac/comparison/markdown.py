@@ -7,7 +7,7 @@ answers for its metrics by their JSON names, as a run's result does.
 
 >>> document = {"robot": "powercube", "results": [], "settings": {}, "paper": []}
 >>> list(markdown_tables(document))
-['PAPER']
+['PAPER', 'COSTS']
 """
 
 from __future__ import annotations
@@ -128,12 +128,42 @@ def paper_table(tables: list[ExperimentTable]) -> str:
 
 #: The name of the file (``PAPER.md``) and key of the table of every paper figure.
 PAPER = "PAPER"
+#: The name of the file (``COSTS.md``) and key of the integral-cost table of every row.
+COSTS = "COSTS"
+
+
+def _cost_cell(metrics: Mapping[str, Any]) -> str:
+    """A row's integral cost: the median over starts or paths where it has one, else the mean.
+
+    An infinite cost (a joint-limit cost at a bound) is ``∞ (runs at a bound / runs)``.
+    """
+    value = metrics.get("integral_cost_median", metrics.get("integral_cost"))
+    if value is not None:
+        return f"{value:.3g}"
+    runs, finite = metrics.get("runs") or 0, metrics.get("integral_cost_finite_runs") or 0
+    return f"∞ ({runs - finite}/{runs})" if runs else "-"
+
+
+def cost_table(document: Mapping[str, Any]) -> str:
+    """The integral cost of every experiment x cost (rows) and controller (columns), *paper / tuned*."""
+    rows = [r for r in document["results"] if "integral_cost" in r["metrics"]]
+    controllers = list(dict.fromkeys(r["controller"] for r in rows))
+    cells: dict[tuple[str, str], dict[str, dict[str | None, str]]] = {}
+    for r in rows:
+        by_setting = cells.setdefault((r["experiment"], r["cost"]), {}).setdefault(r["controller"], {})
+        by_setting[r.get("settings")] = _cost_cell(r["metrics"])
+    lines = ["| experiment | cost | " + " | ".join(controllers) + " |", "|" + "---|" * (len(controllers) + 2)]
+    for (experiment, cost), by_controller in cells.items():
+        shown = [" / ".join(by_controller.get(c, {"": "-"}).values()) for c in controllers]
+        lines.append("| " + " | ".join(_cell(c) for c in (experiment, cost, *shown)) + " |")
+    return "\n".join(lines) + "\n"
 
 
 def markdown_tables(document: Mapping[str, Any]) -> dict[str, str]:
     """Every table of a compare document in Markdown, by experiment row name; ``PAPER``: the figures."""
     tables = tables_of(document)
-    return {**{t.experiment: markdown_table(t) for t in tables}, PAPER: paper_table(tables)}
+    generated = {PAPER: paper_table(tables), COSTS: cost_table(document)}
+    return {**{t.experiment: markdown_table(t) for t in tables}, **generated}
 
 
 def write_markdown(document: Mapping[str, Any], folder: str | Path) -> list[Path]:
@@ -149,7 +179,9 @@ def write_markdown(document: Mapping[str, Any], folder: str | Path) -> list[Path
 
 
 __all__ = [
+    "COSTS",
     "PAPER",
+    "cost_table",
     "load_compare_json",
     "markdown_table",
     "markdown_tables",
