@@ -15,9 +15,13 @@ numpy and in the compiled tier, the QP and the peers are ``qp``. In the same
 run, group ``pose-kinematics`` times the bare 6-D kinematics every step is
 judged against: Pinocchio's ``computeFrameJacobian`` + ``updateFramePlacement``
 at the same points (``python -m powercube_snac bench-report`` prints each step
-over it). The pose SNAC is ``ps.train(..., task="pose")`` with a small seeded
-budget (the budget changes its weights, not its cost per step). Pink and mink
-need the ``bench`` extra. Run with ``pytest benchmarks --benchmark-only -k pose``.
+over it). The zone pose SNAC (``snac``) is ``ps.train(..., task="pose", critic="zone")``
+with a small seeded budget (the budget changes its weights, not its cost per
+step); ``snac-rpc`` and ``snac-rpc-joint-limit`` are the shipped rpc pose critics
+(``ps.pretrained(cost, task="pose")``, the default pose SNAC), numpy tier only
+(their law has no compiled tier), beside ``minimum-norm-cholesky`` of the same
+tier and run: issue 22 asks for at most 2 x its step. Pink and mink need the
+``bench`` extra. Run with ``pytest benchmarks --benchmark-only -k pose``.
 """
 
 from __future__ import annotations
@@ -83,8 +87,10 @@ def pose_points(robot: ps.Robot) -> PosePoints:
 
 @pytest.fixture(scope="module")
 def pose_snac(robot: ps.Robot) -> ps.SNAC:
-    """The pose SNAC of a small seeded budget (trained once per module)."""
-    return ps.train(robot, "quadratic", task="pose", targets=SNAC_TRAINING_TARGETS, seed=0, progress=False)
+    """The zone pose SNAC of a small seeded budget (trained once per module)."""
+    return ps.train(
+        robot, "quadratic", task="pose", critic="zone", targets=SNAC_TRAINING_TARGETS, seed=0, progress=False
+    )
 
 
 #: (method, builder) of every pose controller timed in the numpy and the compiled tier.
@@ -135,6 +141,15 @@ def test_pose(benchmark, method, build, tier, robot, pose_points) -> None:
 def test_pose_snac(benchmark, tier, robot, pose_snac, pose_points) -> None:
     controller = ps.SNAC(robot, pose_snac.critic, pose_snac.cost, kernel=tier)
     _time_steps(benchmark, controller, "snac", tier, pose_points, pose_points.targets)
+
+
+@pytest.mark.parametrize(
+    ("method", "cost"), [("snac-rpc", "quadratic"), ("snac-rpc-joint-limit", "joint-limit")]
+)
+def test_pose_snac_rpc(benchmark, method, cost, robot, pose_points) -> None:
+    """The shipped rpc pose SNAC (the default pose SNAC), numpy tier, beside minimum norm's Cholesky step."""
+    controller = ps.pretrained(cost, robot, task="pose", kernel="numpy")
+    _time_steps(benchmark, controller, method, "numpy", pose_points, pose_points.targets)
 
 
 @pytest.mark.parametrize(("method", "build"), QP_METHODS, ids=[m for m, _ in QP_METHODS])

@@ -17,7 +17,8 @@ from fuzzing import call, fuzz
 
 _NOT_A_NUMBER = st.sampled_from(["10", [1], object(), 1j])  # not None: the default of K, cube, ...
 BAD = {
-    "targets": st.integers(max_value=0) | st.floats(allow_nan=True) | _NOT_A_NUMBER | st.none(),
+    # (None is no bad budget: it is the critic kind's default, 500 000 targets of the zone critic.)
+    "targets": st.integers(max_value=0) | st.floats(allow_nan=True) | _NOT_A_NUMBER,
     "seed": st.integers(max_value=-1) | st.floats(allow_nan=True) | _NOT_A_NUMBER | st.just(True),
     "grid": st.integers(max_value=1) | st.integers(min_value=65) | st.floats(allow_nan=True) | _NOT_A_NUMBER,
     "K": st.floats(allow_nan=True).filter(lambda k: not 0.0 < k <= 1.0) | _NOT_A_NUMBER,

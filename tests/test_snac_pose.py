@@ -23,7 +23,7 @@ from powercube_snac.training.episodes import held_out_episodes, held_out_set
 from test_kernel_laws import relative_error
 
 #: A budget that trains in seconds (the held-out measure runs twice over held_out episodes).
-SMALL = {"targets": 600, "held_out": 100, "targets_per_pass": 200, "seed": 0}
+SMALL = {"critic": "zone", "targets": 600, "held_out": 100, "targets_per_pass": 200, "seed": 0}
 
 
 def random_pose_critic(grid: int = 5, seed: int = 0, **kwargs: object) -> FuzzyCritic:
@@ -315,7 +315,9 @@ def test_a_trained_pose_snac_reaches_random_reachable_pose_targets(
     """
     setup = ps.paper_setup()
     cost = setup.cost(robot, "quadratic")
-    snac = ps.train(robot, cost, task="pose", cube=setup.box, targets=targets, held_out=500, progress=False)
+    snac = ps.train(
+        robot, cost, task="pose", critic="zone", cube=setup.box, targets=targets, held_out=500, progress=False
+    )
     position, orientation, _ = pose_errors(snac, 100, 60)
     after_30 = 1e3 * np.median(position[:, 30]), 1e3 * np.median(orientation[:, 30])
     after_60 = 1e3 * np.median(position[:, 60]), 1e3 * np.median(orientation[:, 60])
@@ -394,7 +396,14 @@ def test_unclipped_joint_limit_pose_training_runs_away_and_says_so(robot: ps.Rob
     """
     setup = ps.paper_setup()
     cost = setup.cost(robot, "joint-limit")
-    settings = {"task": "pose", "cube": setup.box, "targets": 50_000, "seed": 0, "progress": False}
+    settings = {
+        "task": "pose",
+        "critic": "zone",
+        "cube": setup.box,
+        "targets": 50_000,
+        "seed": 0,
+        "progress": False,
+    }
     with pytest.warns(ps.TrainingWarning, match="runs away; train with safeguard=True, "):
         free = ps.train(robot, cost, safeguard=False, **settings)  # type: ignore[arg-type]
     with warnings.catch_warnings():
@@ -429,13 +438,28 @@ def test_the_command_trains_a_pose_critic(
     tmp_path: Path, robot: ps.Robot, capsys: pytest.CaptureFixture[str]
 ) -> None:
     out = tmp_path / "pose.npz"
-    argv = ["--task", "pose", "--length", "0.5", "--targets", "200", "--no-progress", "--out", str(out)]
+    argv = [
+        *["--task", "pose", "--critic", "zone", "--length", "0.5", "--targets", "200"],
+        "--no-progress",
+        "--out",
+        str(out),
+    ]
     assert main(argv) == 0
     assert "quadratic PoseTask(length=0.5): 200 targets" in capsys.readouterr().out
     snac = ps.SNAC.load(out, robot, task=ps.PoseTask(length=0.5))
     assert snac.critic.weights.shape[3:] == (6, 6)
     report = tmp_path / "report.json"
-    common = ["--task", "pose", "--cost", "joint-limit", "--targets", "100", "--no-progress"]
+    common = [
+        "--task",
+        "pose",
+        "--critic",
+        "zone",
+        "--cost",
+        "joint-limit",
+        "--targets",
+        "100",
+        "--no-progress",
+    ]
     for flag, clipped in (([], True), (["--no-safeguard"], False)):
         assert main([*common, *flag, "--report", str(report)]) == 0
         assert json.loads(report.read_text())["config"]["safeguard"] is clipped

@@ -119,7 +119,14 @@ def _shared_controllers(robot: ps.Robot) -> dict[str, ps.Controller]:
     return out
 
 
-TINY_POSE = {"targets": 200, "pool": 200, "held_out": 50, "targets_per_pass": 100, "progress": False}
+TINY_POSE = {
+    "critic": "zone",
+    "targets": 200,
+    "pool": 200,
+    "held_out": 50,
+    "targets_per_pass": 100,
+    "progress": False,
+}
 
 
 def _pose_or_position_episode(controller: ps.Controller, seed: int) -> np.ndarray:

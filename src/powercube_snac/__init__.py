@@ -13,6 +13,8 @@ from .controller import Controller
 from .controllers import CONTROLLERS, SNAC, OnlineSNAC, make_controller, pretrained
 from .costs import COSTS, ClearanceCost, Cost, JointLimitCost, QuadraticCost, make_cost
 from .critic import FuzzyCritic, riccati_weights
+from .critic_rpc import RpcCritic
+from .critics import CRITIC_KINDS, load_critic
 from .exceptions import (
     BenchmarkFileError,
     ClusterError,
@@ -59,6 +61,7 @@ __version__ = "0.1.0"
 __all__ = [
     "CONTROLLERS",
     "COSTS",
+    "CRITIC_KINDS",
     "EXPERIMENTS",
     "KERNELS",
     "SNAC",
@@ -92,6 +95,7 @@ __all__ = [
     "ResultStoreError",
     "Robot",
     "RobotMismatchError",
+    "RpcCritic",
     "SceneError",
     "Setup",
     "SolverError",
@@ -113,6 +117,7 @@ __all__ = [
     "costs",
     "experiments",
     "joint_limit_bounds",
+    "load_critic",
     "make_controller",
     "make_cost",
     "make_kernel",

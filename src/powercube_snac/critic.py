@@ -27,6 +27,7 @@ import scipy.linalg
 
 from . import paper
 from .critic_file import check_weights, critic_arguments, read_fields, write_fields
+from .critic_law import ZoneLaw
 from .exceptions import (
     CriticFileError,
     InvalidInputError,
@@ -60,7 +61,7 @@ class Firing:
     clamped: np.ndarray
 
 
-class FuzzyCritic:
+class FuzzyCritic(ZoneLaw):
     """The SNAC critic network of Section V-A.
 
     Attributes:

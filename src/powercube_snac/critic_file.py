@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from .exceptions import CriticFileError, InvalidInputError
+from .exceptions import CriticFileError, InvalidInputError, RobotMismatchError
 from .files import write_atomically
 
 FORMAT = "powercube-snac-critic/1"
@@ -39,8 +39,24 @@ FORMAT = "powercube-snac-critic/1"
 REQUIRED_FIELDS = frozenset(
     {"format", "weights", "lower", "upper", "width", "feedback_gain", "cost", "robot_identity"}
 )
-_FLOAT_FIELDS = ("weights", "lower", "upper", "width", "feedback_gain")
-_TEXT_FIELDS = ("format", "cost", "robot_identity", "robot_name", "info", "task")
+#: The critic kind a file without a ``kind`` field holds: the zone critic of eq. (12).
+ZONE_KIND = "zone"
+#: Fields of each kind's file (the zone critic's are :data:`REQUIRED_FIELDS`) and their float fields.
+KIND_FIELDS: dict[str, frozenset[str]] = {
+    ZONE_KIND: REQUIRED_FIELDS,
+    "rpc": frozenset(
+        {"format", "kind", "coefficients", "centres", "scale", "lower", "upper", "cost", "robot_identity"}
+    ),
+}
+_KIND_FLOATS: dict[str, tuple[str, ...]] = {
+    ZONE_KIND: ("weights", "lower", "upper", "width", "feedback_gain"),
+    "rpc": ("coefficients", "centres", "scale", "lower", "upper"),
+}
+_KIND_SHAPES: dict[str, dict[str, tuple[int, ...]]] = {
+    ZONE_KIND: {"lower": (3,), "upper": (3,), "width": (3,), "feedback_gain": ()},
+    "rpc": {"lower": (3,), "upper": (3,), "scale": ()},
+}
+_TEXT_FIELDS = ("format", "kind", "cost", "robot_identity", "robot_name", "info", "task")
 _DIGEST_FIELDS = ("checksum", "signature")
 #: Gaussian centres per axis a critic may have (training's ``grid`` bound too).
 MAX_GRID = 64
@@ -60,7 +76,7 @@ MIN_KEY_BYTES = 16
 
 
 def read_fields(
-    path: Path, *, require_checksum: bool = True, key: bytes | str | None = None
+    path: Path, *, require_checksum: bool = True, key: bytes | str | None = None, kind: str | None = ZONE_KIND
 ) -> dict[str, np.ndarray]:
     """The checked fields of the critic file at ``path``.
 
@@ -71,10 +87,12 @@ def read_fields(
         path: The file.
         require_checksum: Refuse a file without a checksum.
         key: If given, the file must carry a signature made with this key.
+        kind: The critic kind the file must hold (:data:`KIND_FIELDS`; a file
+            without a ``kind`` field holds a zone critic); ``None``: any kind.
 
     Raises:
         CriticFileError: Missing, unreadable, too large, foreign, of another
-            format, with a field of the wrong dtype or shape, corrupt (checksum
+            format or kind, with a field of the wrong dtype or shape, corrupt (checksum
             mismatch), or not signed with ``key``.
         InvalidInputError: A ``key`` shorter than :data:`MIN_KEY_BYTES`.
     """
@@ -87,10 +105,16 @@ def read_fields(
             fields = {key: npz[key] for key in npz.files}
     except Exception as exc:  # numpy's header parser alone raises ValueError, SyntaxError, ...
         raise _unreadable(path, exc) from exc
-    missing = REQUIRED_FIELDS - set(fields)
+    found = file_kind(path, fields)
+    if kind is not None and found != kind:
+        raise CriticFileError(
+            str(path),
+            f"holds a {found!r} critic, not a {kind!r} one; load it with powercube_snac.load_critic(path)",
+        )
+    missing = KIND_FIELDS[found] - set(fields)
     if missing:
         raise CriticFileError(str(path), f"missing fields {sorted(missing)}; not a powercube-snac critic")
-    _check_field_types(path, fields)
+    _check_field_types(path, fields, found)
     if str(fields["format"]) != FORMAT:
         raise CriticFileError(str(path), f"format {str(fields['format'])!r}, expected {FORMAT!r}")
     _check_checksum(path, fields, require_checksum)
@@ -112,6 +136,33 @@ def write_fields(
     if secret is not None:
         fields["signature"] = np.array(_signature(str(fields["checksum"]), secret))
     return write_atomically(path, lambda stream: np.savez(stream, **fields))  # type: ignore[arg-type]
+
+
+def identity_fields(critic: Any) -> dict[str, np.ndarray]:
+    """The fields naming what a critic is for: its cost, robot, info and task (JSON text, sorted keys)."""
+    return {
+        "cost": np.array(json.dumps(critic.cost, sort_keys=True)),
+        "robot_identity": np.array(critic.robot_identity),
+        "robot_name": np.array(critic.robot_name),
+        "info": np.array(json.dumps(critic.info, sort_keys=True)),
+        "task": np.array(json.dumps(critic.task.params(), sort_keys=True)),
+    }
+
+
+def check_owner(path: Path, critic: Any, robot_identity: str | None, remedy: str) -> None:
+    """Refuse a loaded critic that names no robot, or another robot than ``robot_identity``.
+
+    Raises:
+        CriticFileError: The critic's robot identity is empty.
+        RobotMismatchError: It is not ``robot_identity`` (``remedy`` says how to make one).
+    """
+    if not critic.robot_identity:
+        raise CriticFileError(str(path), "names no robot (its robot identity is empty); remake it: " + remedy)
+    if robot_identity is not None and critic.robot_identity != robot_identity:
+        raise RobotMismatchError(
+            f"critic {path} was made for robot {critic.robot_name!r} (chain {critic.robot_identity}), "
+            f"not for this robot (chain {robot_identity}); make one for it with {remedy}"
+        )
 
 
 def as_key(key: object) -> bytes:
@@ -142,9 +193,26 @@ def file_checksum(fields: Mapping[str, np.ndarray]) -> str:
     return digest.hexdigest()
 
 
-def _check_field_types(path: Path, fields: Mapping[str, np.ndarray]) -> None:
-    """Every known field has the dtype kind and rank :meth:`FuzzyCritic.save` writes."""
-    for key in _FLOAT_FIELDS:
+def file_kind(path: Path, fields: Mapping[str, np.ndarray]) -> str:
+    """The critic kind a file's ``fields`` hold (``"zone"`` without a ``kind`` field).
+
+    Raises:
+        CriticFileError: A ``kind`` that is not one string of :data:`KIND_FIELDS`.
+    """
+    if "kind" not in fields:
+        return ZONE_KIND
+    value = fields["kind"]
+    kind = str(value) if value.dtype.kind == "U" and value.shape == () else None
+    if kind not in KIND_FIELDS:
+        raise CriticFileError(
+            str(path), f"holds an unknown critic kind {kind!r} (known: {sorted(KIND_FIELDS)}); not a critic"
+        )
+    return kind
+
+
+def _check_field_types(path: Path, fields: Mapping[str, np.ndarray], kind: str = ZONE_KIND) -> None:
+    """Every known field has the dtype kind and rank the critic's ``save`` writes."""
+    for key in _KIND_FLOATS[kind]:
         if fields[key].dtype != np.float64:
             raise CriticFileError(str(path), f"field {key!r} has dtype {fields[key].dtype}, expected float64")
     for key in (*_TEXT_FIELDS, *_DIGEST_FIELDS):
@@ -153,8 +221,7 @@ def _check_field_types(path: Path, fields: Mapping[str, np.ndarray]) -> None:
                 str(path),
                 f"field {key!r} is {fields[key].dtype} of shape {fields[key].shape}, expected one string",
             )
-    shapes = {"lower": (3,), "upper": (3,), "width": (3,), "feedback_gain": ()}
-    for key, shape in shapes.items():
+    for key, shape in _KIND_SHAPES[kind].items():
         if fields[key].shape != shape:
             raise CriticFileError(str(path), f"field {key!r} has shape {fields[key].shape}, expected {shape}")
 
@@ -165,26 +232,37 @@ def critic_arguments(path: Path, fields: Mapping[str, np.ndarray]) -> dict[str, 
     Raises:
         CriticFileError: A field that is not what :meth:`FuzzyCritic.save` writes.
     """
+    text = check_text_fields(path, fields)
     try:
-        cost = _json_object(str(fields["cost"]), "cost")
-        info = _json_object(str(fields.get("info", "{}")), "info")
-        task = _json_object(str(fields.get("task", '{"name": "position"}')), "task")
-        if cost and not (isinstance(cost.get("name"), str) and isinstance(cost.get("params"), dict)):
-            raise ValueError('cost must be {"name": str, "params": {...}}')
         return dict(
             weights=fields["weights"],
             lower=fields["lower"],
             upper=fields["upper"],
             width=fields["width"],
             feedback_gain=float(fields["feedback_gain"]),
-            cost=cost,
             robot_identity=str(fields["robot_identity"]),
             robot_name=str(fields.get("robot_name", "")),
-            info=info,
-            task=task,
+            **text,
         )
     except (ValueError, TypeError) as exc:
         raise CriticFileError(str(path), f"invalid contents ({exc}); retrain it") from exc
+
+
+def check_text_fields(path: Path, fields: Mapping[str, np.ndarray]) -> dict[str, dict[str, Any]]:
+    """The cost, info and task of a file's checked ``fields``, as JSON objects of bounded size.
+
+    Raises:
+        CriticFileError: A field that is not what a critic's ``save`` writes.
+    """
+    try:
+        cost = _json_object(str(fields["cost"]), "cost")
+        info = _json_object(str(fields.get("info", "{}")), "info")
+        task = _json_object(str(fields.get("task", '{"name": "position"}')), "task")
+        if cost and not (isinstance(cost.get("name"), str) and isinstance(cost.get("params"), dict)):
+            raise ValueError('cost must be {"name": str, "params": {...}}')
+    except (ValueError, TypeError) as exc:
+        raise CriticFileError(str(path), f"invalid contents ({exc}); retrain it") from exc
+    return {"cost": cost, "info": info, "task": task}
 
 
 def _check_archive(path: Path) -> None:

@@ -20,7 +20,7 @@ from ..comparison.tuning import Score, best_setting, grid
 from ..controller import Controller, CriticSource
 from ..controllers import SNAC, make_controller, pretrained
 from ..costs import Cost
-from ..critic import FuzzyCritic
+from ..critics import Critic
 from ..engine import Keyed
 from ..exceptions import PowercubeSnacError
 from ..optimal import optimal_run
@@ -95,7 +95,7 @@ class TrainedCritic:
         warnings: The training's warnings, one line each.
     """
 
-    critic: FuzzyCritic
+    critic: Critic
     cost: Cost
     warnings: tuple[str, ...] = ()
 

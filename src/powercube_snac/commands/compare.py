@@ -46,7 +46,7 @@ from ..comparison.tuning import load_tuned
 from ..controller import CriticSource
 from ..controllers import CONTROLLERS, SNAC, controller_class, default_controllers, pretrained, shipped_for
 from ..costs import COSTS, Cost
-from ..critic import FuzzyCritic
+from ..critics import Critic
 from ..exceptions import InvalidInputError, NotRedundantError, PowercubeSnacError
 from ..experiments import (
     EXPERIMENTS,
@@ -184,8 +184,10 @@ def snac_factory(robot: Robot, args: argparse.Namespace) -> tuple[CriticSource, 
     """How to get the SNAC for each cost, and the setup of the experiments.
 
     ``--critic`` files come first (any robot; they must share one box, which
-    becomes the experiments' box). A cost without one gets the shipped critic
-    on the PowerCube, else a critic trained here in the box of
+    becomes the experiments' box). A cost without one gets the critic shipped
+    for the robot (by its name and identity) and task if it was made in the
+    experiments' box (the pose task's fitted critics of the PowerCube, Panda and
+    xArm7; the paper's on the PowerCube), else a critic trained here in the box of
     :func:`~powercube_snac.robots.workspace_box`. The PowerCube in the paper's
     cube runs the paper's setup; any other box the same experiments fitted to
     it (:meth:`Setup.fitted`). Every call returns a
@@ -219,7 +221,7 @@ def snac_factory(robot: Robot, args: argparse.Namespace) -> tuple[CriticSource, 
         setup = Setup.fitted(*box)
     trained: dict[str, SNAC] = {}
     task = as_task(getattr(args, "task", "position"))
-    shipped = [] if another else shipped_for(robot, task)
+    shipped = shipped_for(robot, task) if args.urdf is None else []
 
     def factory(cost: Cost) -> SNAC:
         if cost.scene_free() is not cost and not (
@@ -238,7 +240,13 @@ def snac_factory(robot: Robot, args: argparse.Namespace) -> tuple[CriticSource, 
             # The critic's own cost: a joint-limit critic trained with another --rule keeps it.
             return SNAC(robot, _fresh(loaded[cost.name].critic), overshoot_guard=args.overshoot_guard)
         if cost.name in shipped:
-            return pretrained(cost.name, robot, task=task)
+            found = pretrained(cost.name, robot, task=task)  # another arm's: if made in this box
+            if (
+                not another
+                or box is None
+                or all(map(np.array_equal, box, (found.critic.lower, found.critic.upper)))
+            ):
+                return found
         if cost.name not in trained:
             trained[cost.name] = train(
                 robot,
@@ -254,7 +262,7 @@ def snac_factory(robot: Robot, args: argparse.Namespace) -> tuple[CriticSource, 
     return factory, setup
 
 
-def _fresh(critic: FuzzyCritic) -> FuzzyCritic:
+def _fresh(critic: Critic) -> Critic:
     """A copy of ``critic`` with its clamp counter at zero."""
     copy = deepcopy(critic)
     copy.clamped_count = 0

@@ -28,6 +28,7 @@ import numpy as np
 from ..controllers.shipped import pretrained_path
 from ..controllers.snac import SNAC
 from ..costs import Cost
+from ..critic import FuzzyCritic
 from ..exceptions import PowercubeSnacError, WorkspaceError
 from ..experiments.families import track_path
 from ..experiments.paths import family_starts
@@ -84,9 +85,9 @@ def training_report(snac: SNAC) -> str:
     return "\n  ".join(lines)
 
 
-def representation_report(snac: SNAC, points: int = 60, seed: int = 7) -> str:
-    """Spread of the one-iteration gain over configurations sharing a tip position."""
-    robot, cost, critic = snac.robot, snac.cost, snac.critic
+def representation_report(snac: SNAC, critic: FuzzyCritic, points: int = 60, seed: int = 7) -> str:
+    """Spread of the zone ``critic``'s one-iteration gain (``snac``'s) at configurations sharing a tip."""
+    robot, cost = snac.robot, snac.cost
     lower, upper = cost.joint_bounds(robot)
     rng = np.random.default_rng(seed)
     pool = robot.sample_configurations(
@@ -138,12 +139,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         cost = paper_setup().cost(robot, "joint-limit")
         for path in args.critic or [pretrained_path("joint-limit")]:
             print(f"== {path} ==")
+            # The study is of the zone critic (its tip zones): a file of another kind is refused.
+            critic = FuzzyCritic.load(path, robot_identity=robot.identity)
             for guard in (False, True):
                 snac = SNAC.load(path, robot, overshoot_guard=guard)
                 found = growth_report(snac, cost, args.paths, args.seed)
                 print(f"  {'with' if guard else 'without'} the overshoot guard: {found}")
             print("  " + training_report(snac))
-            print("  " + representation_report(snac))
+            print("  " + representation_report(snac, critic))
     except PowercubeSnacError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

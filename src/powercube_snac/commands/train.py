@@ -1,11 +1,18 @@
-"""Train a SNAC critic: ``python -m powercube_snac.training --cost quadratic --out critic.npz``.
+r"""Train a SNAC critic: ``python -m powercube_snac.training --cost quadratic --out critic.npz``.
 
 The PowerCube is the default robot; ``--urdf PATH --tip FRAME`` trains for any
-serial arm; ``--task pose`` (``--length L``) trains a pose critic (6-D error,
-see :mod:`powercube_snac.tasks`). The shipped critics are regenerated, bit for bit, by::
+serial arm; ``--task pose`` (``--length L``) makes a pose critic (6-D error,
+see :mod:`powercube_snac.tasks`): by default the fitted rpc critic
+(:mod:`powercube_snac.critic_rpc`, seconds), ``--critic zone`` the paper's
+critic trained by eq. (9). The shipped critics are regenerated, bit for bit, by::
 
     python -m powercube_snac.training --cost quadratic --out src/powercube_snac/data/quadratic.npz
     python -m powercube_snac.training --cost joint-limit --out src/powercube_snac/data/joint-limit.npz
+    python -m powercube_snac.training --task pose --cost COST --out src/powercube_snac/data/pose-COST.npz
+    python -m powercube_snac.training --robot ARM --task pose --cost COST \
+        --out src/powercube_snac/data/ARM-pose-COST.npz
+
+(COST: quadratic, joint-limit; ARM: panda, xarm7).
 """
 
 from __future__ import annotations
@@ -14,7 +21,6 @@ import argparse
 import json
 from collections.abc import Sequence
 
-from .. import paper
 from ..cli import (
     CommandParser,
     add_robot_choice,
@@ -29,6 +35,7 @@ from ..cli import (
 )
 from ..costs import COSTS, make_cost
 from ..costs.joint_limit import RULES
+from ..critics import CRITIC_KINDS
 from ..exceptions import PowercubeSnacError
 from ..experiments.setup import paper_setup
 from ..files import write_text_atomically
@@ -50,6 +57,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--task", default="position", choices=list(TASKS), help="position (3-D, default) or pose (6-D)"
     )
     parser.add_argument(
+        "--critic",
+        default=None,
+        choices=list(CRITIC_KINDS),
+        help="the critic kind: zone (the paper's, trained by eq. 9) or rpc (fitted by least squares) "
+        "[the task's: zone for position, rpc for pose]",
+    )
+    parser.add_argument(
         "--length",
         type=positive_float,
         default=None,
@@ -61,9 +75,14 @@ def build_parser() -> argparse.ArgumentParser:
         choices=RULES,
         help="joint-limit cost: what 'dH/dtheta grows' compares (eq. 16) [previous: the paper's]",
     )
-    parser.add_argument("--targets", type=int, default=paper.TRAINING_TARGETS, help="random targets [500000]")
+    parser.add_argument(
+        "--targets",
+        type=int,
+        default=None,
+        help="random targets [500000]; rpc: configurations whose spectrum the fit weighs [2000]",
+    )
     parser.add_argument("--seed", type=non_negative_int, default=0)
-    parser.add_argument("--grid", type=int, default=paper.GRID, help="Gaussian centres per axis [5]")
+    parser.add_argument("--grid", type=int, default=None, help="Gaussian centres per axis [5]")
     parser.add_argument(
         "--K", type=positive_float, default=None, help="feedback gain (0.5 quadratic, 0.1 joint-limit)"
     )
@@ -76,7 +95,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--normalized", action="store_true", help="normalised (NLMS) gradient steps")
     parser.add_argument(
         "--linearisation",
-        default=_DEFAULTS.linearisation,
+        default=None,
         choices=LINEARISATIONS,
         help="where the Riccati start linearises [nearest]",
     )
@@ -87,7 +106,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="clip training steps as the controller's limit safeguard does [on for --task pose, "
         "off for position: the paper's rule]",
     )
-    parser.add_argument("--batch", type=int, default=_DEFAULTS.batch, help="episodes in lock step")
+    parser.add_argument("--batch", type=int, default=None, help=f"episodes in lock step [{_DEFAULTS.batch}]")
     parser.add_argument(
         "--cube",
         type=finite_float,
@@ -119,21 +138,26 @@ def main(argv: Sequence[str] | None = None) -> int:
             params["feedback_gain"] = args.K
         # A task without a characteristic length refuses --length (as_task).
         task = as_task(args.task, **({} if args.length is None else {"length": args.length}))
+        # Only the options given reach train(): the rpc fit refuses the zone training's.
+        options = {
+            "grid": args.grid,
+            "K": args.K,
+            "learning_rate": args.learning_rate,
+            "normalized": args.normalized or None,
+            "batch": args.batch,
+            "linearisation": args.linearisation,
+            "safeguard": args.safeguard,
+        }
         snac = train(
             robot,
             make_cost(robot, args.cost, **params),
             task=task,
+            critic=args.critic,
             cube=cube,
             targets=args.targets,
             seed=args.seed,
-            grid=args.grid,
-            K=args.K,
-            learning_rate=args.learning_rate,
-            normalized=args.normalized,
-            batch=args.batch,
-            linearisation=args.linearisation,
-            safeguard=args.safeguard,
             progress=not args.no_progress,
+            **{name: value for name, value in options.items() if value is not None},
         )
         report = snac.critic.info["training"]
         if args.out is not None:
@@ -142,6 +166,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             write_text_atomically(args.report, json.dumps(report, indent=2) + "\n")
     except PowercubeSnacError as exc:
         return report_error(exc)
+    if "episodes" not in report:  # a fitted critic: no episodes to report
+        print(
+            f"{robot.name} {args.cost} {task!r}: {report['critic']} critic fitted on {report['samples']} "
+            f"configurations in {report['seconds']:.1f} s (degree {report['degree']}, largest eigenvalue "
+            f"of M {report['largest_eigenvalue']:.3g})" + (f"; wrote {args.out}" if args.out else "")
+        )
+        return 0
     # The position task's line is the one it always printed.
     label, tolerance = (
         (args.cost, "mm") if task.dim == 3 else (f"{args.cost} {task!r}", "mm (6-D error norm)")

@@ -40,6 +40,7 @@ import numpy as np
 from ..controller import Controller, CriticSource
 from ..costs import Cost
 from ..critic import FuzzyCritic
+from ..critics import Critic
 from ..exceptions import InvalidInputError
 from ..robots.robot import Robot
 from ..tasks import Task
@@ -77,10 +78,13 @@ class OnlineSNAC(SNAC):
     learns_online = True
     reproduces_paper = False
 
+    #: The private copy it adapts: a zone critic (the only kind eq. (9) updates).
+    critic: FuzzyCritic
+
     def __init__(
         self,
         robot: Robot,
-        critic: FuzzyCritic,
+        critic: Critic,
         cost: Cost | None = None,
         *,
         learning_rate: float = DEFAULT_LEARNING_RATE,
@@ -103,7 +107,13 @@ class OnlineSNAC(SNAC):
         Raises:
             TaskMismatchError: A pose critic: the updates learn from measured
                 tip positions, so the critic must be a position critic.
+            InvalidInputError: A fitted critic (the rpc critic), which eq. (9) does not update.
         """
+        if not critic.trainable:
+            raise InvalidInputError(
+                "an online SNAC updates its critic by eq. (9), and a fitted (rpc) critic is not "
+                "trained that way; give it a zone critic (ps.train(..., critic='zone'))"
+            )
         critic.check_task(
             "position", source="an online SNAC's critic (it learns from measured tip positions)"
         )

@@ -26,6 +26,14 @@ SHIPPED: dict[tuple[str, str, str], tuple[str, dict[str, Any]]] = {
     ("powercube", "position", "quadratic"): ("quadratic.npz", {}),
     ("powercube", "position", "joint-limit"): ("joint-limit.npz", {"overshoot_guard": True}),
     ("powercube", "position", "joint-limit-paper"): ("joint-limit.npz", {}),
+    # The pose task's fitted rpc critics (powercube_snac.critic_rpc), one per arm and cost, each
+    # fitted in the box compare --task pose uses for the arm (the paper's cube; workspace_box(seed=0)).
+    ("powercube", "pose", "quadratic"): ("pose-quadratic.npz", {}),
+    ("powercube", "pose", "joint-limit"): ("pose-joint-limit.npz", {}),
+    ("panda", "pose", "quadratic"): ("panda-pose-quadratic.npz", {}),
+    ("panda", "pose", "joint-limit"): ("panda-pose-joint-limit.npz", {}),
+    ("xarm7", "pose", "quadratic"): ("xarm7-pose-quadratic.npz", {}),
+    ("xarm7", "pose", "joint-limit"): ("xarm7-pose-joint-limit.npz", {}),
 }
 
 #: The names shipped for the PowerCube's position task (the paper's), in order.
@@ -75,7 +83,9 @@ def pretrained(
             ``"joint-limit-paper"`` (the same critic without the guard, as the paper
             runs it). :data:`SHIPPED` lists every robot and task.
         robot: The robot to attach, which names the critic (the PowerCube, built if omitted).
-        task: The critic's task (``"position"``, the default, or ``"pose"``).
+        task: The critic's task (``"position"``, the default, or ``"pose"``: the
+            fitted rpc critics of the PowerCube, the Panda and the xArm7, robots
+            named by their ``EXAMPLE_ROBOTS`` names, ``"quadratic"`` or ``"joint-limit"``).
         kernel: Backend of the step (see :class:`SNAC`).
 
     Raises:
@@ -83,7 +93,8 @@ def pretrained(
         RobotMismatchError: ``robot`` has the shipped critic's name but another chain.
 
     Regenerate the files with ``python -m powercube_snac.training --cost NAME --out ...``
-    (see the README); they are rebuilt bit for bit.
+    (``--task pose``, ``--robot ARM`` for the pose critics; see
+    :mod:`powercube_snac.commands.train`); they are rebuilt bit for bit.
     """
     robot = robot if robot is not None else powercube()
     if not isinstance(robot, Robot):

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..controller import Controller, CriticSource
 from ..costs import Cost, cost_from_params
-from ..critic import FuzzyCritic
+from ..critics import Critic, load_critic
 from ..exceptions import CriticFileError, InvalidInputError, RobotMismatchError
 from ..robots.robot import Robot
 from ..safeguard import ClearanceSafeguard, LimitSafeguard
@@ -53,7 +53,7 @@ class SNAC(Controller):
     def __init__(
         self,
         robot: Robot,
-        critic: FuzzyCritic,
+        critic: Critic,
         cost: Cost | None = None,
         *,
         safeguard: bool = True,
@@ -67,7 +67,8 @@ class SNAC(Controller):
 
         Args:
             robot: Robot model to plan on; must be the one the critic was trained for.
-            critic: Trained (or Riccati-initialised) critic; its task is the controller's.
+            critic: A zone critic, trained (or Riccati-initialised), or a fitted rpc critic
+                (:mod:`powercube_snac.critic_rpc`); its task and step law are the controller's.
             cost: Cost to weigh the step with; by default the critic's own.
             safeguard: With a joint-limit cost, shorten the rare step that would
                 cover more than half the way to a bound (see ``LimitSafeguard``).
@@ -97,7 +98,7 @@ class SNAC(Controller):
         Raises:
             UnknownNameError: ``kernel`` is not a backend name.
             KernelNotBuiltError: ``kernel="compiled"`` but the extension was not built.
-            InvalidInputError: ``kernel="compiled"`` for a task larger than its laws take (6-D).
+            InvalidInputError: ``kernel="compiled"`` for a task over 6-D or an rpc critic.
             TaskMismatchError: ``task`` is not the critic's task.
         """
         if task is not None:
@@ -118,8 +119,7 @@ class SNAC(Controller):
         self.safeguard, self.clearance_safeguard = _safeguards(
             robot, cost, safeguard, damper, self.kernel.name
         )
-        # The law takes the task's m (3 or 6; a larger task runs in the numpy kernel, see Controller).
-        self._law = self.kernel.snac_law
+        self._law = critic.snac_law(robot, self.kernel, kernel)
         constant = cost.constant_R
         # A constant R is inverted once (eq. 13's R^-1); R(theta) is divided by, every step.
         self._inv_R = None if constant is None else 1.0 / np.asarray(constant, dtype=float)
@@ -193,21 +193,21 @@ class SNAC(Controller):
     def control_law(self, q: np.ndarray, x: np.ndarray, J: np.ndarray, x_d: np.ndarray) -> np.ndarray:
         """Dtheta = R^-1 J^T lambda_hat(x_c, K e), eq. (13), in one kernel call.
 
-        The critic's current weights are used (``FuzzyCritic.kernel_inputs``);
-        a tip outside the critic's box is counted in ``critic.clamped_count``.
+        The critic's step law (``critic.snac_law``): a zone critic's current
+        weights (``FuzzyCritic.kernel_inputs``), a tip outside its box counted in
+        ``critic.clamped_count``; an rpc critic's polynomial in M.
         """
         critic = self.critic
-        params, cells = critic.kernel_inputs()
         R = None
         if self._inv_R is not None:
-            dq, clamped = self._law(params, cells, x, x_d, J, self._inv_R, True)
+            dq, clamped = self._law(q, x, x_d, J, self._inv_R, True)
         elif self._needs_direction:
-            u, clamped = self._law(params, cells, x, x_d, J, self._ones, True)
+            u, clamped = self._law(q, x, x_d, J, self._ones, True)
             R, self._cost_state = self.cost.step_weights(q, self._cost_state, u)
             dq = u / R
         else:
             R, self._cost_state = self._weights(q, self._cost_state)
-            dq, clamped = self._law(params, cells, x, x_d, J, R, False)
+            dq, clamped = self._law(q, x, x_d, J, R, False)
         if self.overshoot_guard:
             dq = self._shorten(x, x_d, J, dq, R)
         if self.safeguard is not None:
@@ -274,7 +274,7 @@ class SNAC(Controller):
         if not isinstance(robot, Robot):
             raise InvalidInputError(f"robot must be a powercube_snac.Robot, got {type(robot).__name__}")
         task, key = kwargs.pop("task", None), kwargs.pop("key", None)
-        critic = FuzzyCritic.load(path, robot_identity=robot.identity, task=task, key=key)
+        critic = load_critic(path, robot_identity=robot.identity, task=task, key=key)
         if kwargs.get("cost") is None:
             try:
                 kwargs["cost"] = _critic_cost(robot, critic, None)
@@ -315,7 +315,7 @@ class PaperSNAC(SNAC):
         return None
 
 
-def _critic_cost(robot: Robot, critic: FuzzyCritic, cost: Cost | None) -> Cost:
+def _critic_cost(robot: Robot, critic: Critic, cost: Cost | None) -> Cost:
     """The cost a SNAC weighs its step with: the critic's own, or ``cost`` if it is the same.
 
     Raises:

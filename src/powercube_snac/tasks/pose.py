@@ -70,6 +70,7 @@ class PoseTask(Task):
     measures = (POSITION, ORIENTATION)
     experiment_prefix = "pose-"
     peers_by_default = True
+    default_critic = "rpc"
 
     def __init__(self, length: float = 1.0) -> None:
         """Create the task.

@@ -82,6 +82,9 @@ class Task(abc.ABC):
     experiment_prefix: ClassVar[str] = ""
     #: Whether a comparison of this task runs the peer libraries (Pink, mink) by default.
     peers_by_default: ClassVar[bool] = False
+    #: The critic kind ``ps.train(..., critic=None)`` makes for this task (``powercube_snac.critics``):
+    #: ``"zone"``, the paper's critic trained by eq. (9), or ``"rpc"``, the fitted Rayleigh-premise one.
+    default_critic: ClassVar[str] = "zone"
 
     # -- targets ------------------------------------------------------------------
     @abc.abstractmethod

@@ -49,6 +49,7 @@ from ..tasks import Task, TrainingSpace, as_task
 from ..validation import as_box, is_real_number
 from .config import TrainingConfig, TrainingReport
 from .episodes import Batch, HeldOut, admitted_starts, held_out_episodes, held_out_set, nlms_step, transition
+from .rpc_fit import fit_of
 from .start import initial_critic
 
 
@@ -57,16 +58,17 @@ def train(
     cost: str | Cost = "quadratic",
     *,
     task: str | Task | dict[str, Any] = "position",
+    critic: str | None = None,
     cube: tuple[object, object] | None = None,
-    targets: int = paper.TRAINING_TARGETS,
+    targets: int | None = None,
     seed: int = 0,
-    grid: int = paper.GRID,
+    grid: int | None = None,
     K: float | None = None,
     progress: bool | None = None,
     callback: Callable[[int, int], None] | None = None,
     **settings: Any,
 ) -> SNAC:
-    """Train a SNAC controller for any robot (Section V-C).
+    """Train a SNAC controller for any robot (Section V-C), or fit the rpc critic's.
 
     Args:
         robot: The robot (``powercube()`` or ``Robot.from_urdf``).
@@ -78,18 +80,23 @@ def train(
             6 x nq linearisation, reachable pose targets; epsilon_e bounds the
             norm of the 6-D error, see the module docstring) or a
             :class:`~powercube_snac.tasks.Task` (``PoseTask(length=...)``).
+        critic: ``"zone"`` (the paper's critic, eq. 9), ``"rpc"`` (fitted in seconds,
+            :mod:`.rpc_fit`: it takes cube, targets, seed, progress, callback only) or
+            ``None``: the task's ``default_critic`` (position: zone, pose: rpc).
         cube: Box ``(lower, upper)`` [m] of the critic's zones, targets and
             starts, checked to be in reach
             (:func:`powercube_snac.robots.check_box`). ``None``: a box
             sampled inside the arm's workspace
             (:func:`powercube_snac.robots.workspace_box`); the paper's cube
             is ``powercube_snac.experiments.paper_setup().box``.
-        targets: Random targets to train on (the paper: 500 000).
+        targets: Random targets to train on (the paper: 500 000, the default); for
+            the rpc critic the configurations whose spectrum the fit weighs (2000).
         seed: Seed; the same seed gives the same weights, bit for bit.
-        grid: Gaussian centres per axis, 2 to :data:`MAX_GRID`.
+        grid: Gaussian centres per axis, 2 to :data:`MAX_GRID` (default 5).
         K: Feedback gain; 0.5 (quadratic) or 0.1 (joint-limit) by default.
         progress: Show a progress bar (default: when stderr is a terminal).
-        callback: Called as ``callback(done, total)`` after each finished target.
+        callback: Called as ``callback(done, total)`` after each finished target
+            (rpc: after each zone's fit).
         **settings: Further :class:`TrainingConfig` fields.
 
     Returns:
@@ -98,19 +105,42 @@ def train(
 
     Raises:
         NotRedundantError: Fewer than 4 joints.
-        UnknownNameError: An unknown task name.
-        InvalidInputError: A non-positive budget or another bad setting.
+        UnknownNameError: An unknown task name or critic kind.
+        InvalidInputError: A bad budget or setting, or one of the zone critic's for the rpc critic.
         WorkspaceError: The box is (partly) outside the reachable workspace.
     """
     _check_call(robot, callback)
     space = as_task(task).training_space(robot)
-    config = _config(space, targets, seed, settings)
+    fit = fit_of(space.task, critic, {"grid": grid, "K": K, **settings}, targets, seed)
+    if fit is not None:
+        the_cost = _training_cost(robot, cost, paper.GRID, None)
+        box = _training_box(robot, cube, seed, *the_cost.joint_bounds(robot))
+        return fit(
+            robot, the_cost, space, box, samples=targets, seed=seed, progress=progress, callback=callback
+        )
+    grid = paper.GRID if grid is None else grid
+    config = _config(space, paper.TRAINING_TARGETS if targets is None else targets, seed, settings)
     the_cost = _training_cost(robot, cost, grid, K)
     q_lo, q_hi = the_cost.joint_bounds(robot)
-    lower, upper = _training_box(robot, cube, seed, q_lo, q_hi)
+    box = _training_box(robot, cube, seed, q_lo, q_hi)
+    return _train_zone(robot, the_cost, config, space, box, int(grid), progress, callback)
+
+
+def _train_zone(
+    robot: Robot,
+    the_cost: Cost,
+    config: TrainingConfig,
+    space: TrainingSpace,
+    box: tuple[np.ndarray, np.ndarray],
+    grid: int,
+    progress: bool | None,
+    callback: Callable[[int, int], None] | None,
+) -> SNAC:
+    """The zone critic trained by eq. (9) (Section V-C) in the box, and its SNAC."""
+    lower, upper = box
     started = time.perf_counter()
     rng = np.random.default_rng(config.seed)
-    run = _prepare(robot, the_cost, config, space, lower, upper, rng, int(grid))
+    run = _prepare(robot, the_cost, config, space, lower, upper, rng, grid)
     before = run.measure()
     stats = _run(run, rng, progress, callback)
     after = run.measure()
@@ -125,11 +155,11 @@ def train(
         **stats,
     )
     _warn_if_running_away(run, after)
-    critic = run.critic
-    critic.info["training"] = report.to_json()
-    critic.info["box"] = {"lower": lower.tolist(), "upper": upper.tolist()}
-    critic.info["environment"] = describe_environment()
-    return SNAC(robot, critic, the_cost)
+    trained = run.critic
+    trained.info["training"] = report.to_json()
+    trained.info["box"] = {"lower": lower.tolist(), "upper": upper.tolist()}
+    trained.info["environment"] = describe_environment()
+    return SNAC(robot, trained, the_cost)
 
 
 def _check_call(robot: object, callback: object) -> None:
