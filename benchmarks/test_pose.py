@@ -144,7 +144,9 @@ def test_pose_snac(benchmark, tier, robot, pose_snac, pose_points) -> None:
 
 
 @pytest.mark.parametrize(
-    ("method", "cost"), [("snac-rpc", "quadratic"), ("snac-rpc-joint-limit", "joint-limit")]
+    ("method", "cost"),
+    [("snac-rpc", "quadratic"), ("snac-rpc-joint-limit", "joint-limit")],
+    ids=["quadratic", "joint-limit"],
 )
 def test_pose_snac_rpc(benchmark, method, cost, robot, pose_points) -> None:
     """The shipped rpc pose SNAC (the default pose SNAC), numpy tier, beside minimum norm's Cholesky step."""

@@ -28,7 +28,7 @@ class SNAC(Controller):
     """Single network adaptive critic redundancy resolution (Sections IV-V).
 
     Attributes:
-        critic: The TS-fuzzy critic.
+        critic: The critic: a TS-fuzzy zone critic, or the fitted rpc critic (the pose default).
         cost: The cost whose R weighs the step.
         kernel: The hot-path backend (``powercube_snac.kernels``) computing each step.
         safeguard: Step limiter keeping joints inside the joint-limit cost's
