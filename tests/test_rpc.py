@@ -9,6 +9,8 @@ import numpy as np
 import pytest
 
 import powercube_snac as ps
+from powercube_snac.cli import load_robot
+from powercube_snac.commands import compare
 from powercube_snac.commands.train import main as train_main
 from powercube_snac.controllers.shipped import SHIPPED, pretrained_path
 from powercube_snac.critic import FuzzyCritic, riccati_weights
@@ -229,3 +231,24 @@ def test_the_rpc_pose_snac_reaches_targets_the_zone_critic_misses(robot: ps.Robo
     rpc = _reached(fitted, robot, starts, goals)
     assert rpc >= 3
     assert _reached(zone, robot, starts, goals) < rpc
+
+
+@pytest.mark.parametrize("arm", ["powercube", "panda", "xarm7"])
+def test_compare_pose_loads_the_shipped_critics_and_trains_nothing(
+    arm: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    def refuse(*args: object, **kwargs: object) -> None:
+        raise AssertionError("compare --task pose trained a critic")
+
+    monkeypatch.setattr(compare, "train", refuse)
+    args = compare.build_parser().parse_args(
+        ["--task", "pose", *([] if arm == "powercube" else ["--robot", arm])]
+    )
+    args.controllers = compare.chosen_controllers(args)
+    robot = load_robot(args.urdf, args.tip, args.robot)
+    factory, setup = compare.snac_factory(robot, args)
+    for cost in ("quadratic", "joint-limit"):
+        snac = factory(setup.cost(robot, cost))
+        shipped = RpcCritic.load(pretrained_path(cost, arm, "pose"))
+        assert isinstance(snac.critic, RpcCritic)
+        assert snac.critic.coefficients.tobytes() == shipped.coefficients.tobytes()
