@@ -122,6 +122,7 @@ class RpcCritic:
         self._start = float(self.centres[0])
         self._spacing = float(self.centres[1] - self.centres[0])
         self._last = float(len(self.centres) - 1)
+        self._rows = [row.tolist() for row in self.coefficients]
 
     # -- evaluation -----------------------------------------------------------------
     def zone_coefficients(self, rho: float) -> list[float]:
@@ -131,10 +132,8 @@ class RpcCritic:
         i = min(int(t), int(self._last) - 1)
         u = t - i
         near, far = math.exp(-_EXPONENT * u * u), math.exp(-_EXPONENT * (1.0 - u) ** 2)
-        blend: list[float] = (
-            (near * self.coefficients[i] + far * self.coefficients[i + 1]) / (near + far)
-        ).tolist()
-        return blend
+        total = near + far
+        return [(near * p + far * r) / total for p, r in zip(self._rows[i], self._rows[i + 1])]
 
     def costate(self, J: np.ndarray, inverse_R: np.ndarray, e: np.ndarray) -> np.ndarray:
         """lambda_hat for the task Jacobian ``J`` (m x nq), R^-1 ``(nq,)`` and error ``e`` ``(m,)``."""
@@ -145,11 +144,14 @@ class RpcCritic:
         ee = float(e @ e)
         rho = float(e @ (M @ e)) / ee if ee > 0.0 else 1.0
         c = self.zone_coefficients(rho)
-        s2 = 2.0 / self.scale
-        b1, b2 = c[-1] * e, np.zeros_like(e)
-        for ck in c[-2:0:-1]:  # Clenshaw: b_k = c_k e + 2 X b_{k+1} - b_{k+2}, X = 2 M / s - I
-            b1, b2 = ck * e + 2.0 * (s2 * (M @ b1) - b1) - b2, b1
-        return c[0] * e + (s2 * (M @ b1) - b1) - b2
+        # Clenshaw in X = 2 M / s - I: b_k = c_k e + 2 X b_{k+1} - b_{k+2}; lambda = c_0 e + X b_1 - b_2.
+        X2 = M * (4.0 / self.scale)
+        X2.flat[:: len(e) + 1] -= 2.0
+        terms = np.multiply.outer(c, e)
+        b1, b2 = terms[-1], np.zeros_like(e)
+        for k in range(len(c) - 2, 0, -1):
+            b1, b2 = X2 @ b1 - b2 + terms[k], b1
+        return terms[0] + 0.5 * (X2 @ b1) - b2
 
     def step(self, J: np.ndarray, inverse_R: np.ndarray, e: np.ndarray) -> np.ndarray:
         """Dtheta = R^-1 J^T lambda_hat (eq. 13) for ``J``, R^-1 and ``e``."""
