@@ -8,7 +8,14 @@ from pathlib import Path
 import pytest
 
 import powercube_snac as ps
-from powercube_snac.comparison.markdown import COSTS, PAPER, load_compare_json, markdown_tables
+from powercube_snac.comparison.markdown import (
+    COSTS,
+    PAPER,
+    RATIOS,
+    load_compare_json,
+    markdown_tables,
+    ratio_table,
+)
 
 ROW = {
     "experiment": "fixed-target",
@@ -34,7 +41,7 @@ def _document(*rows: dict) -> dict:
 
 def test_a_row_of_the_json_gets_its_cells_and_the_papers_verdict() -> None:
     tables = markdown_tables(_document(ROW, {**ROW, "controller": "minimum-norm"}))
-    assert list(tables) == ["fixed-target", PAPER, COSTS]
+    assert list(tables) == ["fixed-target", PAPER, COSTS, RATIOS]
     rows = [line for line in tables["fixed-target"].splitlines() if line.startswith("| quadratic")]
     assert rows[0].startswith("| quadratic | snac | K=0.5 | 25.0 | 20 |")
     assert rows[1].startswith("| quadratic | minimum-norm | K=0.5 | 25.0 | - |")  # not the paper's method
@@ -57,6 +64,33 @@ def test_the_cost_table_puts_paper_and_tuned_side_by_side_and_says_why_a_cost_is
     assert table[0] == "| experiment | cost | minimum-norm |"
     assert table[2] == "| fixed-target | quadratic | 0.146 / 0.1 |"
     assert table[3] == "| fixed-target | joint-limit | ∞ (40/50) |"
+
+
+def test_the_ratio_table_counts_finite_runs_and_uses_the_pose_tolerance_where_there_is_one() -> None:
+    pose = {
+        "cost_ratio_to_optimal_median": 1.0941,
+        "runs": 20,
+        "integral_cost_finite_runs": 14,
+        "success_rate": 0.75,
+        "steps_to_0.1mm_median": 12.0,
+        "steps_to_0.1mm_0.1mrad_median": 53.0,
+    }
+    table = ratio_table(
+        _document(
+            ROW,  # no optimum: left out
+            {**ROW, "experiment": "pose-random-targets", "metrics": pose},
+            {
+                **ROW,
+                "experiment": "pose-random-targets",
+                "settings": "tuned",
+                "metrics": {**pose, "runs": 14},
+            },
+        )
+    )
+    lines = table.splitlines()
+    assert len(lines) == 4
+    assert lines[2] == "| pose-random-targets | quadratic | snac | 1.094 (finite 14/20) | 15 | 53 |"
+    assert lines[3] == "| pose-random-targets | quadratic | snac (tuned) | 1.094 | 10 | 53 |"
 
 
 @pytest.mark.parametrize(

@@ -43,7 +43,10 @@ LOGGER = logging.getLogger(__name__)
 DOCS = Path(__file__).resolve().parents[1]
 EXAMPLES = DOCS.parent / "examples"
 #: The committed runs whose tables the pages include: JSON file -> folder of its Markdown.
-RESULTS = {"results/compare-position.json": "_generated/compare-position"}
+RESULTS = {
+    f"results/compare-{run}.json": f"_generated/compare-{run}"
+    for run in ("position", "pose-powercube", "pose-panda", "pose-xarm7", "pose-tiago")
+}
 #: Subpackages whose ``__all__`` the API reference documents, beside the package's own.
 PUBLIC_PACKAGES = (
     "baselines",

@@ -159,10 +159,42 @@ def cost_table(document: Mapping[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+#: The name of the file (``RATIOS.md``) and key of the table of every row's cost against the optimum.
+RATIOS = "RATIOS"
+
+
+def _ratio_row(row: Mapping[str, Any]) -> list[str]:
+    m = row["metrics"]
+    ratio = m.get("cost_ratio_to_optimal_median")
+    shown = "-" if ratio is None else f"{ratio:.3f}"
+    finite, runs = m.get("integral_cost_finite_runs"), m.get("runs")
+    if finite is not None and runs is not None and finite < runs:
+        shown += f" (finite {finite}/{runs})"
+    # The pose task's tolerance adds 0.1 mrad; its steps are under their own name.
+    steps = m.get("steps_to_0.1mm_0.1mrad_median", m.get("steps_to_0.1mm_median"))
+    reached = "-" if runs is None or m.get("success_rate") is None else str(round(m["success_rate"] * runs))
+    label = row["controller"] + ("" if row.get("settings") in (None, "paper") else f" ({row['settings']})")
+    return [row["experiment"], row["cost"], label, shown, reached, "-" if steps is None else f"{steps:g}"]
+
+
+def ratio_table(document: Mapping[str, Any]) -> str:
+    """Median integral cost / optimum, runs within the tolerance and median steps to it, every row.
+
+    Rows without a ratio (experiments with no optimum) are left out; an empty table has its
+    header only.
+    """
+    header = ["experiment", "cost", "controller", "median cost / optimum", "runs within tolerance"]
+    lines = ["| " + " | ".join([*header, "median steps to it"]) + " |", "|" + "---|" * (len(header) + 1)]
+    for row in document["results"]:
+        if "cost_ratio_to_optimal_median" in row["metrics"]:
+            lines.append("| " + " | ".join(_cell(c) for c in _ratio_row(row)) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def markdown_tables(document: Mapping[str, Any]) -> dict[str, str]:
     """Every table of a compare document in Markdown, by experiment row name; ``PAPER``: the figures."""
     tables = tables_of(document)
-    generated = {PAPER: paper_table(tables), COSTS: cost_table(document)}
+    generated = {PAPER: paper_table(tables), COSTS: cost_table(document), RATIOS: ratio_table(document)}
     return {**{t.experiment: markdown_table(t) for t in tables}, **generated}
 
 
@@ -181,11 +213,13 @@ def write_markdown(document: Mapping[str, Any], folder: str | Path) -> list[Path
 __all__ = [
     "COSTS",
     "PAPER",
+    "RATIOS",
     "cost_table",
     "load_compare_json",
     "markdown_table",
     "markdown_tables",
     "paper_table",
+    "ratio_table",
     "tables_of",
     "write_markdown",
 ]
