@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import json
+import multiprocessing
 import warnings
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -385,32 +387,38 @@ def test_pose_training_clips_its_steps_unless_told_not_to(robot: ps.Robot) -> No
         assert 0.0 < report.held_out_error_after < report.held_out_start_error
 
 
+def _train_joint_limit_pose(safeguard: bool) -> tuple[list[str], dict, float]:
+    """One zone pose critic at 50 000 targets (seed 0): its training warnings, report and largest weight."""
+    robot, setup = ps.powercube(), ps.paper_setup()
+    cost = setup.cost(robot, "joint-limit")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ps.TrainingWarning)
+        snac = ps.train(
+            robot, cost, task="pose", critic="zone", cube=setup.box, targets=50_000, seed=0,
+            progress=False, safeguard=safeguard,
+        )  # fmt: skip
+    said = [str(w.message) for w in caught if issubclass(w.category, ps.TrainingWarning)]
+    return said, snac.critic.info["training"], float(np.abs(snac.critic.weights).max())
+
+
 @pytest.mark.slow
-def test_unclipped_joint_limit_pose_training_runs_away_and_says_so(robot: ps.Robot) -> None:
-    """The budget `compare --task pose` trains with (50 000 targets, seed 0), with and without the clip.
+def test_unclipped_joint_limit_pose_training_runs_away_and_says_so() -> None:
+    """The zone critic's pose training at 50 000 targets (seed 0), with and without the clip.
 
     Unclipped, more and more training steps end at a joint bound, where the arm
     stalls and lambda_d = e + lambda_hat(e) is met by ever larger weights: the
     closed loop ends farther from the target than it started, and training
     warns. Clipped as the controller is (the pose task's default), it does not.
+    The two trainings run side by side in two processes (two cores, half the wall time).
     """
-    setup = ps.paper_setup()
-    cost = setup.cost(robot, "joint-limit")
-    settings = {
-        "task": "pose",
-        "critic": "zone",
-        "cube": setup.box,
-        "targets": 50_000,
-        "seed": 0,
-        "progress": False,
-    }
-    with pytest.warns(ps.TrainingWarning, match="runs away; train with safeguard=True, "):
-        free = ps.train(robot, cost, safeguard=False, **settings)  # type: ignore[arg-type]
-    with warnings.catch_warnings():
-        warnings.simplefilter("error", ps.TrainingWarning)
-        guarded = ps.train(robot, cost, **settings)  # type: ignore[arg-type]
-    free_report = TrainingReport.from_json(free.critic.info["training"])
-    report = TrainingReport.from_json(guarded.critic.info["training"])
+    with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
+        (free_said, free_json, free_max), (said, report_json, guarded_max) = pool.map(
+            _train_joint_limit_pose, (False, True)
+        )
+    assert any("runs away; train with safeguard=True, " in message for message in free_said), free_said
+    assert said == []
+    free_report = TrainingReport.from_json(free_json)
+    report = TrainingReport.from_json(report_json)
     print(
         f"unclipped: residual {free_report.residual_after:.3f}, held-out error "
         f"{free_report.held_out_start_error:.3f} -> {free_report.held_out_error_after:.3f}; "
@@ -421,7 +429,7 @@ def test_unclipped_joint_limit_pose_training_runs_away_and_says_so(robot: ps.Rob
     assert free_report.residual_after < report.residual_after
     assert free_report.held_out_error_after > free_report.held_out_start_error
     assert report.held_out_error_after < report.held_out_error_before
-    assert np.abs(free.critic.weights).max() > np.abs(guarded.critic.weights).max()
+    assert free_max > guarded_max
 
 
 def test_the_online_snac_refuses_a_pose_critic(robot: ps.Robot, trained: ps.SNAC) -> None:
