@@ -3,7 +3,7 @@
 ``python -m powercube_snac stereo-study`` prints, per cost and
 seed, the tracking error (true tip) of the frozen ``snac`` and of
 ``snac-online`` through the Section VII loop, the reduction, the error per
-lap and theta_4's range. Every figure of the README's Section VII comes from
+lap and theta_4's range. Every figure of docs/stereo.md (Section VII) comes from
 one such command; the options change one thing at a time (prediction,
 learning rate, model-error scale, centroid noise, laps).
 """

@@ -20,7 +20,7 @@ from ..tasks import Task, as_task
 from .snac import SNAC
 
 #: Shipped critics: (robot name, task name, name) -> (file in ``powercube_snac/data``, controller options).
-#: The joint-limit critic tracks any path in the cube only with the overshoot guard (README,
+#: The joint-limit critic tracks any path in the cube only with the overshoot guard (docs/tracking.md,
 #: "Tracking any path"); ``joint-limit-paper`` is the same critic without it, as the paper runs it.
 SHIPPED: dict[tuple[str, str, str], tuple[str, dict[str, Any]]] = {
     ("powercube", "position", "quadratic"): ("quadratic.npz", {}),

@@ -225,7 +225,7 @@ class SNAC(Controller):
 
         One kernel call (``Kernel.overshoot_guard``). Where ``dq`` does not
         reduce the linearised error at all (e^T J dq <= 0: the critic's costate
-        is wrong for this configuration, see the README's "Tracking any path"),
+        is wrong for this configuration, see the docs page "Tracking any path", docs/tracking.md),
         no length of it helps; the step is then taken along R^-1 J^T e, which
         always reduces it (e^T J R^-1 J^T e = sum (J^T e)_i^2 / R_i > 0), at
         the length that minimises the linearised error: eq. (13) with the
@@ -286,7 +286,7 @@ class SNAC(Controller):
 class PaperSNAC(SNAC):
     """The shipped SNAC's critic run as the paper runs it (no overshoot guard), under its own name.
 
-    The shipped joint-limit SNAC has the overshoot guard (README, "Tracking any
+    The shipped joint-limit SNAC has the overshoot guard (docs/tracking.md, "Tracking any
     path"); this row shows the same critic without it, beside it.
     """
 

@@ -314,7 +314,7 @@ class ClearanceCost(Cost):
         """Not available: the optimum needs d sqrt(R)/dtheta, i.e. second derivatives of distances.
 
         Raises:
-            InvalidInputError: Always (see the README's obstacle section).
+            InvalidInputError: Always (see docs/obstacles.md).
         """
         raise InvalidInputError(
             "the clearance cost has no smooth model of R for the optimum: it needs the second "

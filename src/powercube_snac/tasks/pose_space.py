@@ -36,7 +36,7 @@ class PoseSpace(TrainingSpace):
     #: ever larger weights (the median zone weight x 11 between 30 000 and
     #: 50 000 targets, the relative residual down to 0.05), and the critic's
     #: closed loop runs away: its held-out episodes end farther from their
-    #: targets than they start (training seeds 0, 1, 2; the README's "Pose
+    #: targets than they start (training seeds 0, 1, 2; docs/pose.md, "Pose
     #: tasks"). Clipped as the controller is, none ran away.
     safeguard = True
 

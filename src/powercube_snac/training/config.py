@@ -30,7 +30,7 @@ class TrainingConfig:
             at the same rate whatever K (0.8 for the quadratic cost, 20 for the
             joint-limit cost), times the task's ``learning_rate_scale`` (1/8 for
             the pose task, :mod:`powercube_snac.tasks.pose_space`). The paper's
-            0.01 moves the weights little in metres (see the README).
+            0.01 moves the weights little in metres (see docs/training.md).
         normalized: Divide each sample's step by ||d lambda_hat / d W||^2
             (normalised LMS), which makes the step independent of the error's
             size in metres. ``False`` is the plain gradient of the paper.

@@ -1,4 +1,4 @@
-"""Open a written viewer page in headless Chromium: the tests' browser and the README's screenshot.
+"""Open a written viewer page in headless Chromium: the tests' browser and the docs' screenshot.
 
 ``python -m powercube_snac screenshot PAGE.html OUT.png --step K`` saves what
 the page shows at step K. It drives Debian's ``chromium`` through Playwright's
