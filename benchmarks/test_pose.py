@@ -18,9 +18,9 @@ at the same points (``python -m powercube_snac bench-report`` prints each step
 over it). The zone pose SNAC (``snac``) is ``ps.train(..., task="pose", critic="zone")``
 with a small seeded budget (the budget changes its weights, not its cost per
 step); ``snac-rpc`` and ``snac-rpc-joint-limit`` are the shipped rpc pose critics
-(``ps.pretrained(cost, task="pose")``, the default pose SNAC), numpy tier only
-(their law has no compiled tier), beside ``minimum-norm-cholesky`` of the same
-tier and run: issue 22 asks for at most 2 x its step. Pink and mink need the
+(``ps.pretrained(cost, task="pose")``, the default pose SNAC), in both tiers
+(``Kernel.rpc_law``), beside ``minimum-norm-cholesky`` of the same tier and run:
+issue 22 asks for at most 2 x its step. Pink and mink need the
 ``bench`` extra. Run with ``pytest benchmarks --benchmark-only -k pose``.
 """
 
@@ -143,15 +143,16 @@ def test_pose_snac(benchmark, tier, robot, pose_snac, pose_points) -> None:
     _time_steps(benchmark, controller, "snac", tier, pose_points, pose_points.targets)
 
 
+@pytest.mark.parametrize("tier", TIERS)
 @pytest.mark.parametrize(
     ("method", "cost"),
     [("snac-rpc", "quadratic"), ("snac-rpc-joint-limit", "joint-limit")],
     ids=["quadratic", "joint-limit"],
 )
-def test_pose_snac_rpc(benchmark, method, cost, robot, pose_points) -> None:
-    """The shipped rpc pose SNAC (the default pose SNAC), numpy tier, beside minimum norm's Cholesky step."""
-    controller = ps.pretrained(cost, robot, task="pose", kernel="numpy")
-    _time_steps(benchmark, controller, method, "numpy", pose_points, pose_points.targets)
+def test_pose_snac_rpc(benchmark, method, cost, tier, robot, pose_points) -> None:
+    """The shipped rpc pose SNAC (the default pose SNAC), beside minimum norm's Cholesky step of its tier."""
+    controller = ps.pretrained(cost, robot, task="pose", kernel=tier)
+    _time_steps(benchmark, controller, method, tier, pose_points, pose_points.targets)
 
 
 @pytest.mark.parametrize(("method", "build"), QP_METHODS, ids=[m for m, _ in QP_METHODS])

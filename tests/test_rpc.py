@@ -152,11 +152,6 @@ def test_the_shipped_pose_critics_load_for_their_arm(key: tuple[str, str, str]) 
     assert isinstance(snac.critic, RpcCritic) and snac.cost.name == cost and snac.robot.name == arm
 
 
-def test_the_compiled_tier_is_refused_with_a_way_out(fitted: ps.SNAC, robot: ps.Robot) -> None:
-    with pytest.raises(ps.InvalidInputError, match="no compiled tier yet: use kernel='numpy', or 'auto'"):
-        ps.SNAC(robot, fitted.critic, kernel="compiled")
-
-
 def test_the_command_fits_a_pose_critic(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "panda.npz"
     argv = [

@@ -42,6 +42,7 @@ from .exceptions import (
     UnknownNameError,
 )
 from .kernels import Kernel
+from .kernels.numpy_rpc import rpc_costate, rpc_params, rpc_step, zone_blend
 from .tasks import Task, as_task
 from .validation import as_box
 
@@ -77,6 +78,8 @@ class RpcCritic:
         robot_name: Its name.
         info: Free-form metadata (the fit's settings and report), JSON-serialisable.
         clamped_count: Always 0: the critic has no box to leave (kept for the experiments' counters).
+        kernel_params: The numbers ``Kernel.rpc_law`` reads besides the coefficients
+            (:func:`~powercube_snac.kernels.numpy_rpc.rpc_params`).
     """
 
     kind = KIND
@@ -119,73 +122,39 @@ class RpcCritic:
         self.robot_identity, self.robot_name = robot_identity, robot_name
         self.info = info or {}
         self.clamped_count = 0
-        self._start = float(self.centres[0])
-        self._spacing = float(self.centres[1] - self.centres[0])
-        self._last = float(len(self.centres) - 1)
-        self._rows = [row.tolist() for row in self.coefficients]
+        self.kernel_params = rpc_params(self.centres, self.scale, _EXPONENT)
 
     # -- evaluation -----------------------------------------------------------------
     def zone_coefficients(self, rho: float) -> list[float]:
         """The blended coefficients ``sum_j psi_j(log10 rho) c_j`` (the two firing zones)."""
-        t = (math.log10(rho) - self._start) / self._spacing if rho > 0.0 else 0.0
-        t = min(max(t, 0.0), self._last)
-        i = min(int(t), int(self._last) - 1)
-        u = t - i
-        near, far = math.exp(-_EXPONENT * u * u), math.exp(-_EXPONENT * (1.0 - u) ** 2)
-        total = near + far
-        return [(near * p + far * r) / total for p, r in zip(self._rows[i], self._rows[i + 1])]
+        blended: list[float] = zone_blend(self.kernel_params, self.coefficients, rho).tolist()
+        return blended
 
     def costate(self, J: np.ndarray, inverse_R: np.ndarray, e: np.ndarray) -> np.ndarray:
         """lambda_hat for the task Jacobian ``J`` (m x nq), R^-1 ``(nq,)`` and error ``e`` ``(m,)``."""
         JR = J * inverse_R
-        return self._costate(JR @ J.T, e)
-
-    def _costate(self, M: np.ndarray, e: np.ndarray) -> np.ndarray:
-        ee = float(e @ e)
-        rho = float(e @ (M @ e)) / ee if ee > 0.0 else 1.0
-        c = self.zone_coefficients(rho)
-        # Clenshaw in X = 2 M / s - I: b_k = c_k e + 2 X b_{k+1} - b_{k+2}; lambda = c_0 e + X b_1 - b_2.
-        X2 = M * (4.0 / self.scale)
-        X2.flat[:: len(e) + 1] -= 2.0
-        terms = np.multiply.outer(c, e)
-        b1, b2 = terms[-1], np.zeros_like(e)
-        for k in range(len(c) - 2, 0, -1):
-            b1, b2 = X2 @ b1 - b2 + terms[k], b1
-        return terms[0] + 0.5 * (X2 @ b1) - b2
+        return rpc_costate(self.kernel_params, self.coefficients, JR @ J.T, e)
 
     def step(self, J: np.ndarray, inverse_R: np.ndarray, e: np.ndarray) -> np.ndarray:
         """Dtheta = R^-1 J^T lambda_hat (eq. 13) for ``J``, R^-1 and ``e``."""
-        JR = J * inverse_R
-        return self._costate(JR @ J.T, e) @ JR
+        return rpc_step(self.kernel_params, self.coefficients, J, inverse_R, e)
 
     def snac_law(self, robot: Robot, kernel: Kernel, requested: str = "auto") -> StepLaw:
         """The SNAC step: :meth:`step`, then again with the blocked joints' R^-1 at 0 if any.
 
-        The law runs in numpy whatever the kernel (which still checks the inputs
-        and computes the pose inputs); there is no compiled tier of it yet.
-
-        Raises:
-            InvalidInputError: ``requested == "compiled"`` (ask for ``"auto"`` or ``"numpy"``).
+        One ``kernel.rpc_law`` call per step (every tier has it: ``requested``
+        is any backend name); a joint within :data:`LIMIT_TOLERANCE` of a
+        hardware limit counts as at it.
         """
-        if requested not in ("auto", "numpy"):
-            raise InvalidInputError(
-                f"the rpc critic's law has no {requested} tier yet: use kernel='numpy', or 'auto' (the "
-                "compiled kernel then checks the inputs and computes the pose inputs; the law runs in numpy)"
-            )
-        upper, lower = robot.upper - LIMIT_TOLERANCE, robot.lower + LIMIT_TOLERANCE
+        law, params, coefficients = kernel.rpc_law, self.kernel_params, self.coefficients
+        bounds = np.array([robot.lower + LIMIT_TOLERANCE, robot.upper - LIMIT_TOLERANCE])
 
-        def law(
+        def step(
             q: np.ndarray, x: np.ndarray, x_d: np.ndarray, J: np.ndarray, R: np.ndarray, inverse: bool
         ) -> tuple[np.ndarray, bool]:
-            inverse_R = R if inverse else 1.0 / R
-            e = x_d - x
-            dq = self.step(J, inverse_R, e)
-            blocked = ((q >= upper) & (dq > 0.0)) | ((q <= lower) & (dq < 0.0))
-            if blocked.any():
-                dq = self.step(J, np.where(blocked, 0.0, inverse_R), e)
-            return dq, False
+            return law(params, coefficients, bounds, q, x, x_d, J, R, inverse), False
 
-        return law
+        return step
 
     def gains(self, mu: np.ndarray, rho: float) -> np.ndarray:
         """The task-space gain ``mu p(mu)`` of the blended polynomial at ``rho``, per eigenvalue ``mu``."""

@@ -98,7 +98,7 @@ class SNAC(Controller):
         Raises:
             UnknownNameError: ``kernel`` is not a backend name.
             KernelNotBuiltError: ``kernel="compiled"`` but the extension was not built.
-            InvalidInputError: ``kernel="compiled"`` for a task over 6-D or an rpc critic.
+            InvalidInputError: ``kernel="compiled"`` for a task over 6-D.
             TaskMismatchError: ``task`` is not the critic's task.
         """
         if task is not None:

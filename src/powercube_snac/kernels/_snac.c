@@ -2,7 +2,8 @@
  * Compiled hot path of powercube-snac: the SNAC control law of eq. (13) in one
  * call, and the per-step joint-limit helpers every joint-limit method shares
  * (Zghal's gradient, the growth rule of eq. 16, the limit safeguard), the
- * input check and the overshoot guard; the module table of the whole kernel.
+ * input check and the overshoot guard; the rpc critic's law (a Chebyshev
+ * polynomial in J R^-1 J^T, kernels/numpy_rpc.py); the module table of the whole kernel.
  *
  * The laws take a task of dimension m: 3 for the tip position (the paper's
  * task), up to 6 for the pose (_snac.h says how the files share the work).
@@ -574,6 +575,230 @@ done:
     return result;
 }
 
+/* Offsets into the rpc critic's parameters (kernels/numpy_rpc.py, rpc_params). */
+enum { RP_START = 0, RP_SPACING, RP_LAST, RP_EXPONENT, RP_FOUR_OVER_SCALE, RP_SIZE };
+
+/* Largest number of Chebyshev coefficients per zone (critic_rpc.MAX_DEGREE + 1). */
+#define RPC_MAX_TERMS 33
+
+/*
+ * One rpc step (numpy_rpc.rpc_step): JR = J * ir (scratch, m x nq, row-major),
+ * M = JR J^T, lambda = p(M) e with p blended at the Rayleigh quotient of e
+ * (zone_blend) and evaluated by Clenshaw's recurrence in 2 M / s - I
+ * (rpc_costate), dq = lambda^T JR. -1 with ValueError set when the quotient
+ * is NaN (numpy's int() of it raises too).
+ */
+SPECIALISED int
+rpc_step(const int m, PyArrayObject *J, npy_intp nq, const double *ir, const double *e, const double *p,
+         PyArrayObject *coefficients, double *restrict JR, double *restrict dq)
+{
+    for (int i = 0; i < m; ++i) {
+        for (npy_intp k = 0; k < nq; ++k) {
+            JR[i * nq + k] = AT2(J, i, k) * ir[k];
+        }
+    }
+    double M[MAX_TASK * MAX_TASK], X2[MAX_TASK * MAX_TASK];
+    for (int i = 0; i < m; ++i) {
+        for (int j = 0; j < m; ++j) {
+            double s = 0.0;
+            for (npy_intp k = 0; k < nq; ++k) {
+                s += JR[i * nq + k] * AT2(J, j, k);
+            }
+            M[i * m + j] = s;
+        }
+    }
+    double ee = 0.0, eMe = 0.0;
+    for (int i = 0; i < m; ++i) {
+        double s = 0.0;
+        for (int j = 0; j < m; ++j) {
+            s += M[i * m + j] * e[j];
+        }
+        ee += e[i] * e[i];
+        eMe += e[i] * s;
+    }
+    double rho = ee > 0.0 ? eMe / ee : 1.0;
+    double t = rho > 0.0 ? (log10(rho) - p[RP_START]) / p[RP_SPACING] : 0.0;
+    if (isnan(t)) {
+        PyErr_SetString(PyExc_ValueError, "the error's Rayleigh quotient is not a number (non-finite inputs)");
+        return -1;
+    }
+    /* min(max(t, 0.0), last), then the lower zone of the firing pair */
+    double last = p[RP_LAST];
+    t = 0.0 > t ? 0.0 : t;
+    t = last < t ? last : t;
+    npy_intp zone = (npy_intp)t, top = (npy_intp)last - 1;
+    zone = zone > top ? top : zone;
+    double u = t - (double)zone, v = 1.0 - u, a = p[RP_EXPONENT];
+    double near = exp(-a * u * u), far = exp(-a * (v * v));
+    double total = near + far;
+    const npy_intp terms = PyArray_DIM(coefficients, 1);
+    double c[RPC_MAX_TERMS];
+    for (npy_intp k = 0; k < terms; ++k) {
+        c[k] = (near * AT2(coefficients, zone, k) + far * AT2(coefficients, zone + 1, k)) / total;
+    }
+    for (int i = 0; i < m * m; ++i) {
+        X2[i] = M[i] * p[RP_FOUR_OVER_SCALE];
+    }
+    for (int i = 0; i < m; ++i) {
+        X2[i * m + i] -= 2.0;
+    }
+    /* b_k = (X2 b_{k+1} - b_{k+2}) + c_k e; lambda = (c_0 e + 0.5 X2 b_1) - b_2 */
+    double b1[MAX_TASK], b2[MAX_TASK], next[MAX_TASK], lam[MAX_TASK];
+    for (int i = 0; i < m; ++i) {
+        b1[i] = c[terms - 1] * e[i];
+        b2[i] = 0.0;
+    }
+    for (npy_intp k = terms - 2; k > 0; --k) {
+        for (int i = 0; i < m; ++i) {
+            double s = 0.0;
+            for (int j = 0; j < m; ++j) {
+                s += X2[i * m + j] * b1[j];
+            }
+            next[i] = (s - b2[i]) + c[k] * e[i];
+        }
+        for (int i = 0; i < m; ++i) {
+            b2[i] = b1[i];
+            b1[i] = next[i];
+        }
+    }
+    for (int i = 0; i < m; ++i) {
+        double s = 0.0;
+        for (int j = 0; j < m; ++j) {
+            s += X2[i * m + j] * b1[j];
+        }
+        lam[i] = (c[0] * e[i] + 0.5 * s) - b2[i];
+    }
+    for (npy_intp k = 0; k < nq; ++k) {
+        double s = lam[0] * JR[k];
+        for (int i = 1; i < m; ++i) {
+            s += lam[i] * JR[i * nq + k];
+        }
+        dq[k] = s;
+    }
+    return 0;
+}
+
+/* 0 when the rpc critic's params and coefficients (zones = last + 1, 2 to 33 terms) fit; else -1, ValueError. */
+static int
+check_rpc_critic(PyArrayObject *params, PyArrayObject *coefficients)
+{
+    if (check_length(params, RP_SIZE, "params") < 0) {
+        return -1;
+    }
+    double last = AT1(params, RP_LAST);
+    npy_intp zones = PyArray_DIM(coefficients, 0), terms = PyArray_DIM(coefficients, 1);
+    if (!(last >= 1.0 && last == (double)(zones - 1)) || terms < 2 || terms > RPC_MAX_TERMS) {
+        PyErr_Format(PyExc_ValueError,
+                     "coefficients must have shape (zones, terms) with zones = params[2] + 1 >= 2 and "
+                     "2 <= terms <= %d, got (%zd, %zd)", RPC_MAX_TERMS, (Py_ssize_t)zones, (Py_ssize_t)terms);
+        return -1;
+    }
+    return 0;
+}
+
+/*
+ * rpc_law(params, coefficients, bounds, q, x, x_d, J, R, inverse) -> dtheta
+ *
+ * The rpc critic's SNAC step (numpy_rpc.rpc_law): rpc_step with R^-1 (R itself
+ * when `inverse`, else 1 / R), then, if a joint at or past `bounds` (2 x nq:
+ * lower, upper) steps further out, again with those joints' R^-1 at 0.
+ */
+static PyObject *
+rpc_law(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (check_nargs("rpc_law", nargs, 9) < 0) {
+        return NULL;
+    }
+    int inverse = PyObject_IsTrue(args[8]);
+    if (inverse < 0) {
+        return NULL;
+    }
+    PyObject *result = NULL;
+    PyArrayObject *params = NULL, *coefficients = NULL, *bounds = NULL, *q = NULL, *x = NULL, *x_d = NULL,
+                  *J = NULL, *R = NULL;
+    double stack[(MAX_TASK + 1) * SMALL_NQ], *scratch = stack;
+    params = as_doubles(args[0], 1, "params");
+    coefficients = as_doubles(args[1], 2, "coefficients");
+    if (params == NULL || coefficients == NULL || check_rpc_critic(params, coefficients) < 0) {
+        goto done;
+    }
+    x = as_doubles(args[4], 1, "x");
+    if (x == NULL) {
+        goto done;
+    }
+    const npy_intp m = PyArray_DIM(x, 0);
+    if (m < 1 || m > MAX_TASK) {
+        PyErr_Format(PyExc_ValueError, "x must have length 1 to %d (the task's dimension), got %zd", MAX_TASK,
+                     (Py_ssize_t)m);
+        goto done;
+    }
+    x_d = as_doubles(args[5], 1, "x_d");
+    J = as_doubles(args[6], 2, "J");
+    if (x_d == NULL || check_length(x_d, m, "x_d") < 0 || J == NULL || check_length(J, m, "J") < 0) {
+        goto done;
+    }
+    const npy_intp nq = PyArray_DIM(J, 1);
+    const npy_intp bounds_shape[2] = {2, nq};
+    q = as_doubles(args[3], 1, "q");
+    R = as_doubles(args[7], 1, "R");
+    bounds = as_doubles(args[2], 2, "bounds");
+    if (q == NULL || check_length(q, nq, "q") < 0 || R == NULL || check_length(R, nq, "R") < 0 ||
+        bounds == NULL || check_shape(bounds, 2, bounds_shape, "bounds", "(2, nq)") < 0) {
+        goto done;
+    }
+    if (nq > SMALL_NQ) {
+        scratch = PyMem_Malloc((size_t)((m + 1) * nq) * sizeof(double));
+        if (scratch == NULL) {
+            PyErr_NoMemory();
+            goto done;
+        }
+    }
+    double *ir = scratch, *JR = scratch + nq, e[MAX_TASK];
+    for (npy_intp k = 0; k < nq; ++k) {
+        ir[k] = inverse ? AT1(R, k) : 1.0 / AT1(R, k);
+    }
+    for (npy_intp i = 0; i < m; ++i) {
+        e[i] = AT1(x_d, i) - AT1(x, i);
+    }
+    PyArrayObject *out = (PyArrayObject *)PyArray_SimpleNew(1, &nq, NPY_DOUBLE);
+    if (out == NULL) {
+        goto done;
+    }
+    double *dq = (double *)PyArray_DATA(out);
+    const double *p = (const double *)PyArray_DATA(params);
+    int status = BY_TASK_DIM((int)m, rpc_step, J, nq, ir, e, p, coefficients, JR, dq), blocked = 0;
+    for (npy_intp k = 0; k < nq && status == 0; ++k) {
+        double qk = AT1(q, k);
+        if ((qk >= AT2(bounds, 1, k) && dq[k] > 0.0) || (qk <= AT2(bounds, 0, k) && dq[k] < 0.0)) {
+            ir[k] = 0.0;
+            blocked = 1;
+        }
+    }
+    if (status == 0 && blocked) {
+        status = BY_TASK_DIM((int)m, rpc_step, J, nq, ir, e, p, coefficients, JR, dq);
+    }
+    if (status < 0) {
+        Py_DECREF(out);
+        goto done;
+    }
+    result = (PyObject *)out;
+
+done:
+    if (scratch != stack) {
+        PyMem_Free(scratch);
+    }
+    Py_XDECREF(params);
+    Py_XDECREF(coefficients);
+    Py_XDECREF(bounds);
+    Py_XDECREF(q);
+    Py_XDECREF(x);
+    Py_XDECREF(x_d);
+    Py_XDECREF(J);
+    Py_XDECREF(R);
+    return result;
+}
+
 #define FAST(name, function, doc) {name, (PyCFunction)(void (*)(void))function, METH_FASTCALL, doc}
 
 static PyMethodDef methods[] = {
@@ -605,6 +830,8 @@ static PyMethodDef methods[] = {
          "costate_batch(params, weights, X, E, gain, zones, memberships, clamped, lam) -> None: eq. (12)."),
     FAST("update_batch", snac_update_batch,
          "update_batch(weights, zones, memberships, E, residual, step, gain) -> None: the critic's update."),
+    FAST("rpc_law", rpc_law,
+         "rpc_law(params, coefficients, bounds, q, x, x_d, J, R, inverse) -> dtheta: the rpc critic's step."),
     {NULL, NULL, 0, NULL},
 };
 

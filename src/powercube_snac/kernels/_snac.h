@@ -30,6 +30,9 @@
 #define SPECIALISED static inline
 #endif
 
+/* f(m, ...) with a constant m where the position (3) or the pose (6) asks, so its loops unroll. */
+#define BY_TASK_DIM(m, f, ...) ((m) == 3 ? f(3, __VA_ARGS__) : (m) == 6 ? f(6, __VA_ARGS__) : f((m), __VA_ARGS__))
+
 /* Largest task dimension m the compiled laws solve (the pose task's 6). */
 #define MAX_TASK 6
 

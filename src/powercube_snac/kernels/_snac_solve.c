@@ -507,13 +507,7 @@ static int
 task_solve_m(int m, PyArrayObject *J, PyArrayObject *weights, double damping_sq, double rcond, int cholesky,
              const double *v, const double *base, double *out)
 {
-    if (m == 3) {
-        return task_solve(3, J, weights, damping_sq, rcond, cholesky, v, base, out);
-    }
-    if (m == 6) {
-        return task_solve(6, J, weights, damping_sq, rcond, cholesky, v, base, out);
-    }
-    return task_solve(m, J, weights, damping_sq, rcond, cholesky, v, base, out);
+    return BY_TASK_DIM(m, task_solve, J, weights, damping_sq, rcond, cholesky, v, base, out);
 }
 
 /*

@@ -28,6 +28,7 @@ _FUNCTIONS = (
     "pose_inputs_from_data",
     "costate_batch",
     "update_batch",
+    "rpc_law",
 )
 
 _missing = [name for name in (*_FUNCTIONS, "MAX_TASK") if not hasattr(_snac, name)]

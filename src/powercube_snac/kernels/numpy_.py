@@ -19,6 +19,7 @@ from .kernel import Kernel
 from .numpy_batch import costate_batch, update_batch
 from .numpy_pinv import check_vector, task_solve, task_step
 from .numpy_pose import check_pose, log3, pose_inputs, pose_inputs_batch, pose_inputs_from_data
+from .numpy_rpc import rpc_law
 
 
 def normalised_pair(a: float, u: float) -> tuple[float, float]:
@@ -225,4 +226,5 @@ KERNEL = Kernel(
     pose_inputs_from_data,
     costate_batch,
     update_batch,
+    rpc_law,
 )
