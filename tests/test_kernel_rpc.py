@@ -64,7 +64,8 @@ def test_rpc_law_agrees_and_blocks_alike_on_the_powercube(robot: ps.Robot, shipp
         x_d = x + rng.normal(scale=10.0 ** rng.uniform(-4, -0.5), size=6)
         R, inverse = rng.uniform(1.0, 30.0, robot.nq), k % 2 == 0
         args = (shipped.kernel_params, shipped.coefficients, bounds, q, x, x_d, J, R, inverse)
-        dq, ref = compiled.rpc_law(*args), numpy_rpc.rpc_law(*args)
+        (dq, clamped), (ref, _) = compiled.rpc_law(*args), numpy_rpc.rpc_law(*args)
+        assert clamped is False
         assert np.array_equal(dq == 0.0, ref == 0.0)
         assert relative_error(dq, ref) <= tolerance(
             shipped.coefficients, J, R if inverse else 1 / R, x_d - x, ref
@@ -88,7 +89,8 @@ def test_rpc_law_agrees_for_any_task_dimension_and_joint_count(m: int, nq: int) 
         J, x, x_d = rng.normal(size=(m, nq)), rng.normal(size=m), rng.normal(size=m)
         R, inverse = rng.uniform(1.0, 5.0, nq), k % 2 == 0
         args = (params, coefficients, bounds, q, x, x_d, J, R, inverse)
-        dq, ref = compiled.rpc_law(*args), numpy_rpc.rpc_law(*args)
+        (dq, clamped), (ref, _) = compiled.rpc_law(*args), numpy_rpc.rpc_law(*args)
+        assert clamped is False
         assert np.array_equal(dq == 0.0, ref == 0.0)
         assert relative_error(dq, ref) <= tolerance(coefficients, J, R if inverse else 1 / R, x_d - x, ref)
 

@@ -32,6 +32,7 @@ CriticSource = Callable[["Cost"], "SNAC"]
 #: Serialises claims and resets of controllers by threads (not their steps); reentrant, as a
 #: subclass's reset may call its base's.
 _CLAIM = threading.RLock()
+_thread_id = threading.get_ident
 
 
 def _releasing(reset: Callable[[Controller], None]) -> Callable[[Controller], None]:
@@ -243,7 +244,8 @@ class Controller(abc.ABC):
         as the kernels' check sends it to the validator: the laws' arithmetic on
         the error would overflow too.
         """
-        self.claim()
+        if self._owner != _thread_id():
+            self.claim()
         configuration = self._check(q, self._nq)
         if configuration is None:
             configuration = self.robot.check_configuration(q)

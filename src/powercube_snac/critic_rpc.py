@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 import os
+from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -146,15 +147,8 @@ class RpcCritic:
         is any backend name); a joint within :data:`LIMIT_TOLERANCE` of a
         hardware limit counts as at it.
         """
-        law, params, coefficients = kernel.rpc_law, self.kernel_params, self.coefficients
         bounds = np.array([robot.lower + LIMIT_TOLERANCE, robot.upper - LIMIT_TOLERANCE])
-
-        def step(
-            q: np.ndarray, x: np.ndarray, x_d: np.ndarray, J: np.ndarray, R: np.ndarray, inverse: bool
-        ) -> tuple[np.ndarray, bool]:
-            return law(params, coefficients, bounds, q, x, x_d, J, R, inverse), False
-
-        return step
+        return partial(kernel.rpc_law, self.kernel_params, self.coefficients, bounds)
 
     def gains(self, mu: np.ndarray, rho: float) -> np.ndarray:
         """The task-space gain ``mu p(mu)`` of the blended polynomial at ``rho``, per eigenvalue ``mu``."""

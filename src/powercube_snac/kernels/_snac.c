@@ -697,11 +697,12 @@ check_rpc_critic(PyArrayObject *params, PyArrayObject *coefficients)
 }
 
 /*
- * rpc_law(params, coefficients, bounds, q, x, x_d, J, R, inverse) -> dtheta
+ * rpc_law(params, coefficients, bounds, q, x, x_d, J, R, inverse) -> (dtheta, False)
  *
  * The rpc critic's SNAC step (numpy_rpc.rpc_law): rpc_step with R^-1 (R itself
  * when `inverse`, else 1 / R), then, if a joint at or past `bounds` (2 x nq:
- * lower, upper) steps further out, again with those joints' R^-1 at 0.
+ * lower, upper) steps further out, again with those joints' R^-1 at 0. The
+ * False is the step law's `clamped` (the critic has no box to leave).
  */
 static PyObject *
 rpc_law(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
@@ -782,7 +783,8 @@ rpc_law(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
         Py_DECREF(out);
         goto done;
     }
-    result = (PyObject *)out;
+    result = PyTuple_Pack(2, (PyObject *)out, Py_False);
+    Py_DECREF(out);
 
 done:
     if (scratch != stack) {
@@ -831,7 +833,7 @@ static PyMethodDef methods[] = {
     FAST("update_batch", snac_update_batch,
          "update_batch(weights, zones, memberships, E, residual, step, gain) -> None: the critic's update."),
     FAST("rpc_law", rpc_law,
-         "rpc_law(params, coefficients, bounds, q, x, x_d, J, R, inverse) -> dtheta: the rpc critic's step."),
+         "rpc_law(params, coefficients, bounds, q, x, x_d, J, R, inverse) -> (dtheta, False): the rpc step."),
     {NULL, NULL, 0, NULL},
 };
 

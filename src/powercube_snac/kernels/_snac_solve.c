@@ -10,6 +10,9 @@
  *     dgesdd) drops them, or sigma_i / (sigma_i^2 + d^2) when damped. Work:
  *     a few sweeps of m (m - 1) / 2 column pairs, O(N) each; no squared
  *     condition number (for m > 3 with the savings of svd_solve_tracked);
+ *   - the QR route (m > 3, undamped): a Householder QR of B = Q R and
+ *     Q R^-T v, where R proves that the SVD route would drop no singular
+ *     value (qr_route says how); the SVD route answers elsewhere;
  *   - the Cholesky route: the normal equations (J D J^T + d^2 I) y = v by an
  *     m x m Cholesky factorisation, dtheta = D J^T y; where the matrix is not
  *     numerically positive definite (a pivot <= 0) the SVD route answers.
@@ -462,6 +465,104 @@ svd_route(const int m, PyArrayObject *J, PyArrayObject *weights, double damping_
 }
 
 /*
+ * The QR route, for m > 3 undamped (m = 3 keeps the paper's arithmetic): a
+ * Householder QR of B = (J D^1/2)^T = Q R (N x m, N <= SMALL_NQ), then
+ * (J D^1/2)^+ v = B (B^T B)^-1 v = Q R^-T v. Taken only where R proves that
+ * the SVD route would keep every singular value: sigma_max <= |R|_F and
+ * sigma_min >= 1 / |R^-1|_F, so |R|_F |R^-1|_F <= 1 / (2 rcond) gives
+ * sigma_min >= 2 rcond sigma_max. The rounding of R and of the SVD's singular
+ * values (about N m eps sigma_max each) is far inside that factor 2 for
+ * rcond >= QR_MIN_RCOND, so both routes make the same decision (keep all) and
+ * give the same step to rounding (eps kappa: no normal equations). 1 when it
+ * declines (near-singular, rank-deficient, many joints or a tiny rcond): the
+ * SVD route answers; 0 when `out` holds the step.
+ */
+#define QR_MIN_RCOND 1e-12
+
+static int
+qr_route(const int m, PyArrayObject *J, PyArrayObject *weights, double rcond, const double *v, const double *base,
+         double *out)
+{
+    const npy_intp nq = PyArray_DIM(J, 1);
+    if (nq < m || nq > SMALL_NQ || !(rcond >= QR_MIN_RCOND)) {
+        return 1;
+    }
+    double b[MAX_TASK * SMALL_NQ], R[MAX_TASK][MAX_TASK], beta[MAX_TASK];
+    scaled_transpose(m, J, weights, b);
+    for (int j = 0; j < m; ++j) {
+        /* The reflector of column j below row j, kept in place: x - alpha e_j, beta = 2 / |x - alpha e_j|^2. */
+        double *x = b + j * nq, norm_sq = 0.0;
+        for (npy_intp k = j; k < nq; ++k) {
+            norm_sq += x[k] * x[k];
+        }
+        double norm = sqrt(norm_sq);
+        if (!(norm > 0.0 && norm_sq < 1e300)) {
+            return 1;
+        }
+        double alpha = x[j] >= 0.0 ? -norm : norm;
+        beta[j] = 1.0 / (norm_sq + fabs(x[j]) * norm);
+        x[j] -= alpha;
+        R[j][j] = alpha;
+        for (int c = j + 1; c < m; ++c) {
+            double *y = b + c * nq, dot = 0.0;
+            for (npy_intp k = j; k < nq; ++k) {
+                dot += x[k] * y[k];
+            }
+            dot *= beta[j];
+            for (npy_intp k = j; k < nq; ++k) {
+                y[k] -= dot * x[k];
+            }
+            R[j][c] = y[j];
+        }
+    }
+    /* |R|_F |R^-1|_F, R^-1 column by column (back substitution). */
+    double fro = 0.0, inverse_fro = 0.0;
+    for (int c = 0; c < m; ++c) {
+        double column[MAX_TASK];
+        for (int i = c; i >= 0; --i) {
+            double sum = i == c ? 1.0 : 0.0;
+            for (int k = i + 1; k <= c; ++k) {
+                sum -= R[i][k] * column[k];
+            }
+            column[i] = sum / R[i][i];
+            inverse_fro += column[i] * column[i];
+            fro += R[i][c] * R[i][c];
+        }
+    }
+    if (!(sqrt(fro * inverse_fro) <= 0.5 / rcond)) {
+        return 1;
+    }
+    /* z = R^-T v (forward substitution), y = Q [z; 0] = H_0 ... H_m-1 [z; 0]. */
+    double y[SMALL_NQ];
+    for (int i = 0; i < m; ++i) {
+        double sum = v[i];
+        for (int k = 0; k < i; ++k) {
+            sum -= R[k][i] * y[k];
+        }
+        y[i] = sum / R[i][i];
+    }
+    for (npy_intp k = m; k < nq; ++k) {
+        y[k] = 0.0;
+    }
+    for (int j = m - 1; j >= 0; --j) {
+        const double *x = b + j * nq;
+        double dot = 0.0;
+        for (npy_intp k = j; k < nq; ++k) {
+            dot += x[k] * y[k];
+        }
+        dot *= beta[j];
+        for (npy_intp k = j; k < nq; ++k) {
+            y[k] -= dot * x[k];
+        }
+    }
+    for (npy_intp k = 0; k < nq; ++k) {
+        double value = weights == NULL ? y[k] : y[k] / sqrt(AT1(weights, k));
+        out[k] = base == NULL ? value : base[k] + value;
+    }
+    return 0;
+}
+
+/*
  * out = base + D J^T (J D J^T + damping_sq I)^+ v (base NULL: 0): by Cholesky if
  * asked or damped, else (or where Cholesky fails) by the SVD route. 0, or -1
  * with MemoryError set.
@@ -495,6 +596,9 @@ task_solve(const int m, PyArrayObject *J, PyArrayObject *weights, double damping
             }
             return 0;
         }
+    }
+    if (m > 3 && damping_sq == 0.0 && qr_route(m, J, weights, rcond, v, base, out) == 0) {
+        return 0;
     }
     return svd_route(m, J, weights, damping_sq, rcond, v, base, out);
 }

@@ -40,10 +40,10 @@ CostateBatch = Callable[
     [np.ndarray, np.ndarray, np.ndarray, np.ndarray, float, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
     None,
 ]
-#: ``rpc_law(params, coefficients, bounds, q, x, x_d, J, R, inverse) -> dtheta``.
+#: ``rpc_law(params, coefficients, bounds, q, x, x_d, J, R, inverse) -> (dtheta, False)``.
 RpcLaw = Callable[
     [np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool],
-    np.ndarray,
+    tuple[np.ndarray, bool],
 ]
 #: ``update_batch(weights, zones, memberships, E, residual, step, gain) -> None``.
 UpdateBatch = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float], None]
@@ -132,7 +132,7 @@ class Kernel:
             -> None``: ``FuzzyCritic.update`` in place on the C-contiguous
             ``weights`` ``(zones, m, m)``.
         rpc_law: ``(params, coefficients, bounds, q, x, x_d, J, R, inverse)
-            -> dtheta``: the rpc critic's SNAC step (``RpcCritic.snac_law``,
+            -> (dtheta, False)``: the rpc critic's SNAC step (``RpcCritic.snac_law``,
             :mod:`.numpy_rpc`): lambda_hat = p(M) e for M = J R^-1 J^T, the
             Chebyshev polynomial p (Clenshaw in 2 M / s - I) blended from the
             ``coefficients`` ``(zones, degree + 1)`` at the Rayleigh quotient of
@@ -140,6 +140,7 @@ class Kernel:
             ``bounds`` ``(2, nq)`` (lower, upper) whose step points further out
             has its R^-1 set to 0 and the step is evaluated again. ``R`` holds
             R(theta), or R^-1 when ``inverse``; ``params`` is ``rpc_params``'s.
+            The ``False`` (nothing clamped) makes it a step law as it is.
         overshoot_guard: ``(x, x_d, J, dq) -> dq``, a copy scaled to the
             minimiser of the linearised error (the SNAC's overshoot guard), or
             ``None`` where ``dq`` does not reduce the linearised error at all.

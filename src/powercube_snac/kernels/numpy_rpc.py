@@ -73,12 +73,13 @@ def rpc_law(
     J: np.ndarray,
     R: np.ndarray,
     inverse: bool,
-) -> np.ndarray:
-    """The rpc SNAC step at ``q``: :func:`rpc_step`, then again without the blocked joints if any.
+) -> tuple[np.ndarray, bool]:
+    """``(dtheta, False)``: the rpc SNAC step, :func:`rpc_step`, then again without the blocked joints.
 
     ``bounds`` is ``[lower + tolerance; upper - tolerance]`` ``(2, nq)``: a joint
     at or past one whose step points further out is blocked. ``R`` holds R(theta),
-    or R^-1 when ``inverse``.
+    or R^-1 when ``inverse``. The ``False`` is the step law's ``clamped`` (the
+    critic has no box to leave), so that the law is a ``StepLaw`` as it is.
     """
     inverse_R = R if inverse else 1.0 / R
     e = x_d - x
@@ -86,4 +87,4 @@ def rpc_law(
     blocked = ((q >= bounds[1]) & (dq > 0.0)) | ((q <= bounds[0]) & (dq < 0.0))
     if blocked.any():
         dq = rpc_step(params, coefficients, J, np.where(blocked, 0.0, inverse_R), e)
-    return dq
+    return dq, False

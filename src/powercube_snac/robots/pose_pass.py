@@ -18,6 +18,8 @@ Pinocchio bindings hand out copies instead of views (``data_views`` is
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import pinocchio as pin
 
@@ -73,6 +75,32 @@ class PosePass:
             target, length, self.J, self.x, self.x_d, None,
         )  # fmt: skip
         return self.x, self.J, self.x_d
+
+    def runner(
+        self, kernel: Kernel, length: float
+    ) -> Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """:meth:`inputs` with ``kernel`` and ``length`` bound: ``run(q, target) -> (x, J, x_d)``.
+
+        The same calls and numbers, without the per-call lookups (the single
+        step's hot path); the tuple returned is the same object at every call,
+        holding this pass's buffers.
+        """
+        views = self.views
+        if views is None or not kernel.reads_data:
+            return lambda q, target: self.inputs(q, target, length, kernel)
+        model, data, frame, from_data = self.model, self.data, self.frame, kernel.pose_inputs_from_data
+        compute, update = pin.computeJointJacobians, pin.updateFramePlacement
+        joint_jacobians, rotation, translation, columns = views[1:]
+        J, x, x_d = self.J, self.x, self.x_d
+        buffers = (x, J, x_d)
+
+        def run(q: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+            compute(model, data, q)
+            update(model, data, frame)
+            from_data(joint_jacobians, rotation, translation, columns, target, length, J, x, x_d, None)
+            return buffers
+
+        return run
 
     def inputs_into(
         self,

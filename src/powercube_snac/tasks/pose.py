@@ -23,6 +23,7 @@ entries of ``x``, so a critic can keep its zones over it.
 from __future__ import annotations
 
 import math
+import threading
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -221,17 +222,22 @@ class PoseTask(Task):
         used with its new values); a ``pinocchio.SE3`` is checked through its
         matrix; anything else goes to :meth:`check_target`, which converts it or
         says what is wrong. The pass is the calling thread's
-        (:meth:`Robot.pose_pass <powercube_snac.robots.Robot.pose_pass>`): the
-        arrays returned are its buffers, valid until the thread's next step.
+        (:meth:`Robot.pose_pass <powercube_snac.robots.Robot.pose_pass>`, its
+        :meth:`~powercube_snac.robots.pose_pass.PosePass.runner` kept per thread):
+        the arrays returned are its buffers, valid until the thread's next step.
         """
         check, length, pose_pass = kernel.check_pose, self.length, robot.pose_pass
-        slow = self._target_matrix
+        slow, se3, local = self._target_matrix, pin.SE3, threading.local()
 
         def step_inputs(q: np.ndarray, target: object) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-            matrix = check(target, ROTATION_TOLERANCE)
+            matrix = check(target.homogeneous if isinstance(target, se3) else target, ROTATION_TOLERANCE)
             if matrix is None:
                 matrix = slow(target, check)
-            return pose_pass().inputs(q, matrix, length, kernel)
+            try:
+                run = local.run
+            except AttributeError:  # the thread's first step: its pass's runner
+                run = local.run = pose_pass().runner(kernel, length)
+            return run(q, matrix)
 
         return step_inputs
 
