@@ -94,10 +94,18 @@ as_output(PyObject *obj, int type, int ndim, const char *name)
     return NULL;
 }
 
-/* An int64 array of `ndim` dimensions (new reference; converted if needed). */
+/* An int64 array of `ndim` dimensions (new reference: the object itself when it is one, else converted). */
 static inline PyArrayObject *
 as_int64(PyObject *obj, int ndim, const char *name)
 {
+    if (PyArray_Check(obj)) {
+        PyArrayObject *array = (PyArrayObject *)obj;
+        if (PyArray_TYPE(array) == NPY_INT64 && PyArray_NDIM(array) == ndim && PyArray_ISALIGNED(array) &&
+            !PyArray_ISBYTESWAPPED(array)) {
+            Py_INCREF(obj);
+            return array;
+        }
+    }
     PyArrayObject *a = (PyArrayObject *)PyArray_FROMANY(obj, NPY_INT64, ndim, ndim, NPY_ARRAY_ALIGNED);
     if (a == NULL) {
         PyErr_Clear();
