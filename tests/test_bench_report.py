@@ -169,3 +169,30 @@ def test_pose_steps_over_the_bare_6d_kinematics(tmp_path: Path) -> None:
     assert "| pose | snac | 5.00 | 2.50 | yes |" in goal
     assert "| pose | minimum-norm-svd | 7.00 | 3.50 | no |" in goal
     assert "numpy" not in goal and "pose-kinematics" not in text  # the yardstick has no table of its own
+
+
+def test_compact_drops_the_rounds_and_keeps_the_report(
+    run_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    document = json.loads(run_file.read_text())
+    for entry_ in document["benchmarks"]:
+        entry_["stats"]["data"] = [1e-6] * 1000
+    run_file.write_text(json.dumps(document))
+    compact = tmp_path / "compact.json"
+    assert bench_report.main([str(run_file), "--compact", str(compact)]) == 0
+    printed = capsys.readouterr().out
+    kept = json.loads(compact.read_text())
+    assert all("data" not in entry_["stats"] for entry_ in kept["benchmarks"])
+    assert kept["commit_info"] == document["commit_info"]
+    assert len(kept["benchmarks"]) == len(document["benchmarks"])
+    assert bench_report.render(*bench_report.load(compact)) == printed
+    assert compact.stat().st_size < run_file.stat().st_size / 5
+
+
+def test_compact_of_a_bad_file_writes_nothing(tmp_path: Path) -> None:
+    bad, out = tmp_path / "bad.json", tmp_path / "out.json"
+    bad.write_text('{"results": []}')
+    assert bench_report.main([str(bad), "--compact", str(out)]) == 2
+    with pytest.raises(ps.BenchmarkFileError):
+        bench_report.write_compact(bad, out)
+    assert not out.exists()

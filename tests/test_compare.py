@@ -127,7 +127,7 @@ def test_markdown_tables_are_the_printed_tables(quick_run: tuple[dict, Path, str
     document, plots, text = quick_run
     written = plots.parent / "markdown"
     experiments = list(dict.fromkeys(row["experiment"] for row in document["results"]))
-    assert {p.stem for p in written.iterdir()} == {*experiments, "PAPER", "COSTS", "RATIOS"}
+    assert {p.stem for p in written.iterdir()} == {*experiments, "PAPER", "COSTS", "RATIOS", "OPTIMUM"}
     for experiment in experiments:
         markdown = (written / f"{experiment}.md").read_text()
         assert _markdown_cells(markdown) == _text_cells(text, experiment), experiment

@@ -8,6 +8,8 @@ parse or an example that fails is a warning, so the build fails.
 
 from __future__ import annotations
 
+import contextlib
+import html
 import io
 import posixpath
 import subprocess
@@ -18,6 +20,7 @@ import pytest
 
 from browsing import browser_or_skip
 from powercube_snac.commands import COMMANDS
+from powercube_snac.comparison.markdown import load_compare_json, selected_table
 from powercube_snac.viewer.browser import open_page
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -80,6 +83,22 @@ def test_the_tutorials_show_their_output(built_docs: Path) -> None:
 def test_the_tables_come_from_the_committed_run(built_docs: Path) -> None:
     page = (built_docs / "tables.html").read_text(encoding="utf-8")
     assert "weighted-least-norm [tuned]" in page and "steps to 0.1 mm (median)" in page
+
+
+def test_the_cut_tables_and_command_outputs_are_built_in(built_docs: Path) -> None:
+    """``results-table`` cells come from the committed JSON; ``command-output`` from running the command."""
+    run = load_compare_json(ROOT / "docs" / "results" / "compare-position.json")
+    options = {"costs": "joint-limit", "controllers": "snac-paper", "columns": "paths; worst"}
+    cut = selected_table(run, "tracking", **options)
+    (row,) = [line for line in cut.splitlines() if line.startswith("| ")][1:]
+    cells = [html.escape(cell.strip()) for cell in row.strip("|").split(" | ")]
+    page = (built_docs / "tracking.html").read_text(encoding="utf-8")
+    assert all(f"<td><p>{cell}</p></td>" in page for cell in cells)
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        assert COMMANDS["curriculum"]([]) == 0
+    training = (built_docs / "training.html").read_text(encoding="utf-8")
+    assert html.escape(printed.getvalue().splitlines()[0]) in training
 
 
 @pytest.mark.parametrize(

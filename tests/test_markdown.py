@@ -10,6 +10,7 @@ import pytest
 import powercube_snac as ps
 from powercube_snac.comparison.markdown import (
     COSTS,
+    OPTIMUM,
     PAPER,
     RATIOS,
     load_compare_json,
@@ -41,7 +42,7 @@ def _document(*rows: dict) -> dict:
 
 def test_a_row_of_the_json_gets_its_cells_and_the_papers_verdict() -> None:
     tables = markdown_tables(_document(ROW, {**ROW, "controller": "minimum-norm"}))
-    assert list(tables) == ["fixed-target", PAPER, COSTS, RATIOS]
+    assert list(tables) == ["fixed-target", PAPER, COSTS, RATIOS, OPTIMUM]
     rows = [line for line in tables["fixed-target"].splitlines() if line.startswith("| quadratic")]
     assert rows[0].startswith("| quadratic | snac | K=0.5 | 25.0 | 20 |")
     assert rows[1].startswith("| quadratic | minimum-norm | K=0.5 | 25.0 | - |")  # not the paper's method

@@ -3,10 +3,15 @@
 * ``example``: shows a script of ``examples/`` and the output of running it now
   (``{example} pose.py --targets 2000``); a script that fails fails the build.
 * ``command-help``: a command's options, printed by its own argparse parser
-  (``{command-help} compare``).
+  (``{command-help} compare``); ``command-output``: what a cheap command prints,
+  run at build time (``{command-output} curriculum``); a failing one fails the build.
 * At start, the results tables are written as Markdown from the committed
   compare JSON of ``results/`` (``python -m powercube_snac.compare --from-json
   F --markdown DIR``, the same code), so the pages that include them cannot go stale.
+* ``results-table``: one experiment's table of a committed run, cut to some
+  rows and columns (``{results-table} results/compare-position.json`` with
+  ``:experiment:``, ``:costs:``, ``:controllers:``, ``:columns:``, each
+  ``;``-separated), rendered by :func:`powercube_snac.comparison.markdown.selected_table`.
 * At the end of reading, every name of ``powercube_snac.__all__`` (and of the
   public subpackages' ``__all__``) must have an API entry and every command a
   ``command-help``: a missing one is a warning, so ``-W`` fails the build.
@@ -24,10 +29,12 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 from docutils import nodes
+from docutils.parsers.rst import directives
 from sphinx.application import Sphinx
 from sphinx.environment import BuildEnvironment
 from sphinx.errors import PycodeError
@@ -37,7 +44,8 @@ from sphinx.util.docutils import SphinxDirective
 
 import powercube_snac as ps
 from powercube_snac.commands import COMMANDS
-from powercube_snac.comparison.markdown import load_compare_json, write_markdown
+from powercube_snac.comparison.markdown import load_compare_json, selected_table, write_markdown
+from powercube_snac.exceptions import PowercubeSnacError
 
 LOGGER = logging.getLogger(__name__)
 DOCS = Path(__file__).resolve().parents[1]
@@ -69,16 +77,24 @@ PUBLIC_PACKAGES = (
 EXAMPLE_TIMEOUT_S = 300
 
 
-class ExampleDirective(SphinxDirective):
-    """The source of an example and its output, run at build time."""
+class CommandLineDirective(SphinxDirective):
+    """A directive whose one argument is a command line (``NAME ARGS...``), with no content."""
 
     required_arguments = 1
     final_argument_whitespace = True
     has_content = False
 
+    def words(self) -> list[str]:
+        """The argument, split as a shell would."""
+        return shlex.split(self.arguments[0])
+
+
+class ExampleDirective(CommandLineDirective):
+    """The source of an example and its output, run at build time."""
+
     def run(self) -> list[nodes.Node]:
         """Run the script with its arguments; show its source and what it printed."""
-        script, *args = shlex.split(self.arguments[0])
+        script, *args = self.words()
         path = EXAMPLES / script
         if not path.is_file():
             raise self.error(f"no example {script!r} in {EXAMPLES}")
@@ -115,14 +131,67 @@ class CommandHelpDirective(SphinxDirective):
     def run(self) -> list[nodes.Node]:
         """The parser's help text of the command named by the argument."""
         name = self.arguments[0]
-        if name not in COMMANDS:
-            raise self.error(f"no command {name!r}; the commands are {', '.join(COMMANDS)}")
-        buffer = io.StringIO()
-        with contextlib.redirect_stdout(buffer), contextlib.suppress(SystemExit):
-            COMMANDS[name](["--help"])
+        text, _ = printed_by(self, name, ["--help"])
         self.env.powercube_commands.setdefault(self.env.docname, set()).add(name)  # type: ignore[attr-defined]
-        text = buffer.getvalue()
         return [nodes.literal_block(text, text, language="text")]
+
+
+def printed_by(directive: SphinxDirective, name: str, argv: list[str]) -> tuple[str, int]:
+    """What ``python -m powercube_snac NAME ARGV`` prints to stdout, run in this process, and its status."""
+    if name not in COMMANDS:
+        raise directive.error(f"no command {name!r}; the commands are {', '.join(COMMANDS)}")
+    buffer, status = io.StringIO(), 0
+    with contextlib.redirect_stdout(buffer):
+        try:
+            status = COMMANDS[name](argv) or 0
+        except SystemExit as exc:
+            status = exc.code if isinstance(exc.code, int) else 1
+    return buffer.getvalue(), status
+
+
+class CommandOutputDirective(CommandLineDirective):
+    """What a (cheap) command prints, run when the pages are built: ``{command-output} curriculum``."""
+
+    def run(self) -> list[nodes.Node]:
+        """Run the command with its arguments; its output, or a failed build if it fails."""
+        name, *argv = self.words()
+        text, status = printed_by(self, name, argv)
+        if status != 0:
+            raise self.error(f"python -m powercube_snac {self.arguments[0]} exited with {status}")
+        command = f"python -m powercube_snac {self.arguments[0]}"
+        caption = nodes.paragraph(text=f"The output of {command}, run when these pages were built:")
+        return [caption, nodes.literal_block(text, text, language="text")]
+
+
+class ResultsTableDirective(SphinxDirective):
+    """One experiment's table of a committed compare run, cut to the rows and columns named."""
+
+    required_arguments = 1
+    has_content = False
+    option_spec: ClassVar[dict[str, Callable[[str], Any]]] = {
+        "experiment": directives.unchanged_required,
+        "costs": directives.unchanged,
+        "controllers": directives.unchanged,
+        "columns": directives.unchanged,
+    }
+
+    def run(self) -> list[nodes.Node]:
+        """The table, from the JSON named by the argument (relative to ``docs/``)."""
+        source = DOCS / self.arguments[0]
+        if "experiment" not in self.options:
+            raise self.error("results-table needs :experiment:")
+        self.env.note_dependency(str(source))
+        try:
+            text = selected_table(
+                load_compare_json(source),
+                self.options["experiment"],
+                costs=self.options.get("costs"),
+                controllers=self.options.get("controllers"),
+                columns=self.options.get("columns"),
+            )
+        except PowercubeSnacError as exc:
+            raise self.error(str(exc)) from exc
+        return self.parse_text_to_nodes(text)
 
 
 def home_modules() -> tuple[str, ...]:
@@ -262,7 +331,9 @@ def setup(app: Sphinx) -> dict[str, Any]:
     """Register the directives and the hooks."""
     app.add_directive("example", ExampleDirective)
     app.add_directive("command-help", CommandHelpDirective)
+    app.add_directive("command-output", CommandOutputDirective)
     app.add_directive("api-members", ApiMembersDirective)
+    app.add_directive("results-table", ResultsTableDirective)
     app.connect("builder-inited", write_result_tables)
     app.connect("autodoc-process-docstring", escape_absolute_values)
     app.connect("env-before-read-docs", start_environment)

@@ -93,10 +93,15 @@ class Ratio(Column):
 
     def render(self, get: Lookup, row: Row) -> str:
         """``mean (max)`` of the cost ratios, or ``-``."""
-        mean = get("cost_ratio_to_optimal_mean")
-        if mean is None:
-            return "-"
-        return f"{mean:.3f} ({number(get('cost_ratio_to_optimal_max'), 2)})"
+        return ratio_text(get)
+
+
+def ratio_text(get: Lookup) -> str:
+    """A row's cost / the optimum's, run by run, as ``mean (max)``; ``-`` without a ratio."""
+    mean = get("cost_ratio_to_optimal_mean")
+    if mean is None:
+        return "-"
+    return f"{mean:.3f} ({number(get('cost_ratio_to_optimal_max'), 2)})"
 
 
 @dataclass(frozen=True)
@@ -126,4 +131,15 @@ class Quantile(Column):
         return number(None if values is None else values.get(self.key), self.digits)
 
 
-__all__ = ["Column", "Figure", "JointRange", "Lookup", "Paper", "Quantile", "Ratio", "Row", "number"]
+__all__ = [
+    "Column",
+    "Figure",
+    "JointRange",
+    "Lookup",
+    "Paper",
+    "Quantile",
+    "Ratio",
+    "Row",
+    "number",
+    "ratio_text",
+]

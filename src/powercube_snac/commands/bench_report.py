@@ -25,6 +25,7 @@ from typing import Any
 
 from .. import paper
 from ..exceptions import BenchmarkFileError
+from ..files import write_text_atomically
 
 #: Tiers in report order; a tier ratio is only taken between two methods of one tier.
 TIERS: tuple[str, ...] = ("numpy", "compiled", "qp")
@@ -374,11 +375,37 @@ def main(argv: Sequence[str] | None = None) -> int:
         description="Tables of `pytest benchmarks --benchmark-only --benchmark-json FILE`.",
     )
     parser.add_argument("file", type=Path, help="the --benchmark-json file")
+    parser.add_argument(
+        "--compact",
+        type=Path,
+        metavar="OUT",
+        help="also write the file to OUT without its per-round timings (a run to commit: the report "
+        "needs only the statistics)",
+    )
     args = parser.parse_args(argv)
     try:
         rows, meta = load(args.file)
     except BenchmarkFileError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    if args.compact is not None:
+        write_compact(args.file, args.compact)
     sys.stdout.write(render(rows, meta))
     return 0
+
+
+def write_compact(source: str | Path, target: str | Path) -> Path:
+    """Write the ``--benchmark-json`` file ``source`` to ``target`` without ``stats["data"]``.
+
+    pytest-benchmark keeps every round's time there (100 MB for the Tables III/IV
+    run); :func:`load` and :func:`render` read only the statistics, which stay.
+
+    Raises:
+        BenchmarkFileError: ``source`` is not a benchmark file (:func:`load`).
+    """
+    load(source)
+    document = json.loads(Path(source).read_text())
+    for entry in document["benchmarks"]:
+        entry.get("stats", {}).pop("data", None)
+    text = json.dumps(document, indent=1, sort_keys=True) + "\n"
+    return write_text_atomically(target, text)

@@ -7,17 +7,18 @@ answers for its metrics by their JSON names, as a run's result does.
 
 >>> document = {"robot": "powercube", "results": [], "settings": {}, "paper": []}
 >>> list(markdown_tables(document))
-['PAPER', 'COSTS']
+['PAPER', 'COSTS', 'RATIOS', 'OPTIMUM']
 """
 
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from ..exceptions import ComparisonFileError
+from ..columns import ratio_text
+from ..exceptions import ComparisonFileError, InvalidInputError
 from ..experiments.setup import WatchedJoint
 from ..files import write_text_atomically
 from ..tasks import as_task
@@ -116,6 +117,79 @@ def markdown_table(table: ExperimentTable) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _names(text: str | Sequence[str] | None) -> list[str]:
+    """``"a; b"`` or ``["a", "b"]`` as a list; ``None`` or empty: no selection."""
+    if not text:
+        return []
+    parts = text.split(";") if isinstance(text, str) else list(text)
+    return [part.strip() for part in parts if part.strip()]
+
+
+def _unknown(kind: str, asked: list[str], known: list[str], experiment: str) -> None:
+    missing = [name for name in asked if name not in known]
+    if missing:
+        raise InvalidInputError(
+            f"no {kind} {', '.join(map(repr, missing))} in the {experiment!r} table; "
+            f"its {kind}s are: {'; '.join(dict.fromkeys(known))}"
+        )
+
+
+def _column_indices(header: list[str], names: list[str]) -> list[int]:
+    """The columns named, a repeated header (``paper``) by its occurrences in order."""
+    seen: dict[str, int] = {}
+    indices = []
+    for name in names:
+        places = [i for i, h in enumerate(header) if h == name]
+        indices.append(places[min(seen.get(name, 0), len(places) - 1)])
+        seen[name] = seen.get(name, 0) + 1
+    return indices
+
+
+def selected_table(
+    document: Mapping[str, Any],
+    experiment: str,
+    *,
+    costs: str | Sequence[str] | None = None,
+    controllers: str | Sequence[str] | None = None,
+    columns: str | Sequence[str] | None = None,
+) -> str:
+    """One experiment's table of a compare document, cut to some of its rows and columns.
+
+    The cells, verdicts and notes are those of :func:`markdown_table`; only the rows of
+    the named costs and controllers (a tuned row is ``"qp [tuned]"``, as the table labels
+    it) and the named columns (by header, in the order given) are kept. ``None`` keeps all.
+
+    Raises:
+        InvalidInputError: An experiment, cost, controller or column the run's table lacks.
+    """
+    tables = {table.experiment: table for table in tables_of(document)}
+    if experiment not in tables:
+        _unknown("experiment", [experiment], list(tables), "run's")
+    table = tables[experiment]
+    wanted = {"cost": _names(costs), "controller": _names(controllers), "column": _names(columns)}
+    _unknown("cost", wanted["cost"], [row[0] for row in table.cells], experiment)
+    _unknown("controller", wanted["controller"], [row[1] for row in table.cells], experiment)
+    _unknown("column", wanted["column"], table.header, experiment)
+    kept = [
+        row
+        for row in table.cells
+        if all(
+            not wanted[key] or row[index] in wanted[key] for index, key in ((0, "cost"), (1, "controller"))
+        )
+    ]
+    pairs = {(row[0], row[1]) for row in kept}  # a verdict's row is the paper's, never "[tuned]"
+    indices = _column_indices(table.header, wanted["column"]) or list(range(len(table.header)))
+    cut = ExperimentTable(
+        experiment,
+        table.caption,
+        [table.header[i] for i in indices],
+        [[row[i] for i in indices] for row in kept],
+        [v for v in table.verdicts if (v.cost, v.controller) in pairs],
+        [note for note in table.notes if tuple(note.split(":", 1)[0].split("/", 1)) in pairs],
+    )
+    return markdown_table(cut)
+
+
 def paper_table(tables: list[ExperimentTable]) -> str:
     """Every paper figure of a run in one Markdown table: the paper's, ours and the verdict."""
     lines = ["| experiment | cost | controller | figure | paper | ours | verdict |", "|" + "---|" * 7]
@@ -144,14 +218,14 @@ def _cost_cell(metrics: Mapping[str, Any]) -> str:
     return f"∞ ({runs - finite}/{runs})" if runs else "-"
 
 
-def cost_table(document: Mapping[str, Any]) -> str:
-    """The integral cost of every experiment x cost (rows) and controller (columns), *paper / tuned*."""
-    rows = [r for r in document["results"] if "integral_cost" in r["metrics"]]
+def _pivot(document: Mapping[str, Any], metric: str, cell: Callable[[Mapping[str, Any]], str]) -> str:
+    """Every experiment x cost (rows) and controller (columns) with ``metric``: *paper / tuned* cells."""
+    rows = [r for r in document["results"] if metric in r["metrics"]]
     controllers = list(dict.fromkeys(r["controller"] for r in rows))
     cells: dict[tuple[str, str], dict[str, dict[str | None, str]]] = {}
     for r in rows:
         by_setting = cells.setdefault((r["experiment"], r["cost"]), {}).setdefault(r["controller"], {})
-        by_setting[r.get("settings")] = _cost_cell(r["metrics"])
+        by_setting[r.get("settings")] = cell(r["metrics"])
     lines = ["| experiment | cost | " + " | ".join(controllers) + " |", "|" + "---|" * (len(controllers) + 2)]
     for (experiment, cost), by_controller in cells.items():
         shown = [" / ".join(by_controller.get(c, {"": "-"}).values()) for c in controllers]
@@ -159,17 +233,40 @@ def cost_table(document: Mapping[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def cost_table(document: Mapping[str, Any]) -> str:
+    """The integral cost of every experiment x cost (rows) and controller (columns), *paper / tuned*."""
+    return _pivot(document, "integral_cost", _cost_cell)
+
+
+#: The name of the file (``OPTIMUM.md``) and key of the cost / best optimum found table.
+OPTIMUM = "OPTIMUM"
+
+
+def optimum_table(document: Mapping[str, Any]) -> str:
+    """Cost / the best optimum found, run by run, ``mean (worst)``: experiment x cost by controller.
+
+    Cells are *paper / tuned* where a controller has both; ``-`` where no run has a finite ratio;
+    a row whose cost is infinite in some runs (a joint-limit cost at a bound) says over how many
+    runs its ratios are.
+    """
+    return _pivot(document, "cost_ratio_to_optimal_mean", lambda m: ratio_text(m.get) + _finite_share(m))
+
+
 #: The name of the file (``RATIOS.md``) and key of the table of every row's cost against the optimum.
 RATIOS = "RATIOS"
+
+
+def _finite_share(metrics: Mapping[str, Any]) -> str:
+    """`` (finite k/n)`` where only k of a row's n runs have a finite cost (the ratios are over those)."""
+    finite, runs = metrics.get("integral_cost_finite_runs"), metrics.get("runs")
+    return f" (finite {finite}/{runs})" if finite is not None and runs is not None and finite < runs else ""
 
 
 def _ratio_row(row: Mapping[str, Any]) -> list[str]:
     m = row["metrics"]
     ratio = m.get("cost_ratio_to_optimal_median")
-    shown = "-" if ratio is None else f"{ratio:.3f}"
-    finite, runs = m.get("integral_cost_finite_runs"), m.get("runs")
-    if finite is not None and runs is not None and finite < runs:
-        shown += f" (finite {finite}/{runs})"
+    shown = ("-" if ratio is None else f"{ratio:.3f}") + _finite_share(m)
+    runs = m.get("runs")
     # The pose task's tolerance adds 0.1 mrad; its steps are under their own name.
     steps = m.get("steps_to_0.1mm_0.1mrad_median", m.get("steps_to_0.1mm_median"))
     reached = "-" if runs is None or m.get("success_rate") is None else str(round(m["success_rate"] * runs))
@@ -194,7 +291,12 @@ def ratio_table(document: Mapping[str, Any]) -> str:
 def markdown_tables(document: Mapping[str, Any]) -> dict[str, str]:
     """Every table of a compare document in Markdown, by experiment row name; ``PAPER``: the figures."""
     tables = tables_of(document)
-    generated = {PAPER: paper_table(tables), COSTS: cost_table(document), RATIOS: ratio_table(document)}
+    generated = {
+        PAPER: paper_table(tables),
+        COSTS: cost_table(document),
+        RATIOS: ratio_table(document),
+        OPTIMUM: optimum_table(document),
+    }
     return {**{t.experiment: markdown_table(t) for t in tables}, **generated}
 
 
@@ -212,14 +314,17 @@ def write_markdown(document: Mapping[str, Any], folder: str | Path) -> list[Path
 
 __all__ = [
     "COSTS",
+    "OPTIMUM",
     "PAPER",
     "RATIOS",
     "cost_table",
     "load_compare_json",
     "markdown_table",
     "markdown_tables",
+    "optimum_table",
     "paper_table",
     "ratio_table",
+    "selected_table",
     "tables_of",
     "write_markdown",
 ]
