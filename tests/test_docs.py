@@ -101,6 +101,18 @@ def test_the_cut_tables_and_command_outputs_are_built_in(built_docs: Path) -> No
     assert html.escape(printed.getvalue().splitlines()[0]) in training
 
 
+def test_the_soak_table_is_the_committed_report(built_docs: Path, tmp_path: Path) -> None:
+    table = powercube_docs.soak_table(ROOT / "docs" / "results" / "soak.json")
+    page = (built_docs / "reliability.html").read_text(encoding="utf-8")
+    rows = [line for line in table.splitlines() if line.startswith("| ")][1:]
+    assert len(rows) >= 7
+    assert all(f"<td><p>{html.escape(row.split(' | ')[-1].rstrip(' |'))}</p></td>" in page for row in rows)
+    bad = tmp_path / "soak.json"
+    bad.write_text('{"per_controller": {"snac": {"episodes": 1}}}')
+    with pytest.raises(ValueError, match=r"lacks snac\.non_finite"):
+        powercube_docs.soak_table(bad)
+
+
 @pytest.mark.parametrize(
     ("page", "heading", "entries"),
     [

@@ -7,7 +7,8 @@
   run at build time (``{command-output} curriculum``); a failing one fails the build.
 * At start, the results tables are written as Markdown from the committed
   compare JSON of ``results/`` (``python -m powercube_snac.compare --from-json
-  F --markdown DIR``, the same code), so the pages that include them cannot go stale.
+  F --markdown DIR``, the same code), and the committed soak report's table, so
+  the pages that include them cannot go stale.
 * ``results-table``: one experiment's table of a committed run, cut to some
   rows and columns (``{results-table} results/compare-position.json`` with
   ``:experiment:``, ``:costs:``, ``:controllers:``, ``:columns:``, each
@@ -23,6 +24,7 @@ import contextlib
 import importlib
 import inspect
 import io
+import json
 import re
 import shlex
 import subprocess
@@ -46,6 +48,8 @@ import powercube_snac as ps
 from powercube_snac.commands import COMMANDS
 from powercube_snac.comparison.markdown import load_compare_json, selected_table, write_markdown
 from powercube_snac.exceptions import PowercubeSnacError
+from powercube_snac.experiments.status import RunStatus
+from powercube_snac.files import write_text_atomically
 
 LOGGER = logging.getLogger(__name__)
 DOCS = Path(__file__).resolve().parents[1]
@@ -290,6 +294,45 @@ def write_result_tables(app: Sphinx) -> None:
     """The Markdown tables of every committed run, written before the pages are read."""
     for source, folder in RESULTS.items():
         write_markdown(load_compare_json(DOCS / source), DOCS / folder)
+    source, target = SOAK
+    write_text_atomically(DOCS / target, soak_table(DOCS / source))
+
+
+#: The committed soak report (``PCSNAC_SOAK_REPORT=F pytest tests/test_soak.py``) -> its table.
+SOAK = ("results/soak.json", "_generated/soak.md")
+#: The fields of a controller's totals in the soak report.
+SOAK_FIELDS = (
+    "episodes",
+    "non_finite",
+    "violations",
+    "limit_aware_episodes",
+    "over_step_limit",
+    "max_step_rad",
+)
+
+
+def soak_table(path: Path) -> str:
+    """The soak report's totals per controller as a Markdown table (a malformed report fails the build)."""
+    try:
+        totals = json.loads(path.read_text(encoding="utf-8"))["per_controller"]
+        missing = [f"{name}.{key}" for name, t in totals.items() for key in SOAK_FIELDS if key not in t]
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
+        raise ValueError(f"{path} is not a soak report ({exc!r}); write it with PCSNAC_SOAK_REPORT") from exc
+    if missing or not totals:
+        raise ValueError(f"{path} is not a soak report: it lacks {', '.join(missing) or 'every controller'}")
+    statuses = [status.value for status in RunStatus]
+    header = ["controller", "episodes", "NaN/inf steps", "bound violations", "over step limit"]
+    header += ["largest \\|Δθ_i\\| [rad]", " / ".join(statuses)]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for name, t in totals.items():
+        aware = t["limit_aware_episodes"]
+        violations = "not limit-aware" if aware == 0 else str(t["violations"])
+        if 0 < aware < t["episodes"]:
+            violations += f" (of {aware} with the joint-limit cost)"
+        counts = " / ".join(str(t.get("statuses", {}).get(status, 0)) for status in statuses)
+        cells = [name, t["episodes"], t["non_finite"], violations, t["over_step_limit"]]
+        lines.append("| " + " | ".join(map(str, [*cells, f"{t['max_step_rad']:.2f}", counts])) + " |")
+    return "\n".join(lines) + "\n"
 
 
 def start_environment(app: Sphinx, env: BuildEnvironment, docnames: list[str]) -> None:
