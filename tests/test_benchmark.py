@@ -20,6 +20,7 @@ from powercube_snac.benchmarking import (
     block_draws,
     cell_metrics,
     load_arms,
+    load_json,
     make_arm,
     markdown,
     run_to_tolerance,
@@ -29,7 +30,7 @@ from powercube_snac.benchmarking.plan import blocks
 from powercube_snac.commands import COMMANDS
 from powercube_snac.commands.benchmark import main
 from powercube_snac.controllers import make_controller
-from powercube_snac.exceptions import InvalidInputError, UnknownNameError
+from powercube_snac.exceptions import BenchmarkFileError, InvalidInputError, UnknownNameError
 from powercube_snac.robots.examples import example_robot
 from powercube_snac.tasks import as_task
 
@@ -156,6 +157,39 @@ def test_the_command_writes_every_cell(small: tuple[Path, dict, str]) -> None:
     assert table == markdown(document) and "| powercube | quadratic | minimum-norm (tuned) |" in table
     assert (out.parent / "b.png").read_bytes()[:4] == b"\x89PNG"
     assert (out.parent / "b.store" / "results").is_dir()  # the store, next to --json by default
+
+
+def test_load_json_reads_the_document_back(small: tuple[Path, dict, str]) -> None:
+    out, document, _ = small
+    assert load_json(out) == document
+
+
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        (None, "cannot read it"),
+        ("{not json", "not JSON"),
+        ('{"format": "powercube-snac-benchmark", "format_version": 2}', "not a powercube-snac-benchmark v1"),
+        ('{"format": "powercube-snac-benchmark", "format_version": 1, "cells": []}', "lacks settings, arms"),
+    ],
+)
+def test_load_json_refuses_what_is_not_a_benchmark_document(
+    tmp_path: Path, content: str | None, message: str
+) -> None:
+    path = tmp_path / "b.json"
+    if content is not None:
+        path.write_text(content)
+    with pytest.raises(BenchmarkFileError, match=message):
+        load_json(path)
+
+
+def test_load_json_names_the_cell_that_lacks_a_key(small: tuple[Path, dict, str], tmp_path: Path) -> None:
+    document = json.loads(small[0].read_text())
+    del document["cells"][1]["metrics"]
+    path = tmp_path / "b.json"
+    path.write_text(json.dumps(document))
+    with pytest.raises(BenchmarkFileError, match=r"lacks cells\[1\]\.metrics"):
+        load_json(path)
 
 
 def test_a_rerun_reuses_every_stored_result(small: tuple[Path, dict, str], capsys) -> None:

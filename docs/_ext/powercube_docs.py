@@ -7,8 +7,9 @@
   run at build time (``{command-output} curriculum``); a failing one fails the build.
 * At start, the results tables are written as Markdown from the committed
   compare JSON of ``results/`` (``python -m powercube_snac.compare --from-json
-  F --markdown DIR``, the same code), and the committed soak report's table, so
-  the pages that include them cannot go stale.
+  F --markdown DIR``, the same code), the committed benchmark runs' (``python -m
+  powercube_snac.benchmark --json F``) and the committed soak report's, so the
+  pages that include them cannot go stale.
 * ``results-table``: one experiment's table of a committed run, cut to some
   rows and columns (``{results-table} results/compare-position.json`` with
   ``:experiment:``, ``:costs:``, ``:controllers:``, ``:columns:``, each
@@ -45,6 +46,7 @@ from sphinx.util import logging
 from sphinx.util.docutils import SphinxDirective
 
 import powercube_snac as ps
+from powercube_snac import benchmarking
 from powercube_snac.commands import COMMANDS
 from powercube_snac.comparison.markdown import load_compare_json, selected_table, write_markdown
 from powercube_snac.exceptions import PowercubeSnacError
@@ -296,6 +298,12 @@ def write_result_tables(app: Sphinx) -> None:
         write_markdown(load_compare_json(DOCS / source), DOCS / folder)
     source, target = SOAK
     write_text_atomically(DOCS / target, soak_table(DOCS / source))
+    for source, target in BENCHMARKS.items():
+        write_text_atomically(DOCS / target, benchmarking.markdown(benchmarking.load_json(DOCS / source)))
+
+
+#: The committed runs of ``python -m powercube_snac.benchmark --json F`` -> their tables.
+BENCHMARKS = {"results/benchmark-every-arm.json": "_generated/benchmark-every-arm.md"}
 
 
 #: The committed soak report (``PCSNAC_SOAK_REPORT=F pytest tests/test_soak.py``) -> its table.

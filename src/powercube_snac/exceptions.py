@@ -275,7 +275,11 @@ class KernelNotBuiltError(PowercubeSnacError, ImportError):
 
 
 class BenchmarkFileError(_FileError):
-    """A benchmark JSON file is missing, unreadable or not pytest-benchmark's format."""
+    """A benchmark JSON file is missing, unreadable or not in its format.
+
+    The format is pytest-benchmark's (``bench-report``) or the benchmark command's
+    (:func:`powercube_snac.benchmarking.load_json`).
+    """
 
     kind = "benchmark file"
 

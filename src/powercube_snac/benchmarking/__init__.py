@@ -24,7 +24,7 @@ from .grid import ARMS, BLOCK, POWERCUBE, TUNING_SEED, Arm, Settings, load_arms,
 from .jobs import ControllerSpec, Failure, Optimum, TrainedCritic, Tuned
 from .metrics import TIMING, cell_metrics
 from .plan import Cell, Group, Skip
-from .report import FORMAT, FORMAT_VERSION, markdown, plot, to_json, without_timing
+from .report import FORMAT, FORMAT_VERSION, load_json, markdown, plot, to_json, without_timing
 from .runs import Block, RunRecord, block_draws, run_to_tolerance
 from .sweep import Benchmark, run_benchmark
 
@@ -52,6 +52,7 @@ __all__ = [
     "block_draws",
     "cell_metrics",
     "load_arms",
+    "load_json",
     "make_arm",
     "markdown",
     "plot",

@@ -20,6 +20,7 @@ workers, resumed or not.
 
 from __future__ import annotations
 
+import json
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -28,6 +29,7 @@ import numpy as np
 
 from ..comparison.plots import save_figure, subplots
 from ..environment import describe_environment
+from ..exceptions import BenchmarkFileError
 from ..tasks import as_task
 from .grid import BLOCK, TUNING_SEED
 from .metrics import TIMING
@@ -105,6 +107,42 @@ def _row(cell: dict[str, Any], measures: Sequence[tuple[str, str]]) -> str:
         _number(m["step_us_median"], 0),
     ]
     return "| " + " | ".join(cells) + " |"
+
+
+#: The keys of the document, of each cell and of each skip (the module docstring's format).
+DOCUMENT_KEYS = ("format", "format_version", "settings", "arms", "cells", "skipped")
+CELL_KEYS = ("robot", "task", "cost", "controller", "settings", "params", "metrics")
+
+
+def load_json(path: str | Path) -> dict[str, Any]:
+    """Read and check a benchmark document (``python -m powercube_snac.benchmark --json FILE``).
+
+    Raises:
+        BenchmarkFileError: The file is missing, not JSON, of another format or version, or lacks a key.
+    """
+    path = Path(path)
+    try:
+        document = json.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise BenchmarkFileError(str(path), f"cannot read it ({exc.strerror})") from exc
+    except json.JSONDecodeError as exc:
+        raise BenchmarkFileError(str(path), f"not JSON (line {exc.lineno}: {exc.msg})") from exc
+    again = "; write it with `python -m powercube_snac.benchmark --json FILE`"
+    if not isinstance(document, dict) or (document.get("format"), document.get("format_version")) != (
+        FORMAT,
+        FORMAT_VERSION,
+    ):
+        raise BenchmarkFileError(str(path), f"not a {FORMAT} v{FORMAT_VERSION} document{again}")
+    missing = [key for key in DOCUMENT_KEYS if key not in document]
+    missing += [
+        f"cells[{i}].{key}"
+        for i, cell in enumerate(document.get("cells") or [])
+        for key in CELL_KEYS
+        if not isinstance(cell, dict) or key not in cell
+    ]
+    if missing:
+        raise BenchmarkFileError(str(path), f"lacks {', '.join(missing[:5])}{again}")
+    return document
 
 
 def markdown(document: dict[str, Any]) -> str:
