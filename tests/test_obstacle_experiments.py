@@ -9,9 +9,11 @@ import numpy as np
 import pytest
 
 import powercube_snac as ps
+from powercube_snac.commands import compare
 from powercube_snac.commands.compare import main as compare_main
 from powercube_snac.comparison import run_comparison
 from powercube_snac.controllers import CONTROLLERS, SNAC, controller_class, make_controller
+from powercube_snac.critic_rpc import RpcCritic
 from powercube_snac.experiments import Settings, paper_setup
 from powercube_snac.experiments.clearance import clearances
 from powercube_snac.experiments.obstacles import elbow_ball
@@ -61,6 +63,29 @@ def test_only_a_cost_with_a_scene_makes_a_controller_keep_clear(robot: ps.Robot)
         assert getattr(make_controller(name, robot, scene_free), "clearance_safeguard", None) is None
     snac = snac_for(robot)
     assert snac(with_scene).clearance_safeguard is not None and snac(scene_free).clearance_safeguard is None
+
+
+def test_compare_runs_a_cost_with_a_scene_on_an_rpc_critic_fitted_once(
+    robot: ps.Robot, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    fits: list[str] = []
+    fit = compare.train
+
+    def counted(*args: object, **kwargs: object) -> SNAC:
+        fits.append(str(kwargs.get("critic")))
+        return fit(*args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(compare, "train", counted)
+    args = compare.build_parser().parse_args(["--experiments", "scene-family"])
+    args.controllers = compare.chosen_controllers(args)
+    factory, setup = compare.snac_factory(robot, args)
+    scene_free = factory(setup.cost(robot, "joint-limit"))
+    first, second = (factory(setup.cost(robot, "clearance", scene=s)) for s in (BALL, Scene()))
+    assert scene_free.critic.trainable and scene_free.cost.scene is None  # the shipped zone critic
+    assert isinstance(first.critic, RpcCritic) and first.cost.scene == BALL
+    assert first.critic.cost["name"] == second.critic.cost["name"] == "joint-limit"
+    assert first.critic.coefficients.tobytes() == second.critic.coefficients.tobytes()
+    assert fits == ["rpc"]  # fitted once for every scene
 
 
 def test_a_scene_and_a_cost_with_one_are_not_both_taken(robot: ps.Robot) -> None:

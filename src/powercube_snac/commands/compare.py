@@ -209,45 +209,43 @@ def snac_factory(robot: Robot, args: argparse.Namespace) -> tuple[CriticSource, 
     xArm7; the paper's on the PowerCube), else a critic trained here in the box of
     :func:`~powercube_snac.robots.workspace_box`. The PowerCube in the paper's
     cube runs the paper's setup; any other box the same experiments fitted to
-    it (:meth:`Setup.fitted`). Every call returns a
-    fresh copy of the critic, so that its counters belong to one run.
+    it (:meth:`Setup.fitted`). A cost with a scene runs the critic of its
+    scene-free part with R(theta) from itself: a ``--critic`` file's, else the
+    shipped one if it is an rpc critic, else an rpc critic fitted here (seed 0,
+    seconds; :mod:`powercube_snac.critic_rpc` weighs R per state through
+    M = J R^-1 J^T, a zone critic only through the tips its zones cover). Every
+    call returns a fresh copy of the critic, so that its counters belong to one run.
     """
     if any(controller_class(name).needs_critic for name in chosen_controllers(args)) and robot.nq < 4:
         raise NotRedundantError(robot.nq)
     if args.train_targets < 1:
         raise InvalidInputError(f"--train-targets must be a positive integer, got {args.train_targets}")
-    loaded: dict[str, SNAC] = {}
-    for path in args.critic:
-        snac = SNAC.load(path, robot)
-        if snac.cost.name in loaded:
-            raise InvalidInputError(f"two --critic files for the {snac.cost.name!r} cost; pass one per cost")
-        loaded[snac.cost.name] = snac
-    boxes = {(tuple(s.critic.lower), tuple(s.critic.upper)) for s in loaded.values()}
-    if len(boxes) > 1:
-        raise InvalidInputError(
-            f"the --critic files cover different boxes {sorted(boxes)}; train them in one box "
-            "(the same --seed, or the same --cube)"
-        )
+    loaded = _loaded_critics(robot, args.critic)
     another = other_arm(args)
-    box: tuple[np.ndarray, np.ndarray] | None = None
-    if loaded:
-        critic = next(iter(loaded.values())).critic
-        box = (critic.lower.copy(), critic.upper.copy())
-    elif another:
-        box = workspace_box(robot, seed=args.seed)
-    setup = paper_setup()
-    if box is not None and (another or not all(map(np.array_equal, box, setup.box))):
-        setup = Setup.fitted(*box)
+    box, setup = _box_and_setup(robot, loaded, another, args.seed)
     trained: dict[str, SNAC] = {}
+    fitted: dict[str, SNAC] = {}
+    cube = box if box is not None else setup.box
     task = as_task(getattr(args, "task", "position"))
     shipped = shipped_for(robot, task) if args.urdf is None else []
+
+    def scene_free_snac(free: Cost) -> SNAC:
+        # A --critic file's, else the shipped one if it weighs R(theta) per state (an rpc critic), else an
+        # rpc critic fitted here (seconds): a zone critic sees R only through the tips its zones cover.
+        if free.name in loaded:
+            return factory(free)
+        if free.name in shipped and not (found := factory(free)).critic.trainable:
+            return found
+        if free.name not in fitted:
+            fitted[free.name] = train(robot, free, task=task, critic="rpc", cube=cube)
+        return fitted[free.name]
 
     def factory(cost: Cost) -> SNAC:
         if cost.scene_free() is not cost and not (
             cost.name in loaded and loaded[cost.name].cost.scene == cost.scene
         ):
             # A critic sees no obstacles: the scene-free cost's critic, R(theta) from this cost.
-            free = factory(cost.scene_free())
+            free = scene_free_snac(cost.scene_free())
             return SNAC(
                 robot,
                 _fresh(free.critic),
@@ -271,7 +269,7 @@ def snac_factory(robot: Robot, args: argparse.Namespace) -> tuple[CriticSource, 
                 robot,
                 cost,
                 task=task,
-                cube=box if box is not None else setup.box,
+                cube=cube,
                 targets=args.train_targets,
                 seed=args.seed,
                 progress=not args.no_progress,
@@ -279,6 +277,43 @@ def snac_factory(robot: Robot, args: argparse.Namespace) -> tuple[CriticSource, 
         return SNAC(robot, _fresh(trained[cost.name].critic), cost, overshoot_guard=args.overshoot_guard)
 
     return factory, setup
+
+
+def _loaded_critics(robot: Robot, paths: Sequence[str]) -> dict[str, SNAC]:
+    """The ``--critic`` files' SNACs by cost name, checked to be one per cost and to share one box.
+
+    Raises:
+        InvalidInputError: Two files for one cost, or files of different boxes.
+    """
+    loaded: dict[str, SNAC] = {}
+    for path in paths:
+        snac = SNAC.load(path, robot)
+        if snac.cost.name in loaded:
+            raise InvalidInputError(f"two --critic files for the {snac.cost.name!r} cost; pass one per cost")
+        loaded[snac.cost.name] = snac
+    boxes = {(tuple(s.critic.lower), tuple(s.critic.upper)) for s in loaded.values()}
+    if len(boxes) > 1:
+        raise InvalidInputError(
+            f"the --critic files cover different boxes {sorted(boxes)}; train them in one box "
+            "(the same --seed, or the same --cube)"
+        )
+    return loaded
+
+
+def _box_and_setup(
+    robot: Robot, loaded: dict[str, SNAC], another: bool, seed: int
+) -> tuple[tuple[np.ndarray, np.ndarray] | None, Setup]:
+    """The ``--critic`` files' box (a workspace box for another arm, else none), and the setup in it."""
+    box: tuple[np.ndarray, np.ndarray] | None = None
+    if loaded:
+        critic = next(iter(loaded.values())).critic
+        box = (critic.lower.copy(), critic.upper.copy())
+    elif another:
+        box = workspace_box(robot, seed=seed)
+    setup = paper_setup()
+    if box is not None and (another or not all(map(np.array_equal, box, setup.box))):
+        setup = Setup.fitted(*box)
+    return box, setup
 
 
 def _fresh(critic: Critic) -> Critic:
