@@ -184,3 +184,23 @@ def test_capsules_are_never_farther_than_the_meshes_they_hold() -> None:
         outside = mesh > 0  # a mesh's distance is to its surface: unsigned inside
         assert np.all(capsule[outside] <= mesh[outside] + 1e-9)
     assert len(robot_geometry(panda).capsules) == 9
+
+
+def test_a_depth_coals_epa_misses_is_found_at_a_looser_tolerance(robot: ps.Robot) -> None:
+    # Found in the scene family (seed 23): coal's EPA reports -DBL_MAX for link 3's cylinder in the box.
+    box = Box(
+        center=(0.37109339355129534, -0.13562222674721763, 0.2856738875412512),
+        size=(0.08486639134015797, 0.09632991310037026, 0.07582696831669353),
+        rpy=(1.40308538368813, -1.7880256209730907, -1.0133168243228965),
+        name="box",
+    )
+    q = np.array([-0.456794150473731, 1.649290851335165, -0.126075659375968, 0.968232660124664,
+                  0.862414074228735, 1.999345596271543, -5.350661362894958])  # fmt: skip
+    world = CollisionWorld(robot, Scene([box]))
+    found = world.distances(q)
+    k = [p.first for p in found.pairs].index("link3_1")
+    assert -0.03 < found.distance[k] < 0.0  # about 17.5 mm deep, not -DBL_MAX
+    assert -0.1 < world.clearance(q) == found.distance.min()
+    gap = found.point_second[k] - found.point_first[k]
+    assert abs(found.normal[k] @ gap - found.distance[k]) < 1e-4
+    assert world.geometry_data.distanceRequests[int(found.index[k])].epa_tolerance == pytest.approx(1e-7)

@@ -39,7 +39,7 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import InvalidInputError
+from ..exceptions import CollisionModelError, InvalidInputError
 from ..robots.collision import RobotGeometry, new_geometry_data, robot_geometry
 from ..validation import is_real_number
 
@@ -49,6 +49,10 @@ if TYPE_CHECKING:
 
 #: Worlds kept by :func:`collision_world` (least recently used dropped first).
 CACHED_WORLDS = 64
+#: EPA tolerances [m] a pair is queried again at where coal found no penetration depth (-DBL_MAX).
+EPA_RETRY_TOLERANCES = (1e-6, 1e-5, 1e-4)
+#: What coal reports for a depth EPA did not find: -DBL_MAX (anything at or below it, or NaN, counts).
+_EPA_FAILED = -0.5 * float(np.finfo(float).max)
 #: Prefix of the obstacles' names inside the geometry model (they may reuse a link's name).
 _OBSTACLE_PREFIX = "obstacle:"
 
@@ -195,6 +199,7 @@ class CollisionWorld:
         pin.computeDistances(self.model, geometry_data)
         results = geometry_data.distanceResults
         distance = np.fromiter((r.min_distance for r in results), float, len(self.pairs))
+        _retry_failed(self.model, geometry_data, distance)
         index = np.arange(len(distance)) if within is None else np.flatnonzero(distance < within)
         chosen = [results[int(k)] for k in index]
         count = len(chosen)
@@ -217,7 +222,12 @@ class CollisionWorld:
         q = self.robot.check_configuration(q)
         geometry_data = self.geometry_data
         closest = pin.computeDistances(self.robot.model, self.robot.data, self.model, geometry_data, q)
-        return float(geometry_data.distanceResults[closest].min_distance)
+        lowest = float(geometry_data.distanceResults[closest].min_distance)
+        if lowest > _EPA_FAILED:
+            return lowest
+        results = geometry_data.distanceResults
+        distance = np.fromiter((r.min_distance for r in results), float, len(self.pairs))
+        return float(_retry_failed(self.model, geometry_data, distance).min())
 
     def clearance_gradient(self, q: object) -> np.ndarray:
         """d(clearance)/dtheta [m/rad] at ``q``: the gradient of the closest pair (zeros without pairs)."""
@@ -225,6 +235,41 @@ class CollisionWorld:
         if found.closest is None or found.gradient is None:
             return np.zeros(self.robot.nq)
         return found.gradient[found.closest].copy()
+
+
+def _retry_failed(
+    model: pin.GeometryModel, geometry_data: pin.GeometryData, distance: np.ndarray
+) -> np.ndarray:
+    """``distance`` with the pairs whose penetration depth coal's EPA did not find queried again.
+
+    In deep penetration EPA can stop short of its tolerance and report -DBL_MAX
+    (e.g. a link's cylinder 17 mm into a box). Such a pair is queried again at
+    the looser tolerances of :data:`EPA_RETRY_TOLERANCES` (the depth is then
+    good to that tolerance, the witness points and normal are the retry's), the
+    pair's own tolerance restored after.
+
+    Raises:
+        CollisionModelError: A pair's depth stays unknown at every retry tolerance.
+    """
+    for k in np.flatnonzero(~(distance > _EPA_FAILED)):
+        request = geometry_data.distanceRequests[int(k)]
+        own = request.epa_tolerance
+        try:
+            for tolerance in EPA_RETRY_TOLERANCES:
+                request.epa_tolerance = tolerance
+                distance[k] = pin.computeDistance(model, geometry_data, int(k)).min_distance
+                if distance[k] > _EPA_FAILED:
+                    break
+        finally:
+            request.epa_tolerance = own
+        if not distance[k] > _EPA_FAILED:
+            pair = model.collisionPairs[int(k)]
+            names = [model.geometryObjects[i].name for i in (pair.first, pair.second)]
+            raise CollisionModelError(
+                f"coal found no penetration depth of {names[0]} in {names[1]} at EPA tolerances up to "
+                f"{EPA_RETRY_TOLERANCES[-1]:g} m; report the robot, scene and configuration"
+            )
+    return distance
 
 
 def _point_rows(J: np.ndarray, joints: np.ndarray, points: np.ndarray, normal: np.ndarray) -> np.ndarray:
