@@ -301,3 +301,14 @@ def test_ellipse_starts_must_be_positive(capsys: pytest.CaptureFixture[str]) -> 
     with pytest.raises(SystemExit):
         main(["--ellipse-starts", "0", "--no-progress"])
     assert "argument --ellipse-starts: must be a positive integer, got '0'" in capsys.readouterr().err
+
+
+def test_the_on_the_fly_budget_is_the_critic_kinds_unless_given() -> None:
+    """Without --train-targets a zone critic gets 50 000 targets, a fitted rpc critic its fit's default."""
+    from powercube_snac.commands.compare import ZONE_TRAIN_TARGETS, _budget
+    from powercube_snac.tasks import as_task
+
+    assert ZONE_TRAIN_TARGETS == 50_000
+    assert _budget(None, as_task("position")) == ZONE_TRAIN_TARGETS
+    assert _budget(None, as_task("pose")) is None  # ps.train's rpc default: 2000 configurations
+    assert _budget(300, as_task("pose")) == 300 and _budget(300, as_task("position")) == 300

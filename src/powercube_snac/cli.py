@@ -233,6 +233,8 @@ def add_robot_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--train-targets",
         type=int,
-        default=50_000,
-        help="budget of the critic trained on the fly for a --urdf/--robot arm without --critic [50000]",
+        default=None,
+        help="budget of the critic trained on the fly for a --urdf/--robot arm without --critic: targets "
+        "of a zone critic (position) [50000], sampled configurations of a fitted rpc critic (pose) "
+        "[the fit's default, 2000]",
     )

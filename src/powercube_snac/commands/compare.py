@@ -62,8 +62,9 @@ from ..files import write_text_atomically
 from ..robots.robot import Robot
 from ..robots.workspace import workspace_box
 from ..scenes import Scene
-from ..tasks import TASKS, as_task
+from ..tasks import TASKS, Task, as_task
 from ..training.loop import train
+from ..training.rpc_fit import FITS
 
 
 def chosen_controllers(args: argparse.Namespace) -> list[str]:
@@ -218,7 +219,7 @@ def snac_factory(robot: Robot, args: argparse.Namespace) -> tuple[CriticSource, 
     """
     if any(controller_class(name).needs_critic for name in chosen_controllers(args)) and robot.nq < 4:
         raise NotRedundantError(robot.nq)
-    if args.train_targets < 1:
+    if args.train_targets is not None and args.train_targets < 1:
         raise InvalidInputError(f"--train-targets must be a positive integer, got {args.train_targets}")
     loaded = _loaded_critics(robot, args.critic)
     another = other_arm(args)
@@ -270,13 +271,28 @@ def snac_factory(robot: Robot, args: argparse.Namespace) -> tuple[CriticSource, 
                 cost,
                 task=task,
                 cube=cube,
-                targets=args.train_targets,
+                targets=_budget(args.train_targets, task),
                 seed=args.seed,
                 progress=not args.no_progress,
             )
         return SNAC(robot, _fresh(trained[cost.name].critic), cost, overshoot_guard=args.overshoot_guard)
 
     return factory, setup
+
+
+#: Targets of a zone critic trained here when ``--train-targets`` is not given (the paper's: 500 000).
+ZONE_TRAIN_TARGETS = 50_000
+
+
+def _budget(given: int | None, task: Task) -> int | None:
+    """``--train-targets`` if given, else the budget of the task's critic kind.
+
+    A zone critic gets 50 000 targets; a fitted kind ``None``, its fit's own default
+    number of configurations.
+    """
+    if given is not None:
+        return given
+    return None if task.default_critic in FITS else ZONE_TRAIN_TARGETS
 
 
 def _loaded_critics(robot: Robot, paths: Sequence[str]) -> dict[str, SNAC]:

@@ -226,7 +226,8 @@ def _pivot(document: Mapping[str, Any], metric: str, cell: Callable[[Mapping[str
     for r in rows:
         by_setting = cells.setdefault((r["experiment"], r["cost"]), {}).setdefault(r["controller"], {})
         by_setting[r.get("settings")] = cell(r["metrics"])
-    lines = ["| experiment | cost | " + " | ".join(controllers) + " |", "|" + "---|" * (len(controllers) + 2)]
+    header = ["experiment", "cost", *controllers]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for (experiment, cost), by_controller in cells.items():
         shown = [" / ".join(by_controller.get(c, {"": "-"}).values()) for c in controllers]
         lines.append("| " + " | ".join(_cell(c) for c in (experiment, cost, *shown)) + " |")
