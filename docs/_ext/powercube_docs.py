@@ -8,8 +8,9 @@
 * At start, the results tables are written as Markdown from the committed
   compare JSON of ``results/`` (``python -m powercube_snac.compare --from-json
   F --markdown DIR``, the same code), the committed benchmark runs' (``python -m
-  powercube_snac.benchmark --json F``) and the committed soak report's, so the
-  pages that include them cannot go stale.
+  powercube_snac.benchmark --json F``), the committed step benchmarks'
+  (``bench-report``) and the committed soak report's, so the pages that include
+  them cannot go stale.
 * ``results-table``: one experiment's table of a committed run, cut to some
   rows and columns (``{results-table} results/compare-position.json`` with
   ``:experiment:``, ``:costs:``, ``:controllers:``, ``:columns:``, each
@@ -47,7 +48,7 @@ from sphinx.util.docutils import SphinxDirective
 
 import powercube_snac as ps
 from powercube_snac import benchmarking
-from powercube_snac.commands import COMMANDS
+from powercube_snac.commands import COMMANDS, bench_report
 from powercube_snac.comparison.markdown import load_compare_json, selected_table, write_markdown
 from powercube_snac.exceptions import PowercubeSnacError
 from powercube_snac.experiments.status import RunStatus
@@ -300,10 +301,14 @@ def write_result_tables(app: Sphinx) -> None:
     write_text_atomically(DOCS / target, soak_table(DOCS / source))
     for source, target in BENCHMARKS.items():
         write_text_atomically(DOCS / target, benchmarking.markdown(benchmarking.load_json(DOCS / source)))
+    for source, target in STEP_BENCHMARKS.items():
+        write_text_atomically(DOCS / target, bench_report.render(*bench_report.load(DOCS / source)))
 
 
 #: The committed runs of ``python -m powercube_snac.benchmark --json F`` -> their tables.
 BENCHMARKS = {"results/benchmark-every-arm.json": "_generated/benchmark-every-arm.md"}
+#: The committed pytest-benchmark runs (``bench-report FILE --compact OUT``) -> their ``bench-report``.
+STEP_BENCHMARKS = {"results/benchmark-steps.json": "_generated/benchmark-steps.md"}
 
 
 #: The committed soak report (``PCSNAC_SOAK_REPORT=F pytest tests/test_soak.py``) -> its table.
