@@ -15,6 +15,10 @@
   rows and columns (``{results-table} results/compare-position.json`` with
   ``:experiment:``, ``:costs:``, ``:controllers:``, ``:columns:``, each
   ``;``-separated), rendered by :func:`powercube_snac.comparison.markdown.selected_table`.
+* ``table-file``: a table of a committed table file (``{table-file} results/training-variants.json``
+  with ``:name:``), written by the run it names (:mod:`powercube_snac.tables`);
+  the ``result`` role shows one of its figures in the text
+  (``{result}`results/obstacle-geometry.json capsule_median_mm```).
 * At the end of reading, every name of ``powercube_snac.__all__`` (and of the
   public subpackages' ``__all__``) must have an API entry and every command a
   ``command-help``: a missing one is a warning, so ``-W`` fails the build.
@@ -53,6 +57,7 @@ from powercube_snac.comparison.markdown import load_compare_json, selected_table
 from powercube_snac.exceptions import PowercubeSnacError
 from powercube_snac.experiments.status import RunStatus
 from powercube_snac.files import write_text_atomically
+from powercube_snac.tables import load_tables
 
 LOGGER = logging.getLogger(__name__)
 DOCS = Path(__file__).resolve().parents[1]
@@ -199,6 +204,42 @@ class ResultsTableDirective(SphinxDirective):
         except PowercubeSnacError as exc:
             raise self.error(str(exc)) from exc
         return self.parse_text_to_nodes(text)
+
+
+class TableDirective(SphinxDirective):
+    """A table of a committed table file, with the command that wrote it."""
+
+    required_arguments = 1
+    has_content = False
+    option_spec: ClassVar[dict[str, Callable[[str], Any]]] = {"name": directives.unchanged_required}
+
+    def run(self) -> list[nodes.Node]:
+        """The table ``:name:`` of the file named by the argument (relative to ``docs/``)."""
+        source = DOCS / self.arguments[0]
+        self.env.note_dependency(str(source))
+        try:
+            document = load_tables(source)
+            table = document.table(self.options.get("name", ""))
+        except PowercubeSnacError as exc:
+            raise self.error(str(exc)) from exc
+        caption = f"Generated from `{self.arguments[0]}`, written by `{document.command}`:"
+        return self.parse_text_to_nodes(caption + "\n\n" + table.markdown())
+
+
+def result_role(
+    name: str, rawtext: str, text: str, lineno: int, inliner: Any, options: Any = None, content: Any = None
+) -> tuple[list[nodes.Node], list[nodes.system_message]]:
+    """One figure of a committed table file, in the text: ``{result}`FILE NAME```."""
+    source, _, figure = text.partition(" ")
+    try:
+        figures = load_tables(DOCS / source).figures
+        if figure not in figures:
+            raise KeyError(f"{source} has no figure {figure!r}; it has {sorted(figures)}")
+    except (PowercubeSnacError, KeyError) as exc:
+        message = inliner.reporter.error(str(exc), line=lineno)
+        return [inliner.problematic(rawtext, rawtext, message)], [message]
+    inliner.document.settings.env.note_dependency(str(DOCS / source))
+    return [nodes.Text(str(figures[figure]))], []
 
 
 def home_modules() -> tuple[str, ...]:
@@ -390,6 +431,8 @@ def setup(app: Sphinx) -> dict[str, Any]:
     app.add_directive("command-output", CommandOutputDirective)
     app.add_directive("api-members", ApiMembersDirective)
     app.add_directive("results-table", ResultsTableDirective)
+    app.add_directive("table-file", TableDirective)
+    app.add_role("result", result_role)
     app.connect("builder-inited", write_result_tables)
     app.connect("autodoc-process-docstring", escape_absolute_values)
     app.connect("env-before-read-docs", start_environment)

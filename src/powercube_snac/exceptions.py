@@ -284,6 +284,12 @@ class BenchmarkFileError(_FileError):
     kind = "benchmark file"
 
 
+class TableFileError(_FileError):
+    """A table file (:func:`powercube_snac.tables.load_tables`) is missing, unreadable or malformed."""
+
+    kind = "table file"
+
+
 class ComparisonFileError(_FileError):
     """A ``compare --json`` file is missing, unreadable or not a compare document."""
 
