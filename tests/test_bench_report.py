@@ -196,3 +196,35 @@ def test_compact_of_a_bad_file_writes_nothing(tmp_path: Path) -> None:
     with pytest.raises(ps.BenchmarkFileError):
         bench_report.write_compact(bad, out)
     assert not out.exists()
+
+
+def test_clearance_sections_over_their_own_references(tmp_path: Path) -> None:
+    benchmarks = [
+        entry("clearance", "pinocchio-fk-jacobian", "reference", 5.0, pairs=0),
+        entry("clearance", "powercube-obstacles", "clearance", 40.0, pairs=33),
+        entry("clearance-training", "train-joint-limit", "training", 5e6, pairs=0),
+        entry("clearance-training", "train-clearance", "training", 21e6, pairs=75),
+        entry("clearance-steps", "snac", "step", 20.0, scene="scene-free"),
+        entry("clearance-steps", "snac", "step", 1100.0, scene="scene"),
+        entry("clearance-steps", "qp", "step", 7000.0, scene="scene-free"),
+        entry("clearance-steps", "qp", "step", 14000.0, scene="scene"),
+    ]
+    path = tmp_path / "scene.json"
+    path.write_text(json.dumps({"benchmarks": benchmarks}))
+    queries, _ = bench_report.section(path, "clearance")
+    assert "| powercube-obstacles | clearance | 33 | 40.00 | 8.0 |" in queries
+    training, _ = bench_report.section(path, "clearance-training")
+    assert training[2:] == ["| clearance | 21.0 | 4.2 |", "| joint-limit | 5.0 | 1.0 |"]
+    steps, _ = bench_report.section(path, "scene-steps")
+    assert steps[2:] == ["| snac | 20.00 | 1100 | 55.0 |", "| qp | 7000 | 14000 | 2.0 |"]
+    report = bench_report.render(*bench_report.load(path))
+    assert "### steps in a scene" in report and "### clearance-steps" not in report
+
+
+def test_a_section_not_in_the_run_or_unknown_is_refused(run_file: Path) -> None:
+    with pytest.raises(ps.BenchmarkFileError, match="section 'scene-steps'"):
+        bench_report.section(run_file, "scene-steps")
+    with pytest.raises(ps.InvalidInputError, match="the sections are dof-scaling"):
+        bench_report.section(run_file, "tables")
+    growth, _ = bench_report.section(run_file, "dof-scaling")
+    assert growth[0].startswith("| DOF | snac [us]")

@@ -9,8 +9,9 @@ the SNAC's ratios to both pseudoinverse variants *within* each tier next to
 the paper's ratio, and the cross-tier ratios, labelled as such. The pose steps
 (group ``pose``) get the same tier tables, over the bare 6-D kinematics
 (``computeFrameJacobian`` + ``updateFramePlacement``) timed in the same run.
-Then the other groups' times, the DOF-scaling growth factors and the training
-throughput.
+Then the DOF-scaling growth factors, the training throughput, the clearance
+queries, the tiny trainings per cost and the steps in a scene, and the other
+groups' times.
 """
 
 from __future__ import annotations
@@ -24,15 +25,27 @@ from pathlib import Path
 from typing import Any
 
 from .. import paper
-from ..exceptions import BenchmarkFileError
+from ..exceptions import BenchmarkFileError, InvalidInputError
 from ..files import write_text_atomically
+from .bench_sections import (
+    CLEARANCE,
+    CLEARANCE_TRAINING,
+    CRITIC,
+    SCENE_STEPS,
+    SECTIONS,
+    clearance_table,
+    clearance_training,
+    dof_growth,
+    markdown_table,
+    microseconds,
+    scene_steps,
+    training_table,
+)
 
 #: Tiers in report order; a tier ratio is only taken between two methods of one tier.
 TIERS: tuple[str, ...] = ("numpy", "compiled", "qp")
 #: The tier of the solver-backed methods (no pseudoinverse to compare the critic with).
 QP_TIER = "qp"
-#: The benchmark method label of the paper's critic, the numerator of the Tables III/IV ratios.
-CRITIC = "snac"
 
 #: Per tiered group: the pseudoinverse variants the SNAC is compared with, and the paper's ratio.
 TIER_REFERENCES: dict[str, tuple[tuple[str, ...], float]] = {
@@ -141,21 +154,21 @@ def load(path: str | Path) -> tuple[list[Row], dict[str, Any]]:
     return rows, {key: data.get(key) for key in ("machine_info", "commit_info", "datetime")}
 
 
-def _table(header: Sequence[str], lines: Sequence[Sequence[object]]) -> list[str]:
-    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    out += ["| " + " | ".join(str(cell) for cell in line) + " |" for line in lines]
-    return out
-
-
-def _us(value: float) -> str:
-    return f"{value:.2f}" if value < 100 else f"{value:.0f}"
-
-
 def point_table(rows: list[Row], group: str) -> list[str]:
     """Per-point times of one group, by way then median."""
     chosen = sorted((r for r in rows if r.group == group), key=lambda r: (r.way, r.median_us))
-    lines = [(r.method, r.way, _us(r.median_us), _us(r.mean_us), _us(r.std_us), r.rounds) for r in chosen]
-    return _table(("method", "way", "median [us]", "mean [us]", "std [us]", "rounds"), lines)
+    lines = [
+        (
+            r.method,
+            r.way,
+            microseconds(r.median_us),
+            microseconds(r.mean_us),
+            microseconds(r.std_us),
+            r.rounds,
+        )
+        for r in chosen
+    ]
+    return markdown_table(("method", "way", "median [us]", "mean [us]", "std [us]", "rounds"), lines)
 
 
 def ratios(rows: list[Row], group: str) -> list[str]:
@@ -175,7 +188,7 @@ def ratios(rows: list[Row], group: str) -> list[str]:
                     "" if paper_ratio != paper_ratio else f"{paper_ratio:.3f}",
                 )
             )
-    return _table(("ratio", "way", "of medians", "of means", "paper (means)"), lines) if lines else []
+    return markdown_table(("ratio", "way", "of medians", "of means", "paper (means)"), lines) if lines else []
 
 
 def _tiers(rows: list[Row], group: str) -> list[str]:
@@ -205,15 +218,15 @@ def tier_tables(rows: list[Row], group: str) -> list[str]:
             lines.append(
                 (
                     m,
-                    _us(law.median_us) if law else "",
-                    _us(step.median_us) if step else "",
-                    _us(law.mean_us) if law else "",
-                    _us(step.mean_us) if step else "",
+                    microseconds(law.median_us) if law else "",
+                    microseconds(step.median_us) if step else "",
+                    microseconds(law.mean_us) if law else "",
+                    microseconds(step.mean_us) if step else "",
                     f"{step.median_us / kinematics:.2f}" if step and kinematics else "",
                 )
             )
         header = ("method", "law median [us]", "step median [us]", "law mean [us]", "step mean [us]")
-        out += [f"{tier} tier:", "", *_table((*header, "step / FK+J"), lines), ""]
+        out += [f"{tier} tier:", "", *markdown_table((*header, "step / FK+J"), lines), ""]
     return out
 
 
@@ -247,10 +260,15 @@ def tier_ratios(rows: list[Row], group: str) -> list[str]:
     out = []
     if within:
         within_header = ("tier", "ratio", "way", "of medians", "of means", "paper (means)")
-        out += ["Within-tier ratios:", "", *_table(within_header, within), ""]
+        out += ["Within-tier ratios:", "", *markdown_table(within_header, within), ""]
     if across:
         across_header = ("ratio (not like for like)", "way", "of medians", "of means")
-        out += ["Cross-tier ratios (different implementation tiers):", "", *_table(across_header, across), ""]
+        out += [
+            "Cross-tier ratios (different implementation tiers):",
+            "",
+            *markdown_table(across_header, across),
+            "",
+        ]
     return out
 
 
@@ -268,58 +286,15 @@ def step_goal(rows: list[Row], groups: Sequence[str] = tuple(TIER_REFERENCES)) -
         (
             r.group,
             r.method,
-            _us(r.median_us),
+            microseconds(r.median_us),
             f"{r.median_us / kinematics:.2f}",
             "yes" if r.median_us <= STEP_GOAL * kinematics else "no",
         )
         for r in chosen
     ]
     header = ("group", "method", "step median [us]", "/ FK+J", f"within {STEP_GOAL:g}x")
-    head = f"{name}: {_us(kinematics)} us median."
-    return [head, "", *_table(header, lines)] if lines else [head]
-
-
-def dof_growth(rows: list[Row]) -> list[str]:
-    """Median per DOF and method, and the growth from the fewest to the most joints."""
-    chosen = [r for r in rows if r.group == "dof-scaling" and "dof" in r.extra]
-    if not chosen:
-        return []
-    dofs = sorted({int(r.extra["dof"]) for r in chosen})
-    methods = sorted({r.method for r in chosen}, key=lambda m: m != CRITIC)
-    median = {(r.method, int(r.extra["dof"])): r.median_us for r in chosen}
-    lines: list[Sequence[object]] = [
-        (dof, *(_us(median[(m, dof)]) if (m, dof) in median else "" for m in methods)) for dof in dofs
-    ]
-    lo, hi = dofs[0], dofs[-1]
-    growth, slope = [], []
-    for m in methods:
-        if (m, lo) in median and (m, hi) in median:
-            growth.append(f"x{median[(m, hi)] / median[(m, lo)]:.3f}")
-            slope.append(f"{1e3 * (median[(m, hi)] - median[(m, lo)]) / (hi - lo):.1f}")
-        else:
-            growth.append("")
-            slope.append("")
-    lines.append((f"growth {lo} -> {hi}", *growth))
-    lines.append(("ns per extra joint", *slope))
-    return _table(("DOF", *(f"{m} [us]" for m in methods)), lines)
-
-
-def training_table(rows: list[Row]) -> list[str]:
-    """Wall time and throughput of the training benchmarks."""
-    chosen = sorted(
-        (r for r in rows if r.group == "training"), key=lambda r: (r.extra.get("cost", ""), r.median_us)
-    )
-    lines = [
-        (
-            r.extra.get("cost", ""),
-            r.extra.get("targets", ""),
-            f"{r.median_us / 1e6:.2f}",
-            f"{float(r.extra.get('targets_per_s', float('nan'))):.0f}",
-            r.rounds,
-        )
-        for r in chosen
-    ]
-    return _table(("cost", "targets", "median [s]", "targets/s", "rounds"), lines) if lines else []
+    head = f"{name}: {microseconds(kinematics)} us median."
+    return [head, "", *markdown_table(header, lines)] if lines else [head]
 
 
 def machine_line(meta: dict[str, Any]) -> str:
@@ -332,6 +307,23 @@ def machine_line(meta: dict[str, Any]) -> str:
         f"Python {info.get('python_version', '?')}; {meta.get('datetime', '?')}; "
         f"commit {str(commit.get('id', '?'))[:10]}{' (dirty)' if commit.get('dirty') else ''}"
     )
+
+
+def section(path: str | Path, name: str) -> tuple[list[str], dict[str, Any]]:
+    """The table of the section ``name`` of :data:`SECTIONS` of a benchmark run, and the run's machine.
+
+    Raises:
+        InvalidInputError: No such section (the message lists them).
+        BenchmarkFileError: The file is not a benchmark run (:func:`load`), or it timed none of
+            the section's benchmarks.
+    """
+    if name not in SECTIONS:
+        raise InvalidInputError(f"no bench-report section {name!r}; the sections are {', '.join(SECTIONS)}")
+    rows, meta = load(path)
+    table = SECTIONS[name](rows)
+    if not table:
+        raise BenchmarkFileError(str(path), f"times none of the benchmarks of section {name!r}")
+    return table, meta
 
 
 def render(rows: list[Row], meta: dict[str, Any]) -> str:
@@ -361,7 +353,15 @@ def render(rows: list[Row], meta: dict[str, Any]) -> str:
     training = training_table(rows)
     if training:
         out += ["### training", "", *training, ""]
+    for title, table in (
+        ("clearance queries", clearance_table(rows)),
+        ("training per cost (300 targets)", clearance_training(rows)),
+        ("steps in a scene", scene_steps(rows)),
+    ):
+        if table:
+            out += [f"### {title}", "", *table, ""]
     shown = {*REFERENCES, "dof-scaling", "training", KINEMATICS[0], POSE, POSE_KINEMATICS[0]}
+    shown |= {CLEARANCE, CLEARANCE_TRAINING, SCENE_STEPS}
     others = sorted({r.group for r in rows} - shown)
     for group in others:
         out += [f"### {group}", "", *point_table(rows, group), ""]
