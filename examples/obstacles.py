@@ -1,18 +1,22 @@
 """Obstacles and self-collision: a scene, the clearance, and the checks of the README's table.
 
-    python examples/obstacles.py [--configurations 200] [--snac]
+    python examples/obstacles.py [--configurations 200] [--snac] [--json FILE]
 
 Builds the PowerCube among four obstacles with self-collision, prints its
 clearance, then checks (on seeded random configurations) the distances and
 witness points against MuJoCo's ``mj_geomDistance``, the gradients against
 central differences, and how far the Panda's capsules fall below its meshes.
 With ``--snac``, tiny critics of the joint-limit and the clearance cost run
-past a ball from collision-free starts.
+past a ball from collision-free starts. With ``--json``, the figures are also
+written as a table file (``powercube_snac.tables``): the obstacles page shows
+``docs/results/obstacle-checks.json``, written by
+``python examples/obstacles.py --snac --json docs/results/obstacle-checks.json``.
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 import tempfile
 import warnings
 from pathlib import Path
@@ -22,6 +26,7 @@ import numpy as np
 import powercube_snac as ps
 from powercube_snac.scenes import Box, Capsule, CollisionWorld, Plane, Scene, Sphere
 from powercube_snac.scenes.mujoco_twin import mujoco_distances
+from powercube_snac.tables import Column, Table, write_tables
 
 SCENE = Scene(
     [
@@ -34,7 +39,7 @@ SCENE = Scene(
 )
 
 
-def against_mujoco(world: CollisionWorld, Q: np.ndarray) -> None:
+def against_mujoco(world: CollisionWorld, Q: np.ndarray) -> list[tuple[str, float]]:
     """Largest differences from MuJoCo: distances (separated, penetrating) and obstacle witness points."""
     separated, penetrating, points, counts = 0.0, 0.0, 0.0, [0, 0]
     for q in Q:
@@ -50,6 +55,11 @@ def against_mujoco(world: CollisionWorld, Q: np.ndarray) -> None:
     print(f"vs MuJoCo: distances of {counts[0]} separated pairs within {separated:.1e} m,")
     print(f"  penetration depths of {counts[1]} pairs within {penetrating:.1e} m,")
     print(f"  witness points of separated obstacle pairs within {points:.1e} m")
+    return [
+        (f"distances vs MuJoCo `mj_geomDistance`, {counts[0]} separated pairs [m]", separated),
+        (f"penetration depths vs MuJoCo, {counts[1]} pairs [m]", penetrating),
+        ("witness points vs MuJoCo, separated obstacle pairs (every kind vs box and cylinder) [m]", points),
+    ]
 
 
 def central_differences(world: CollisionWorld, q: np.ndarray, step: float) -> np.ndarray:
@@ -61,7 +71,7 @@ def central_differences(world: CollisionWorld, q: np.ndarray, step: float) -> np
     return np.stack(columns, axis=1)
 
 
-def against_differences(world: CollisionWorld, Q: np.ndarray, h: float = 1e-6) -> None:
+def against_differences(world: CollisionWorld, Q: np.ndarray, h: float = 1e-6) -> tuple[str, float]:
     """Largest gradient error against central differences, where the nearest features do not switch."""
     worst, checked, total = 0.0, 0, 0
     for q in Q:
@@ -73,9 +83,11 @@ def against_differences(world: CollisionWorld, Q: np.ndarray, h: float = 1e-6) -
         checked, total = checked + int(smooth.sum()), total + len(smooth)
     print(f"gradient vs central differences (h = {h:g} rad): {checked} of {total} pairs,", end=" ")
     print(f"within {worst:.1e} m/rad")
+    what = f"gradient vs central differences (h = {h:g} rad), {checked} of {total} pair-configurations"
+    return f"{what} (the others switch features within ±h) [m/rad]", worst
 
 
-def panda_capsules(Q: np.ndarray) -> None:
+def panda_capsules(Q: np.ndarray) -> dict[str, float]:
     """How much closer the Panda's capsules are than its meshes (pairs outside the meshes)."""
     panda = ps.robots.example_robot("panda")
     capsules = Scene(SCENE.obstacles[:3], self_collision=True).world(panda)
@@ -89,9 +101,14 @@ def panda_capsules(Q: np.ndarray) -> None:
     median, largest = 1e3 * np.median(every), 1e3 * every.max()
     print(f"Panda capsules below the meshes: median {median:.1f} mm, at most {largest:.1f} mm;")
     print(f"  its clearance below the meshes': median {1e3 * np.median(lowest):.1f} mm")
+    return {
+        "capsule_median_mm": round(float(median), 1),
+        "capsule_max_mm": round(float(largest), 1),
+        "capsule_clearance_median_mm": round(float(1e3 * np.median(lowest)), 1),
+    }
 
 
-def snac_runs(centre: tuple[float, float, float], targets: int = 300, runs: int = 20) -> None:
+def snac_runs(centre: tuple[float, float, float], targets: int = 300, runs: int = 20) -> tuple[object, ...]:
     """Tiny SNAC critics, joint-limit and clearance cost, from collision-free starts past a ball."""
     robot, box = ps.powercube(), ps.paper_setup().box
     scene = Scene([Sphere(center=centre, radius=0.06)])
@@ -103,6 +120,7 @@ def snac_runs(centre: tuple[float, float, float], targets: int = 300, runs: int 
     rng = np.random.default_rng(6)
     free = [q for q in starts if scene.clearance(robot, q) > 0][:runs]
     goals = rng.uniform(*box, size=(runs, 3))
+    row: list[object] = [str(centre), 100 * inside]
     for cost in (ps.make_cost(robot, "joint-limit"), clearance):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ps.TrainingWarning)
@@ -117,12 +135,15 @@ def snac_runs(centre: tuple[float, float, float], targets: int = 300, runs: int 
             hits += lowest <= 0
             reached += np.linalg.norm(robot.position(q) - goal) < 0.01
         print(f"  {cost.name} critic: {hits} of {runs} runs enter the ball, {reached} end within 10 mm")
+        row += [int(hits), int(reached)]
+    return tuple(row)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--configurations", type=int, default=200, help="seeded configurations [200]")
     parser.add_argument("--snac", action="store_true", help="also train tiny SNAC critics (about a minute)")
+    parser.add_argument("--json", type=Path, help="also write the figures here, as a table file")
     args = parser.parse_args()
     robot = ps.powercube()
     world = SCENE.world(robot)
@@ -134,14 +155,22 @@ def main() -> None:
         assert Scene.load(SCENE.save(Path(folder) / "scene.json")) == SCENE
     rng = np.random.default_rng(11)
     Q = rng.uniform(robot.lower, robot.upper, size=(args.configurations, robot.nq))
-    against_mujoco(world, Q)
-    against_differences(world, Q[: max(1, args.configurations // 5)])
+    checks = against_mujoco(world, Q)
+    checks.append(against_differences(world, Q[: max(1, args.configurations // 5)]))
     panda = ps.robots.example_robot("panda")
     rng = np.random.default_rng(1)
-    panda_capsules(rng.uniform(panda.lower, panda.upper, size=(args.configurations, panda.nq)))
+    figures = panda_capsules(rng.uniform(panda.lower, panda.upper, size=(args.configurations, panda.nq)))
+    tables = {"checks": Table((Column("check"), Column("largest difference", ".1e")), tuple(checks))}
     if args.snac:
-        for centre in ((0.45, 0.1, 0.35), (0.55, -0.3, 0.45)):
-            snac_runs(centre)
+        rows = [snac_runs(centre) for centre in ((0.55, -0.3, 0.45), (0.45, 0.1, 0.35))]
+        columns = [Column("ball at"), Column("box configurations in collision [%]", ".0f")]
+        for cost in ("joint-limit", "clearance"):
+            columns += [Column(f"{cost} critic: runs into the ball"), Column(f"{cost} critic: within 10 mm")]
+        tables["first-stage"] = Table(tuple(columns), tuple(rows))
+    if args.json:
+        command = " ".join(["python examples/obstacles.py", *sys.argv[1:]])
+        figures["configurations"] = args.configurations
+        write_tables(args.json, command, tables, figures)
 
 
 if __name__ == "__main__":

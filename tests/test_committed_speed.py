@@ -9,6 +9,7 @@ file, so a new run that moves one fails here until the pages say the new figure.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import pytest
@@ -55,3 +56,30 @@ def test_the_steps_within_three_times_the_bare_kinematics() -> None:
     assert (sum(within_position), len(within_position)) == (9, 9)
     assert (sum(within_pose), len(within_pose)) == (7, 9)
     assert META["commit_info"]["id"].startswith("cb8f74d")
+
+
+EXTRA_FILE = Path(__file__).resolve().parents[1] / "docs" / "results" / "benchmark-extra.json"
+EXTRA, _ = bench_report.load(EXTRA_FILE)
+
+
+def test_the_compiled_snac_law_grows_by_the_smaller_factor_and_the_numpy_minima_are_flat() -> None:
+    """docs/speed.md: compiled, SNAC's law grows less from 7 to 100 joints than the SVD pseudoinverse's;
+    in numpy the fastest call of SNAC's law is within 10 % at every size (the medians are noise)."""
+    law = {(r.method, r.extra["dof"]): r.median_us for r in EXTRA if r.group == "dof-scaling"}
+    growth = {m: law[(m, 100)] / law[(m, 7)] for m in ("snac-compiled", "pinv-compiled")}
+    assert growth["snac-compiled"] < growth["pinv-compiled"]
+    slope = {m: (law[(m, 100)] - law[(m, 7)]) / 93 for m in ("snac-compiled", "pinv-compiled")}
+    assert slope["snac-compiled"] < slope["pinv-compiled"]
+    document = json.loads(EXTRA_FILE.read_text(encoding="utf-8"))
+    fastest = [b["stats"]["min"] for b in document["benchmarks"] if b["name"].endswith("-snac-numpy]")]
+    assert len(fastest) == 5 and max(fastest) < 1.1 * min(fastest)
+
+
+def test_the_clearance_cost_trains_slower_and_every_scene_step_costs_more() -> None:
+    """docs/obstacles.md: a scene makes every clearance-aware step dearer, and the training with it."""
+    training = {r.method: r.median_us for r in EXTRA if r.group == "clearance-training"}
+    assert training["train-clearance"] > training["train-joint-limit"]
+    steps = {(r.method, r.extra["scene"]): r.median_us for r in EXTRA if r.group == "clearance-steps"}
+    methods = {method for method, _ in steps}
+    assert len(methods) >= 4
+    assert all(steps[(m, "scene")] > steps[(m, "scene-free")] for m in methods)

@@ -11,7 +11,9 @@ from __future__ import annotations
 import contextlib
 import html
 import io
+import itertools
 import posixpath
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -21,6 +23,7 @@ import pytest
 from browsing import browser_or_skip
 from powercube_snac.commands import COMMANDS
 from powercube_snac.comparison.markdown import load_compare_json, selected_table
+from powercube_snac.tables import load_tables
 from powercube_snac.viewer.browser import open_page
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -101,16 +104,61 @@ def test_the_cut_tables_and_command_outputs_are_built_in(built_docs: Path) -> No
     assert html.escape(printed.getvalue().splitlines()[0]) in training
 
 
-def test_the_soak_table_is_the_committed_report(built_docs: Path, tmp_path: Path) -> None:
-    table = powercube_docs.soak_table(ROOT / "docs" / "results" / "soak.json")
+@pytest.mark.parametrize(
+    ("builder", "report", "bad", "refused"),
+    [
+        (
+            "soak_table",
+            "soak.json",
+            '{"per_controller": {"snac": {"episodes": 1}}}',
+            r"lacks snac\.non_finite",
+        ),
+        ("fuzz_table", "fuzz.json", '{"snac.step": 0}', r"bad counts for snac\.step"),
+    ],
+)
+def test_the_report_tables_are_the_committed_reports(
+    built_docs: Path, tmp_path: Path, builder: str, report: str, bad: str, refused: str
+) -> None:
+    """The soak and fuzz tables of the reliability page: every row's last cell, a bad report refused."""
+    build = getattr(powercube_docs, builder)
+    table = build(ROOT / "docs" / "results" / report)
     page = (built_docs / "reliability.html").read_text(encoding="utf-8")
-    rows = [line for line in table.splitlines() if line.startswith("| ")][1:]
+    rows = table.splitlines()[2:]
     assert len(rows) >= 7
     assert all(f"<td><p>{html.escape(row.split(' | ')[-1].rstrip(' |'))}</p></td>" in page for row in rows)
-    bad = tmp_path / "soak.json"
-    bad.write_text('{"per_controller": {"snac": {"episodes": 1}}}')
-    with pytest.raises(ValueError, match=r"lacks snac\.non_finite"):
-        powercube_docs.soak_table(bad)
+    (tmp_path / report).write_text(bad)
+    with pytest.raises(ValueError, match=refused):
+        build(tmp_path / report)
+
+
+#: The tables typed into the pages: reference tables (fields, errors, layers), no measured figure.
+REFERENCE_TABLES = {
+    "| key | what |",
+    "| layer | modules | what |",
+    "| to add | write | register in | the test that adds one |",
+    "| error | raised for |",
+}
+
+
+def test_no_results_table_is_typed_into_a_page() -> None:
+    """Every table of measured figures is generated from a committed run, none copied by hand."""
+    typed = []
+    for page in sorted((ROOT / "docs").rglob("*.md")):
+        if "_generated" in page.parts or "_build" in page.parts:
+            continue
+        lines = page.read_text(encoding="utf-8").splitlines()
+        for header, rule in itertools.pairwise(lines):
+            if header.lstrip().startswith("|") and re.fullmatch(r"\s*\|(\s*:?-+:?\s*\|)+\s*", rule):
+                typed += [] if header.strip() in REFERENCE_TABLES else [f"{page.name}: {header.strip()}"]
+    assert typed == []
+
+
+def test_the_table_files_are_built_in(built_docs: Path) -> None:
+    variants = load_tables(ROOT / "docs" / "results" / "tracking-variants.json")
+    tracking = (built_docs / "tracking.html").read_text(encoding="utf-8")
+    assert "docs/runs/tracking_variants.py" in variants.command and "tracking_variants.py" in tracking
+    first = variants.table("tracking-variants").rows[0]
+    assert f"{first[4]:.1f}" in tracking  # the shipped critic's worst path without the guard
 
 
 @pytest.mark.parametrize(

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import powercube_snac as ps
+from powercube_snac.tables import load_tables
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
@@ -54,7 +55,41 @@ def test_pose_example() -> None:
         assert position_mm < 0.1 * start and np.isfinite(angle_mrad)
 
 
-def test_obstacles_example() -> None:
-    out = run("obstacles.py", "--configurations", "3")
+def test_obstacles_example(tmp_path: Path) -> None:
+    out = run("obstacles.py", "--configurations", "3", "--json", str(tmp_path / "checks.json"))
     assert "powercube: 12 shapes, 42 self pairs, 86 pairs in the scene" in out
     assert "vs MuJoCo: distances of" in out and "Panda capsules below the meshes" in out
+    written = load_tables(tmp_path / "checks.json")
+    assert len(written.table("checks").rows) == 4 and written.figures["configurations"] == 3
+
+
+RUNS = EXAMPLES.parent / "docs" / "runs"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("script", "args", "table", "rows"),
+    [
+        ("training_variants.py", ["--targets", "300", "--sweep-targets", "300"], "training-variants", 14),
+        ("tracking_variants.py", ["--targets", "300"], "tracking-variants", 5),
+    ],
+)
+def test_the_docs_runs_write_their_table_files(
+    tmp_path: Path, script: str, args: list[str], table: str, rows: int
+) -> None:
+    """The scripts behind the docs' variant tables, with tiny budgets: a table file of every row."""
+    out = tmp_path / "t.json"
+    command = [sys.executable, str(RUNS / script), *args, "--json", str(out)]
+    done = subprocess.run(command, capture_output=True, text=True, check=False, timeout=900, cwd=RUNS)
+    assert done.returncode == 0, done.stderr
+    written = load_tables(out)
+    assert len(written.table(table).rows) == rows
+    assert written.command == f"python docs/runs/{script} {' '.join(args)} --json {out}"
+
+
+def test_the_any_robot_example_writes_a_table_file(tmp_path: Path) -> None:
+    out = tmp_path / "robots.json"
+    run("any_robot.py", "so101", "ur5", "--targets", "300", "--runs", "3", "--json", str(out))
+    robots = load_tables(out).table("robots")
+    assert [row[0] for row in robots.rows] == ["so101 (5)", "ur5 (6)"]
+    assert robots.columns[3].header == "median error after 30 steps [mm]"

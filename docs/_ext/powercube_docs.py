@@ -226,6 +226,25 @@ class TableDirective(SphinxDirective):
         return self.parse_text_to_nodes(caption + "\n\n" + table.markdown())
 
 
+class BenchTableDirective(SphinxDirective):
+    """One section of the ``bench-report`` of a committed benchmark run, with the machine it ran on."""
+
+    required_arguments = 1
+    has_content = False
+    option_spec: ClassVar[dict[str, Callable[[str], Any]]] = {"section": directives.unchanged_required}
+
+    def run(self) -> list[nodes.Node]:
+        """The section ``:section:`` of the run named by the argument (relative to ``docs/``)."""
+        source = DOCS / self.arguments[0]
+        self.env.note_dependency(str(source))
+        try:
+            table, meta = bench_report.section(source, self.options.get("section", ""))
+        except PowercubeSnacError as exc:
+            raise self.error(str(exc)) from exc
+        caption = f"Generated from `{self.arguments[0]}`. {bench_report.machine_line(meta)}:"
+        return self.parse_text_to_nodes(caption + "\n\n" + "\n".join(table))
+
+
 def result_role(
     name: str, rawtext: str, text: str, lineno: int, inliner: Any, options: Any = None, content: Any = None
 ) -> tuple[list[nodes.Node], list[nodes.system_message]]:
@@ -340,6 +359,8 @@ def write_result_tables(app: Sphinx) -> None:
         write_markdown(load_compare_json(DOCS / source), DOCS / folder)
     source, target = SOAK
     write_text_atomically(DOCS / target, soak_table(DOCS / source))
+    source, target = FUZZ
+    write_text_atomically(DOCS / target, fuzz_table(DOCS / source))
     for source, target in BENCHMARKS.items():
         write_text_atomically(DOCS / target, benchmarking.markdown(benchmarking.load_json(DOCS / source)))
     for source, target in STEP_BENCHMARKS.items():
@@ -389,6 +410,25 @@ def soak_table(path: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
+#: The committed fuzz counts (``PCSNAC_FUZZ_REPORT=F pytest tests/test_fuzz_*.py``) -> their table.
+FUZZ = ("results/fuzz.json", "_generated/fuzz.md")
+
+
+def fuzz_table(path: Path) -> str:
+    """The inputs tried per entry point as a Markdown table (a malformed report fails the build)."""
+    try:
+        counts = json.loads(path.read_text(encoding="utf-8"))
+        bad = [key for key, n in counts.items() if not isinstance(n, int) or isinstance(n, bool) or n < 1]
+    except (OSError, ValueError, AttributeError) as exc:
+        raise ValueError(f"{path} is not a fuzz report ({exc!r}); write it with PCSNAC_FUZZ_REPORT") from exc
+    if bad or not counts:
+        which = ", ".join(bad) or "every entry point"
+        raise ValueError(f"{path} is not a fuzz report: bad counts for {which}")
+    lines = ["| entry point | inputs |", "|---|---|"]
+    lines += [f"| `{entry}` | {n} |" for entry, n in counts.items()]
+    return "\n".join(lines) + "\n"
+
+
 def start_environment(app: Sphinx, env: BuildEnvironment, docnames: list[str]) -> None:
     """The records of the commands shown (by page) and of the examples run in this build."""
     if not hasattr(env, "powercube_commands"):
@@ -432,6 +472,7 @@ def setup(app: Sphinx) -> dict[str, Any]:
     app.add_directive("api-members", ApiMembersDirective)
     app.add_directive("results-table", ResultsTableDirective)
     app.add_directive("table-file", TableDirective)
+    app.add_directive("bench-table", BenchTableDirective)
     app.add_role("result", result_role)
     app.connect("builder-inited", write_result_tables)
     app.connect("autodoc-process-docstring", escape_absolute_values)
