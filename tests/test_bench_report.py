@@ -228,3 +228,16 @@ def test_a_section_not_in_the_run_or_unknown_is_refused(run_file: Path) -> None:
         bench_report.section(run_file, "tables")
     growth, _ = bench_report.section(run_file, "dof-scaling")
     assert growth[0].startswith("| DOF | snac [us]")
+
+
+def test_the_throughput_section_shows_the_speedup_and_the_load(tmp_path: Path) -> None:
+    benchmarks = [
+        entry(
+            "engine", "engine", "", 4e6, workers=2, jobs=8, load_average_before=0.3, speedup_vs_1_worker=1.9
+        ),
+        entry("engine", "engine", "", 7.6e6, workers=1, jobs=8, load_average_before=0.2),
+    ]
+    path = tmp_path / "engine.json"
+    path.write_text(json.dumps({"benchmarks": benchmarks}))
+    table, _ = bench_report.section(path, "throughput")
+    assert table[2:] == ["| engine | 1 | 8 | 7.60 |  | 0.20 |", "| engine | 2 | 8 | 4.00 | 1.90 | 0.30 |"]

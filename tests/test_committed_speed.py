@@ -83,3 +83,13 @@ def test_the_clearance_cost_trains_slower_and_every_scene_step_costs_more() -> N
     methods = {method for method, _ in steps}
     assert len(methods) >= 4
     assert all(steps[(m, "scene")] > steps[(m, "scene-free")] for m in methods)
+
+
+@pytest.mark.parametrize(("run", "clears"), [("benchmark-engine", True), ("benchmark-engine-rerun", False)])
+def test_the_engine_speedups_the_benchmark_page_reads(run: str, clears: bool) -> None:
+    """docs/benchmark.md: the first run's 2-worker speedups clear 1.7 in both benchmarks; the rerun's not."""
+    rows, _ = bench_report.load(EXTRA_FILE.parent / f"{run}.json")
+    speedups = [r.extra["speedup_vs_1_worker"] for r in rows if "speedup_vs_1_worker" in r.extra]
+    assert len(speedups) == 2
+    assert all(s >= 1.7 for s in speedups) is clears
+    assert any(s >= 1.7 for s in speedups) is clears

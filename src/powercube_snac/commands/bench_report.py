@@ -33,12 +33,14 @@ from .bench_sections import (
     CRITIC,
     SCENE_STEPS,
     SECTIONS,
+    THROUGHPUT,
     clearance_table,
     clearance_training,
     dof_growth,
     markdown_table,
     microseconds,
     scene_steps,
+    throughput,
     training_table,
 )
 
@@ -357,11 +359,12 @@ def render(rows: list[Row], meta: dict[str, Any]) -> str:
         ("clearance queries", clearance_table(rows)),
         ("training per cost (300 targets)", clearance_training(rows)),
         ("steps in a scene", scene_steps(rows)),
+        ("throughput of the engine", throughput(rows)),
     ):
         if table:
             out += [f"### {title}", "", *table, ""]
     shown = {*REFERENCES, "dof-scaling", "training", KINEMATICS[0], POSE, POSE_KINEMATICS[0]}
-    shown |= {CLEARANCE, CLEARANCE_TRAINING, SCENE_STEPS}
+    shown |= {CLEARANCE, CLEARANCE_TRAINING, SCENE_STEPS, *THROUGHPUT}
     others = sorted({r.group for r in rows} - shown)
     for group in others:
         out += [f"### {group}", "", *point_table(rows, group), ""]

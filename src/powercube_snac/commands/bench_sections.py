@@ -1,4 +1,4 @@
-"""The tables of a benchmark run that stand alone: DOF scaling, training, clearance, steps in a scene.
+"""The stand-alone tables of a benchmark run: DOF scaling, training, clearance, scenes, throughput.
 
 ``bench-report`` (:mod:`.bench_report`) prints them after the Tables III/IV
 tiers; the docs take one at a time (:func:`.bench_report.section`).
@@ -118,6 +118,30 @@ def scene_steps(rows: list[Row]) -> list[str]:
     return markdown_table(header, lines) if lines else []
 
 
+#: The groups of the engine's throughput benchmarks: its own jobs, and the benchmark command's sweep.
+THROUGHPUT = ("engine", "benchmark-sweep")
+
+
+def throughput(rows: list[Row]) -> list[str]:
+    """Each throughput benchmark's median round per worker count, its speedup and the machine's load."""
+    chosen = sorted(
+        (r for r in rows if r.group in THROUGHPUT), key=lambda r: (r.group, r.extra.get("workers", 0))
+    )
+    lines = [
+        (
+            r.group,
+            r.extra.get("workers", ""),
+            r.extra.get("jobs", ""),
+            f"{r.median_us / 1e6:.2f}",
+            f"{r.extra['speedup_vs_1_worker']:.2f}" if "speedup_vs_1_worker" in r.extra else "",
+            f"{r.extra.get('load_average_before', float('nan')):.2f}",
+        )
+        for r in chosen
+    ]
+    header = ("benchmark", "workers", "jobs", "median round [s]", "speedup vs 1 worker", "load before")
+    return markdown_table(header, lines) if lines else []
+
+
 #: The sections of the report one can take alone (the docs' ``bench-table`` directive): name -> table.
 SECTIONS = {
     "dof-scaling": dof_growth,
@@ -125,4 +149,5 @@ SECTIONS = {
     "clearance": clearance_table,
     "clearance-training": clearance_training,
     "scene-steps": scene_steps,
+    "throughput": throughput,
 }
