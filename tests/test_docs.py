@@ -154,11 +154,15 @@ def test_no_results_table_is_typed_into_a_page() -> None:
 
 
 def test_the_table_files_are_built_in(built_docs: Path) -> None:
+    """A ``table-file`` table's cells and the command that wrote it are on its page."""
     variants = load_tables(ROOT / "docs" / "results" / "tracking-variants.json")
     tracking = (built_docs / "tracking.html").read_text(encoding="utf-8")
-    assert "docs/runs/tracking_variants.py" in variants.command and "tracking_variants.py" in tracking
-    first = variants.table("tracking-variants").rows[0]
-    assert f"{first[4]:.1f}" in tracking  # the shipped critic's worst path without the guard
+    assert "docs/runs/tracking_variants.py" in variants.command
+    assert '<span class="pre">docs/runs/tracking_variants.py</span>' in tracking
+    table = variants.table("tracking-variants")
+    for row in table.rows:
+        cells = [column.cell(value) for column, value in zip(table.columns, row)]
+        assert all(f"<td><p>{html.escape(cell)}</p></td>" in tracking for cell in cells[2:]), row
 
 
 @pytest.mark.parametrize(

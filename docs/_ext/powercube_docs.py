@@ -18,7 +18,7 @@
 * ``table-file``: a table of a committed table file (``{table-file} results/training-variants.json``
   with ``:name:``), written by the run it names (:mod:`powercube_snac.tables`);
   the ``result`` role shows one of its figures in the text
-  (``{result}`results/obstacle-geometry.json capsule_median_mm```).
+  (``{result}`results/obstacle-checks.json capsule_median_mm```).
 * At the end of reading, every name of ``powercube_snac.__all__`` (and of the
   public subpackages' ``__all__``) must have an API entry and every command a
   ``command-help``: a missing one is a warning, so ``-W`` fails the build.
@@ -206,43 +206,48 @@ class ResultsTableDirective(SphinxDirective):
         return self.parse_text_to_nodes(text)
 
 
-class TableDirective(SphinxDirective):
+class _CommittedRunDirective(SphinxDirective):
+    """A table of the committed run named by the argument (relative to ``docs/``), under a caption."""
+
+    required_arguments = 1
+    has_content = False
+
+    def run(self) -> list[nodes.Node]:
+        """The caption and the table; a bad file or option is an error of the page."""
+        source = DOCS / self.arguments[0]
+        self.env.note_dependency(str(source))
+        try:
+            caption, table = self.render(source)
+        except PowercubeSnacError as exc:
+            raise self.error(str(exc)) from exc
+        return self.parse_text_to_nodes(f"Generated from `{self.arguments[0]}`{caption}:\n\n{table}")
+
+    def render(self, source: Path) -> tuple[str, str]:
+        """The rest of the caption and the table's Markdown."""
+        raise NotImplementedError
+
+
+class TableDirective(_CommittedRunDirective):
     """A table of a committed table file, with the command that wrote it."""
 
-    required_arguments = 1
-    has_content = False
     option_spec: ClassVar[dict[str, Callable[[str], Any]]] = {"name": directives.unchanged_required}
 
-    def run(self) -> list[nodes.Node]:
-        """The table ``:name:`` of the file named by the argument (relative to ``docs/``)."""
-        source = DOCS / self.arguments[0]
-        self.env.note_dependency(str(source))
-        try:
-            document = load_tables(source)
-            table = document.table(self.options.get("name", ""))
-        except PowercubeSnacError as exc:
-            raise self.error(str(exc)) from exc
-        caption = f"Generated from `{self.arguments[0]}`, written by `{document.command}`:"
-        return self.parse_text_to_nodes(caption + "\n\n" + table.markdown())
+    def render(self, source: Path) -> tuple[str, str]:
+        """The table ``:name:`` of the file."""
+        document = load_tables(source)
+        table = document.table(self.options.get("name", ""))
+        return f", written by `{document.command}`", table.markdown()
 
 
-class BenchTableDirective(SphinxDirective):
+class BenchTableDirective(_CommittedRunDirective):
     """One section of the ``bench-report`` of a committed benchmark run, with the machine it ran on."""
 
-    required_arguments = 1
-    has_content = False
     option_spec: ClassVar[dict[str, Callable[[str], Any]]] = {"section": directives.unchanged_required}
 
-    def run(self) -> list[nodes.Node]:
-        """The section ``:section:`` of the run named by the argument (relative to ``docs/``)."""
-        source = DOCS / self.arguments[0]
-        self.env.note_dependency(str(source))
-        try:
-            table, meta = bench_report.section(source, self.options.get("section", ""))
-        except PowercubeSnacError as exc:
-            raise self.error(str(exc)) from exc
-        caption = f"Generated from `{self.arguments[0]}`. {bench_report.machine_line(meta)}:"
-        return self.parse_text_to_nodes(caption + "\n\n" + "\n".join(table))
+    def render(self, source: Path) -> tuple[str, str]:
+        """The section ``:section:`` of the run."""
+        table, meta = bench_report.section(source, self.options.get("section", ""))
+        return f". {bench_report.machine_line(meta)}", "\n".join(table)
 
 
 def result_role(

@@ -160,6 +160,7 @@ def write_tables(
     Returns:
         The path written.
     """
+    check_figures(figures or {})
     document = {
         "format": FORMAT,
         "version": VERSION,
@@ -173,7 +174,6 @@ def write_tables(
         },
         "figures": dict(figures or {}),
     }
-    check_figures(figures or {})
     return write_text_atomically(path, json.dumps(document, indent=1, allow_nan=False) + "\n")
 
 

@@ -27,22 +27,7 @@ from typing import Any
 from .. import paper
 from ..exceptions import BenchmarkFileError, InvalidInputError
 from ..files import write_text_atomically
-from .bench_sections import (
-    CLEARANCE,
-    CLEARANCE_TRAINING,
-    CRITIC,
-    SCENE_STEPS,
-    SECTIONS,
-    THROUGHPUT,
-    clearance_table,
-    clearance_training,
-    dof_growth,
-    markdown_table,
-    microseconds,
-    scene_steps,
-    throughput,
-    training_table,
-)
+from .bench_sections import CRITIC, SECTIONS, markdown_table, microseconds
 
 #: Tiers in report order; a tier ratio is only taken between two methods of one tier.
 TIERS: tuple[str, ...] = ("numpy", "compiled", "qp")
@@ -322,7 +307,7 @@ def section(path: str | Path, name: str) -> tuple[list[str], dict[str, Any]]:
     if name not in SECTIONS:
         raise InvalidInputError(f"no bench-report section {name!r}; the sections are {', '.join(SECTIONS)}")
     rows, meta = load(path)
-    table = SECTIONS[name](rows)
+    table = SECTIONS[name].table(rows)
     if not table:
         raise BenchmarkFileError(str(path), f"times none of the benchmarks of section {name!r}")
     return table, meta
@@ -349,22 +334,12 @@ def render(rows: list[Row], meta: dict[str, Any]) -> str:
         pose_goal = step_goal(rows, (POSE,))
         if pose_goal:
             out += ["### pose step against the bare 6-D kinematics", "", *pose_goal, ""]
-    growth = dof_growth(rows)
-    if growth:
-        out += ["### dof-scaling (control law given x and J)", "", *growth, ""]
-    training = training_table(rows)
-    if training:
-        out += ["### training", "", *training, ""]
-    for title, table in (
-        ("clearance queries", clearance_table(rows)),
-        ("training per cost (300 targets)", clearance_training(rows)),
-        ("steps in a scene", scene_steps(rows)),
-        ("throughput of the engine", throughput(rows)),
-    ):
+    for part in SECTIONS.values():
+        table = part.table(rows)
         if table:
-            out += [f"### {title}", "", *table, ""]
-    shown = {*REFERENCES, "dof-scaling", "training", KINEMATICS[0], POSE, POSE_KINEMATICS[0]}
-    shown |= {CLEARANCE, CLEARANCE_TRAINING, SCENE_STEPS, *THROUGHPUT}
+            out += [f"### {part.title}", "", *table, ""]
+    shown = {*REFERENCES, KINEMATICS[0], POSE, POSE_KINEMATICS[0]}
+    shown |= {group for part in SECTIONS.values() for group in part.groups}
     others = sorted({r.group for r in rows} - shown)
     for group in others:
         out += [f"### {group}", "", *point_table(rows, group), ""]

@@ -6,7 +6,8 @@ tiers; the docs take one at a time (:func:`.bench_report.section`).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
@@ -142,12 +143,29 @@ def throughput(rows: list[Row]) -> list[str]:
     return markdown_table(header, lines) if lines else []
 
 
-#: The sections of the report one can take alone (the docs' ``bench-table`` directive): name -> table.
+@dataclass(frozen=True)
+class Section:
+    """A table of the report that stands alone.
+
+    Attributes:
+        title: Its heading in the report.
+        groups: The benchmark groups it shows (the report gives them no table of their own).
+        table: Its Markdown lines from the run's rows (none if the run timed none of its groups).
+    """
+
+    title: str
+    groups: tuple[str, ...]
+    table: Callable[[list[Row]], list[str]]
+
+
+#: The sections of the report one can take alone (the docs' ``bench-table`` directive), in report order.
 SECTIONS = {
-    "dof-scaling": dof_growth,
-    "training": training_table,
-    "clearance": clearance_table,
-    "clearance-training": clearance_training,
-    "scene-steps": scene_steps,
-    "throughput": throughput,
+    "dof-scaling": Section("dof-scaling (control law given x and J)", ("dof-scaling",), dof_growth),
+    "training": Section("training", ("training",), training_table),
+    "clearance": Section("clearance queries", (CLEARANCE,), clearance_table),
+    "clearance-training": Section(
+        "training per cost (300 targets)", (CLEARANCE_TRAINING,), clearance_training
+    ),
+    "scene-steps": Section("steps in a scene", (SCENE_STEPS,), scene_steps),
+    "throughput": Section("throughput of the engine", THROUGHPUT, throughput),
 }
