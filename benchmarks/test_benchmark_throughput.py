@@ -2,26 +2,38 @@
 
 Each round runs the same small grid (:data:`GRID`: the PowerCube, the position
 task, both costs, four controllers with their tuning, the optimum of one target per
-group) through :func:`~powercube_snac.benchmarking.run_benchmark` with no store, on a
-cluster started before the timing and warmed by one untimed round. So a round times
-the sweep as the command runs it: its three rounds of jobs (the tuned cells wait for
-their tuning), the pickling and the scheduling. The 2-worker benchmark's
-``extra_info["speedup_vs_1_worker"]`` is the ratio of the medians (the issue asks
->= 1.7 on 2 cores); the load average before and after is recorded beside it::
+group) through :func:`~powercube_snac.benchmarking.run_benchmark` with no store. Both
+clusters are started before the timing and warmed by one untimed round, then timed
+in interleaved pairs (:mod:`throughput`). So a round times the sweep as the command
+runs it: its three rounds of jobs (the tuned cells wait for their tuning), the
+pickling and the scheduling. The second benchmark of each pair carries
+``extra_info["speedup_vs_1_worker"]``, the ratio of the pair's medians (the issue
+asks >= 1.7 on 2 cores); the load average before and after is recorded beside it::
 
     pytest benchmarks/test_benchmark_throughput.py --benchmark-only --benchmark-json sweep.json
 """
 
 from __future__ import annotations
 
+import functools
 import json
 import os
+from collections.abc import Iterator
 
 import pytest
 
-from powercube_snac.benchmarking import Settings, load_arms, run_benchmark, to_json, without_timing
-from powercube_snac.engine import ENGINE_MISSING, make_executor
+from powercube_snac.benchmarking import (
+    Arm,
+    Benchmark,
+    Settings,
+    load_arms,
+    run_benchmark,
+    to_json,
+    without_timing,
+)
+from powercube_snac.engine import ENGINE_MISSING, Executor
 from powercube_snac.tasks import as_task
+from throughput import IDS, ORDER, ROUNDS, Pairs, clusters
 
 pytestmark = [
     pytest.mark.benchmark(group="benchmark-sweep", disable_gc=False),
@@ -36,32 +48,39 @@ GRID = {
     "settings": Settings(targets=20, steps=100, optimal_targets=1, tuning_runs=1),
 }
 
-#: Median round time [s] and the table by worker count, in this session.
-_MEDIANS: dict[int, float] = {}
-_TABLES: dict[int, str] = {}
+_PAIRS = Pairs()
 
 
-@pytest.mark.parametrize("workers", [1, 2])
-def test_benchmark_sweep_throughput(benchmark, workers: int) -> None:
-    arms = load_arms(["powercube"])
+@functools.cache
+def arms() -> list[Arm]:
+    """The grid's arm, loaded once (by the untimed warm-up round)."""
+    return load_arms(["powercube"])
+
+
+def sweep(executor: Executor) -> Benchmark:
+    """The grid's sweep on ``executor``."""
+    return run_benchmark(arms(), **GRID, executor=executor)
+
+
+@pytest.fixture(scope="module")
+def executors() -> Iterator[dict[int, Executor]]:
+    with clusters(sweep) as started:
+        yield started
+
+
+@pytest.mark.parametrize(("pair", "workers"), ORDER, ids=IDS)
+def test_benchmark_sweep_throughput(
+    benchmark, executors: dict[int, Executor], pair: int, workers: int
+) -> None:
     load_before = os.getloadavg()[0]
-    with make_executor("dask", workers=workers) as executor:
-        bench = benchmark.pedantic(
-            run_benchmark, args=(arms,), kwargs={**GRID, "executor": executor}, rounds=2, warmup_rounds=1
-        )
-    median = benchmark.stats.stats.median
+    bench = benchmark.pedantic(sweep, args=(executors[workers],), rounds=ROUNDS, iterations=1)
     table = json.dumps(without_timing(to_json(bench, executor="", package="")), sort_keys=True)
-    _MEDIANS[workers], _TABLES[workers] = median, table
-    benchmark.extra_info.update(
-        {
-            "workers": workers,
-            "jobs": bench.jobs["computed"],
-            "cells": len(bench.cells),
-            "cores": os.cpu_count(),
-            "load_average_before": load_before,
-            "load_average_after": os.getloadavg()[0],
-        }
+    _PAIRS.record(
+        benchmark,
+        pair,
+        workers,
+        table,
+        jobs=bench.jobs["computed"],
+        cells=len(bench.cells),
+        load_average_before=load_before,
     )
-    if workers > 1 and 1 in _MEDIANS:
-        benchmark.extra_info["speedup_vs_1_worker"] = _MEDIANS[1] / median
-        assert table == _TABLES[1]  # the same table whatever the number of workers

@@ -1,13 +1,16 @@
 """Throughput of the engine: the same jobs on a local cluster of 2 workers against 1, in one session.
 
 Each job is CPU-bound package work (seeded random-target runs of the minimum-norm
-baseline on the PowerCube, built in the worker). Each round maps the same
-:data:`JOBS` jobs over a cluster started before the timing and warmed by one untimed
-round (the workers' imports), so a round times the jobs, their pickling and the
-scheduling. The 2-worker benchmark's ``extra_info["speedup_vs_1_worker"]`` is the
-ratio of the medians (the issue asks >= 1.7 on 2 cores); the load average before and
-after each benchmark is recorded beside it, since other processes on the machine
-take cores from the workers::
+baseline on the PowerCube, built in the worker). Both clusters are started before
+the timing and warmed by one untimed round (the workers' imports); the benchmarks
+then time them in interleaved pairs (:mod:`throughput`), so a round times the
+:data:`JOBS` jobs, their pickling and the scheduling. The second benchmark of each
+pair carries ``extra_info["speedup_vs_1_worker"]``, the ratio of the pair's medians
+(the issue asks >= 1.7 on 2 cores); the load average before and after each benchmark
+is recorded beside it, since other processes on the machine take cores from the
+workers. Beside them, the machine's own ceiling: the same jobs, then pure Python
+arithmetic (:func:`spin`), on a plain process pool of 1 and 2 processes (groups
+``process-pool`` and ``process-pool-spin``), timed in the same pairs::
 
     pytest benchmarks/test_engine_throughput.py --benchmark-only --benchmark-json engine.json
 """
@@ -15,12 +18,17 @@ take cores from the workers::
 from __future__ import annotations
 
 import os
+from collections.abc import Callable, Iterator
+from concurrent.futures import ProcessPoolExecutor
+from contextlib import ExitStack
+from multiprocessing import get_context
 
 import pytest
 
 import powercube_snac as ps
-from powercube_snac.engine import ENGINE_MISSING, make_executor
+from powercube_snac.engine import ENGINE_MISSING, Executor
 from powercube_snac.experiments.positioning import random_targets
+from throughput import IDS, ORDER, ROUNDS, WORKERS, Pairs, clusters
 
 pytestmark = [
     pytest.mark.benchmark(group="engine", disable_gc=False),
@@ -31,10 +39,10 @@ pytestmark = [
 JOBS = 8
 #: Random-target runs of 150 steps per job.
 RUNS = 16
+#: Iterations of :func:`spin`.
+SPIN = 1_500_000
 
-#: Median round time [s] and results by worker count, in this session.
-_MEDIANS: dict[int, float] = {}
-_RESULTS: dict[int, list[float]] = {}
+_PAIRS = Pairs()
 
 
 def block(seed: int) -> float:
@@ -44,26 +52,78 @@ def block(seed: int) -> float:
     return float(sum(t.cost for t in result.trajectories))
 
 
-@pytest.mark.parametrize("workers", [1, 2])
-def test_local_cluster_throughput(benchmark, workers: int) -> None:
+def one_round(executor: Executor) -> list[float]:
+    """The :data:`JOBS` jobs on ``executor``."""
+    return executor.map(block, list(range(JOBS)))
+
+
+def spin(seed: int) -> int:
+    """Pure Python arithmetic of the same order of time as a block: no numpy, no memory traffic."""
+    total = seed
+    for i in range(SPIN):
+        total += i * i
+    return total
+
+
+def pool_round(pool: ProcessPoolExecutor, job: Callable[[int], object]) -> list[object]:
+    """The :data:`JOBS` jobs ``job(0..JOBS-1)`` on ``pool``, handed out one at a time."""
+    return list(pool.map(job, range(JOBS), chunksize=1))
+
+
+@pytest.fixture(scope="module")
+def executors() -> Iterator[dict[int, Executor]]:
+    with clusters(one_round) as started:
+        yield started
+
+
+@pytest.mark.parametrize(("pair", "workers"), ORDER, ids=IDS)
+def test_local_cluster_throughput(benchmark, executors: dict[int, Executor], pair: int, workers: int) -> None:
     load_before = os.getloadavg()[0]
-    with make_executor("dask", workers=workers) as executor:
-        results = benchmark.pedantic(
-            executor.map, args=(block, list(range(JOBS))), rounds=3, warmup_rounds=1, iterations=1
-        )
-    median = benchmark.stats.stats.median
-    _MEDIANS[workers], _RESULTS[workers] = median, results
-    benchmark.extra_info.update(
-        {
-            "workers": workers,
-            "jobs": JOBS,
-            "runs_per_job": RUNS,
-            "jobs_per_s": JOBS / median,
-            "cores": os.cpu_count(),
-            "load_average_before": load_before,
-            "load_average_after": os.getloadavg()[0],
-        }
+    results = benchmark.pedantic(one_round, args=(executors[workers],), rounds=ROUNDS, iterations=1)
+    _PAIRS.record(
+        benchmark,
+        pair,
+        workers,
+        results,
+        jobs=JOBS,
+        runs_per_job=RUNS,
+        jobs_per_s=JOBS / benchmark.stats.stats.median,
+        load_average_before=load_before,
     )
-    if workers > 1 and 1 in _MEDIANS:
-        benchmark.extra_info["speedup_vs_1_worker"] = _MEDIANS[1] / median
-        assert results == _RESULTS[1]  # the same numbers whatever the number of workers
+
+
+@pytest.fixture(scope="module")
+def pools() -> Iterator[dict[int, ProcessPoolExecutor]]:
+    """A plain process pool per worker count (spawned, warmed): the machine's own ceiling, no engine."""
+    with ExitStack() as stack:
+        started = {
+            n: stack.enter_context(ProcessPoolExecutor(n, mp_context=get_context("spawn"))) for n in WORKERS
+        }
+        for pool in started.values():
+            pool_round(pool, block)
+            pool_round(pool, spin)
+        yield started
+
+
+_POOL_PAIRS = {"process-pool": Pairs(), "process-pool-spin": Pairs()}
+
+
+@pytest.mark.parametrize("group", list(_POOL_PAIRS))
+@pytest.mark.parametrize(("pair", "workers"), ORDER, ids=IDS)
+def test_process_pool_throughput(
+    benchmark, pools: dict[int, ProcessPoolExecutor], group: str, pair: int, workers: int
+) -> None:
+    """The ceiling: the same blocks, then pure arithmetic, on 1 and 2 bare processes of this machine.
+
+    If 2 processes of pure arithmetic with nothing to share are not 1.7 x one, no engine's
+    workers can be: the machine's two cores do not run two processes at twice one's speed.
+    """
+    benchmark.group = group
+    job = block if group == "process-pool" else spin
+    load_before = os.getloadavg()[0]
+    results = benchmark.pedantic(pool_round, args=(pools[workers], job), rounds=ROUNDS, iterations=1)
+    _POOL_PAIRS[group].record(
+        benchmark, pair, workers, results, jobs=JOBS, job=job.__name__, load_average_before=load_before
+    )
+    if group == "process-pool" and _PAIRS.results:
+        assert results == _PAIRS.results[ORDER[0]]  # the engine's numbers, computed without it

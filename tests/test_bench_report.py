@@ -240,4 +240,17 @@ def test_the_throughput_section_shows_the_speedup_and_the_load(tmp_path: Path) -
     path = tmp_path / "engine.json"
     path.write_text(json.dumps({"benchmarks": benchmarks}))
     table, _ = bench_report.section(path, "throughput")
-    assert table[2:] == ["| engine | 1 | 8 | 7.60 |  | 0.20 |", "| engine | 2 | 8 | 4.00 | 1.90 | 0.30 |"]
+    assert table[2:] == ["| engine | 0 | 8 | 7.60 | 4.00 | 1.90 | 0.20 / 0.30 |"]
+
+
+def test_the_throughput_section_gives_every_pair_its_speedup_and_their_median(tmp_path: Path) -> None:
+    rounds = {(0, 1): 6.0, (0, 2): 3.0, (1, 2): 4.0, (1, 1): 6.0, (2, 1): 9.0, (2, 2): 5.0}
+    benchmarks = [
+        entry("engine", "engine", "", seconds * 1e6, pair=pair, workers=workers, load_average_before=1)
+        for (pair, workers), seconds in rounds.items()
+    ]
+    path = tmp_path / "engine.json"
+    path.write_text(json.dumps({"benchmarks": benchmarks}))
+    table, _ = bench_report.section(path, "throughput")
+    speedups = [line.split(" | ")[5] for line in table[2:]]
+    assert speedups == ["2.00", "1.50", "1.80", "**1.80**"]  # each pair's own ratio, then the median

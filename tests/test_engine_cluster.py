@@ -26,6 +26,8 @@ from powercube_snac.engine import (
     run_jobs,
 )
 
+distributed = pytest.importorskip("distributed")
+
 pytestmark = [
     pytest.mark.slow,
     pytest.mark.skipif(ENGINE_MISSING is not None, reason="the distributed extra is not installed"),
@@ -59,6 +61,26 @@ def test_a_local_cluster_gives_the_in_process_results(
     with make_executor("dask", workers=workers) as executor:
         assert (executor.workers, executor.describe().startswith("dask: local cluster")) == (workers, True)
         assert _plain(run_jobs(blocks, executor=executor)) == expected
+
+
+def test_two_executors_open_at_once_each_watch_their_own_futures(
+    blocks: list[Job], expected: list, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Distributed's ``as_completed`` watches futures on the newest client's event loop unless told:
+    with two clusters open, the older executor's results came only on a poll (a 1-worker round of
+    the throughput benchmark took 5.0 s where it takes 1.5 s alone)."""
+    loops = []
+    watch = distributed.as_completed
+
+    def spy(futures: list, *args: object, **kwargs: object) -> object:
+        loops.append(kwargs.get("loop"))
+        return watch(futures, *args, **kwargs)
+
+    monkeypatch.setattr(distributed, "as_completed", spy)
+    with make_executor("dask", workers=1) as older, make_executor("dask", workers=1) as newer:
+        assert _plain(run_jobs(blocks, executor=older)) == expected
+        assert loops and all(loop is older.client.loop for loop in loops)
+        assert older.client.loop is not newer.client.loop
 
 
 def test_a_two_node_cluster_joined_by_address_gives_the_in_process_results(

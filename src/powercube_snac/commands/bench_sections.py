@@ -6,6 +6,7 @@ tiers; the docs take one at a time (:func:`.bench_report.section`).
 
 from __future__ import annotations
 
+import statistics
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -119,27 +120,45 @@ def scene_steps(rows: list[Row]) -> list[str]:
     return markdown_table(header, lines) if lines else []
 
 
-#: The groups of the engine's throughput benchmarks: its own jobs, and the benchmark command's sweep.
-THROUGHPUT = ("engine", "benchmark-sweep")
+#: The groups of the throughput benchmarks: the engine's own jobs, the benchmark command's sweep, and
+#: the machine's ceiling (the same jobs, then pure arithmetic, on a plain process pool).
+THROUGHPUT = ("engine", "benchmark-sweep", "process-pool", "process-pool-spin")
 
 
 def throughput(rows: list[Row]) -> list[str]:
-    """Each throughput benchmark's median round per worker count, its speedup and the machine's load."""
-    chosen = sorted(
-        (r for r in rows if r.group in THROUGHPUT), key=lambda r: (r.group, r.extra.get("workers", 0))
-    )
-    lines = [
-        (
-            r.group,
-            r.extra.get("workers", ""),
-            r.extra.get("jobs", ""),
-            f"{r.median_us / 1e6:.2f}",
-            f"{r.extra['speedup_vs_1_worker']:.2f}" if "speedup_vs_1_worker" in r.extra else "",
-            f"{r.extra.get('load_average_before', float('nan')):.2f}",
-        )
-        for r in chosen
-    ]
-    header = ("benchmark", "workers", "jobs", "median round [s]", "speedup vs 1 worker", "load before")
+    """Each throughput benchmark's pairs: the median round per worker count, the speedup, the load.
+
+    A pair is the benchmarks of one ``extra_info["pair"]`` (a run without pairs is one
+    pair); its speedup is the 1-worker median over the 2-worker one. A benchmark with
+    several pairs ends with a line of the median speedup over its pairs.
+    """
+    pairs: dict[tuple[str, int], dict[int, Row]] = {}
+    for r in rows:
+        if r.group in THROUGHPUT:
+            pairs.setdefault((r.group, int(r.extra.get("pair", 0))), {})[int(r.extra["workers"])] = r
+    lines: list[Sequence[object]] = []
+    for group in sorted({group for group, _ in pairs}):
+        speedups = []
+        for pair in sorted(p for g, p in pairs if g == group):
+            by_workers = pairs[group, pair]
+            one, two = by_workers.get(1), by_workers.get(2)
+            speedup = one.median_us / two.median_us if one and two else None
+            speedups += [speedup] if speedup else []
+            lines.append(
+                (
+                    group,
+                    pair,
+                    next(iter(by_workers.values())).extra.get("jobs", ""),
+                    *(f"{r.median_us / 1e6:.2f}" if r else "" for r in (one, two)),
+                    f"{speedup:.2f}" if speedup else "",
+                    " / ".join(
+                        f"{r.extra.get('load_average_before', float('nan')):.2f}" for r in (one, two) if r
+                    ),
+                )
+            )
+        if len(speedups) > 1:
+            lines.append((group, "median", "", "", "", f"**{statistics.median(speedups):.2f}**", ""))
+    header = ("benchmark", "pair", "jobs", "1 worker [s]", "2 workers [s]", "speedup", "load before (1 / 2)")
     return markdown_table(header, lines) if lines else []
 
 

@@ -111,11 +111,16 @@ class DaskExecutor(Executor):
         return int(sum(worker["nthreads"] for worker in info.values()))
 
     def as_completed(self, function: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[tuple[int, Any]]:
-        """Submit every call at once; yield ``(index, result)`` as the workers finish them."""
+        """Submit every call at once; yield ``(index, result)`` as the workers finish them.
+
+        The futures are watched on this executor's own client's event loop: Distributed's
+        ``as_completed`` otherwise takes the newest client's, and with two executors open
+        in one process the older one's results arrived only on a poll, seconds late.
+        """
         futures = [self.client.submit(function, item, pure=False) for item in items]
         index = {future.key: i for i, future in enumerate(futures)}
         try:
-            for future in distributed.as_completed(futures):
+            for future in distributed.as_completed(futures, loop=self.client.loop):
                 try:
                     result = future.result()
                 except distributed.KilledWorker as exc:
