@@ -10,6 +10,7 @@ file, so a new run that moves one fails here until the pages say the new figure.
 from __future__ import annotations
 
 import json
+import statistics
 from pathlib import Path
 
 import pytest
@@ -93,3 +94,36 @@ def test_the_engine_speedups_the_benchmark_page_reads(run: str, clears: bool) ->
     assert len(speedups) == 2
     assert all(s >= 1.7 for s in speedups) is clears
     assert any(s >= 1.7 for s in speedups) is clears
+
+
+def _pair_speedups(runs: list[str]) -> dict[str, list[float]]:
+    """Every pair's speedup by benchmark group, over the committed runs ``runs``."""
+    speedups: dict[str, list[float]] = {}
+    for run in runs:
+        rows, _ = bench_report.load(EXTRA_FILE.parent / f"{run}.json")
+        for r in rows:
+            if "speedup_vs_1_worker" in r.extra:
+                speedups.setdefault(r.group, []).append(r.extra["speedup_vs_1_worker"])
+    return speedups
+
+
+THROUGHPUT_RUNS = [f"benchmark-throughput-{i}" for i in (1, 2, 3)]
+
+
+def test_the_throughput_pairs_the_benchmark_page_reads() -> None:
+    """docs/benchmark.md: over the 15 pairs, the engine 1.64, the sweep and the plain pool of the
+    same blocks 1.44, pure arithmetic 1.69; the engine's median clears 1.7 in the first run only."""
+    pooled = {group: statistics.median(s) for group, s in _pair_speedups(THROUGHPUT_RUNS).items()}
+    assert {group: len(s) for group, s in _pair_speedups(THROUGHPUT_RUNS).items()} == dict.fromkeys(
+        ["engine", "benchmark-sweep", "process-pool", "process-pool-spin"], 15
+    )
+    assert {group: round(m, 2) for group, m in pooled.items()} == {
+        "engine": 1.64,
+        "benchmark-sweep": 1.44,
+        "process-pool": 1.44,
+        "process-pool-spin": 1.69,
+    }
+    assert pooled["engine"] >= pooled["process-pool"]  # the engine loses nothing to a bare pool
+    assert max(pooled.values()) < 1.7  # not even bare arithmetic reaches 1.7 x on this machine
+    engine = [statistics.median(_pair_speedups([run])["engine"]) for run in THROUGHPUT_RUNS]
+    assert [round(m, 2) for m in engine] == [1.80, 1.58, 1.61]
