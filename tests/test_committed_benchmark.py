@@ -50,8 +50,8 @@ def test_the_pages_counts_of_where_snac_wins_and_loses() -> None:
         reach_as_often += snac["metrics"]["success_rate"] >= max(c["metrics"]["success_rate"] for c in others)
         if task == "pose":
             pose_ratios.append(_ratio(snac))
-    assert (lowest_cost, reach_as_often) == (18, 7)
-    assert (round(min(pose_ratios), 3), round(max(pose_ratios), 3)) == (1.009, 1.077)
+    assert (lowest_cost, reach_as_often) == (14, 1)
+    assert (round(min(pose_ratios), 3), round(max(pose_ratios), 3)) == (1.029, 1.067)
 
 
 @pytest.mark.parametrize("field", ["settings", "arms", "cells", "skipped"])
@@ -61,8 +61,4 @@ def test_the_run_is_the_documented_command(field: str) -> None:
         RUN["settings"]["targets"],
         RUN["settings"]["optimal_targets"],
         RUN["settings"]["tuning_runs"],
-    ) == (
-        5,
-        1,
-        1,
-    )
+    ) == (50, 5, 3)
