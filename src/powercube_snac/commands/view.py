@@ -6,6 +6,12 @@ ghosts), with the target, the paths, a timeline, the error and the joints
 against their limits. It serves the page on 127.0.0.1 and prints the URL;
 ``--html FILE`` writes it as one self-contained file instead. ``--urdf PATH
 --tip FRAME --critic FILE`` replays another arm, as in ``compare``.
+
+In a scene (``--scene FILE``, or an experiment with scenes of its own such as
+``ellipse-obstacle``, ``shelf``, ``scene-family``, ``self-collision``) the page
+draws the obstacles and colours every moving link by its clearance: its own
+colour when farther than 50 mm from anything, turning orange as it comes closer,
+red in collision; the panel gives each arm's clearance at the step shown.
 """
 
 from __future__ import annotations
@@ -20,12 +26,13 @@ from ..comparison.run import check_names, run_comparison
 from ..controllers import CONTROLLERS
 from ..costs import COSTS
 from ..exceptions import InvalidInputError, PowercubeSnacError
-from ..experiments import available_experiments
+from ..experiments import available_experiments, find_experiment
 from ..files import write_text_atomically
+from ..scenes import Scene
 from ..viewer.geometry import GEOMETRY_KINDS, arm_geometry
 from ..viewer.page import render_page, serve
 from ..viewer.scene import build_scene
-from .compare import settings_from_args, snac_factory
+from .compare import add_scene_options, settings_from_args, snac_factory
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -63,6 +70,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="read meshes from any path the URDF names (default: its own folder tree and packages)",
     )
+    add_scene_options(parser)
     add_robot_options(parser)
     parser.add_argument("--no-progress", action="store_true", help="no progress bar while training")
     return parser
@@ -85,15 +93,18 @@ def page_for(args: argparse.Namespace) -> str:
     geometry = arm_geometry(
         robot, robot_urdf(args.urdf, args.robot), args.geometry, meshes_anywhere=args.meshes_anywhere
     )
+    args.loaded_scene = None if args.scene is None else Scene.load(args.scene)
     factory, setup = snac_factory(robot, args)
-    cost = setup.cost(robot, args.cost)
+    scene_free = args.loaded_scene if args.loaded_scene is not None else Scene()
+    cost = setup.cost(robot, args.cost, **({"scene": scene_free} if COSTS[args.cost].needs_scene else {}))
+    settings = settings_from_args(args, setup)
     comparison = run_comparison(
         robot,
         [cost],
         critics=factory,
         experiments=[args.experiment],
         controllers=args.controllers,
-        settings=settings_from_args(args, setup),
+        settings=settings,
     )
     for note in comparison.skipped:
         print(f"skipped {note}", file=sys.stderr)
@@ -106,7 +117,11 @@ def page_for(args: argparse.Namespace) -> str:
     label = f", run {run}" if runs > 1 else ""
     title = f"{robot.name}: {args.experiment}{label}, {cost.name} cost"
     band = setup.cost(robot, "joint-limit").joint_bounds(robot)
-    return render_page(build_scene(robot, geometry, comparison.results, run=run, band=band, title=title))
+    scenes = find_experiment(args.experiment).scenes
+    scene = settings.scene if scenes is None else scenes(robot, settings)[run]
+    return render_page(
+        build_scene(robot, geometry, comparison.results, run=run, band=band, title=title, scene=scene)
+    )
 
 
 def main(argv: Sequence[str] | None = None) -> int:

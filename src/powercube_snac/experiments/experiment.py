@@ -21,11 +21,15 @@ from ..tasks import Task
 if TYPE_CHECKING:
     from ..controller import Controller
     from ..costs import Cost
+    from ..robots.robot import Robot
+    from ..scenes import Scene
     from .records import ExperimentResult
     from .settings import Settings
 
 #: ``(controller, cost, settings) -> result``: an experiment's run of one controller.
 Runner = Callable[["Controller", "Cost", "Settings"], "ExperimentResult"]
+#: ``(robot, settings) -> scenes``: the scene of each run of an experiment with scenes of its own.
+SceneSource = Callable[["Robot", "Settings"], Sequence["Scene"]]
 
 
 def row_name(task: Task, name: str) -> str:
@@ -50,6 +54,9 @@ class Experiment:
             experiments run a controller that learns online).
         by_default: Whether a comparison that names no experiments runs it (the experiments
             with scenes of their own run only when named).
+        scenes: The scene each of its runs is in, in run order, for a robot and settings
+            (experiments with scenes of their own; the viewer draws them); ``None``: every
+            run is in the settings' scene.
     """
 
     name: str
@@ -62,6 +69,7 @@ class Experiment:
     tuned_on: str | None = None
     measures: bool = False
     by_default: bool = True
+    scenes: SceneSource | None = None
 
     def runs_for(self, task: Task) -> bool:
         """Whether the experiment runs for ``task``."""

@@ -22,7 +22,7 @@ checks keep the setup's scene bounds (``Settings.scene_bounds``) for every cost.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -38,7 +38,7 @@ from ..scenes import Box, Scene, Sphere
 from ..tasks import Task
 from ..validation import as_box
 from .clearance import SceneCase, clearance_columns, clearance_fields, clearances, counters
-from .experiment import Experiment
+from .experiment import Experiment, Runner, SceneSource
 from .families import MAX_ERROR_BAR_MM, PathRun, quantiles, track_path, tracking_family_metrics
 from .metrics import SceneFamilyMetrics
 from .paths import TrackedPath, ellipse_start
@@ -223,26 +223,35 @@ def _run_shelf(controller: Controller, cost: Cost, s: Settings) -> ExperimentRes
     return ExperimentResult.of_runs("shelf", controller, cost, trajectories, metrics)
 
 
-def _run_ellipse(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult:
-    robot = controller.robot
+def _ellipse_cases(robot: Robot, s: Settings) -> list[SceneCase]:
     points = s.ellipse.point(np.arange(s.cycles * s.ellipse.instants_per_cycle + 1))
     start = ellipse_start(robot, s.ellipse) if s.ellipse_start is None else s.ellipse_start
-    case = elbow_ball(robot, points, start, _bounds(robot.lower, robot.upper, s), s.box)
-    return track_cases(controller, cost, s, [case], "ellipse-obstacle")
+    return [elbow_ball(robot, points, start, _bounds(robot.lower, robot.upper, s), s.box)]
 
 
-def _run_family(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult:
-    robot = controller.robot
+def _family_cases(robot: Robot, s: Settings, obstacles: bool = True) -> Sequence[SceneCase]:
     bounds = _bounds(robot.lower, robot.upper, s)
-    cases = scene_family(robot, count=s.scene_count, seed=s.seed, box=s.box, bounds=bounds)
-    return track_cases(controller, cost, s, cases, "scene-family")
+    return scene_family(
+        robot, count=s.scene_count, seed=s.seed, box=s.box, bounds=bounds, obstacles=obstacles
+    )
 
 
-def _run_self(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult:
-    robot = controller.robot
-    bounds = _bounds(robot.lower, robot.upper, s)
-    cases = scene_family(robot, count=s.scene_count, seed=s.seed, box=s.box, bounds=bounds, obstacles=False)
-    return track_cases(controller, cost, s, cases, "self-collision")
+def _self_cases(robot: Robot, s: Settings) -> Sequence[SceneCase]:
+    return _family_cases(robot, s, obstacles=False)
+
+
+def _tracking(cases: Callable[[Robot, Settings], Sequence[SceneCase]], name: str) -> Runner:
+    """The runner that tracks each of ``cases``' paths in its scene, as the rows of ``name``."""
+
+    def run(controller: Controller, cost: Cost, s: Settings) -> ExperimentResult:
+        return track_cases(controller, cost, s, cases(controller.robot, s), name)
+
+    return run
+
+
+def _scenes(cases: Callable[[Robot, Settings], Sequence[SceneCase]]) -> SceneSource:
+    """The scene of each run of an experiment whose runs are ``cases``."""
+    return lambda robot, s: [case.scene for case in cases(robot, s)]
 
 
 def scene_columns(task: Task) -> list[Column]:
@@ -281,11 +290,12 @@ _SCENES = "a controller built per scene for the row's cost (clearance-aware unde
 #: The paper's ellipse with a ball on the elbow's unobstructed path.
 ELLIPSE_OBSTACLE = Experiment(
     "ellipse-obstacle",
-    _run_ellipse,
+    _tracking(_ellipse_cases, "ellipse-obstacle"),
     scene_columns,
     tasks=("position",),
     captions={"position": "the paper's ellipse from its start, a 50 mm ball where the elbow goes without it"},
     by_default=False,
+    scenes=_scenes(_ellipse_cases),
 )
 #: Reaching into a shelf from seeded starts in front of it.
 SHELF = Experiment(
@@ -297,22 +307,25 @@ SHELF = Experiment(
         "position": "three targets inside a five-board shelf, seeded collision-free starts in front of it"
     },
     by_default=False,
+    scenes=_scenes(shelf_cases),
 )
 #: Seeded scenes, obstacles on the path the arm takes without them.
 SCENE_FAMILY = Experiment(
     "scene-family",
-    _run_family,
+    _tracking(_family_cases, "scene-family"),
     scene_columns,
     tasks=("position",),
     captions={"position": _SCENES + "obstacles cut each path's unobstructed arm (experiments.scene_family)"},
     by_default=False,
+    scenes=_scenes(_family_cases),
 )
 #: Seeded paths on which the unobstructed arm touches itself.
 SELF_COLLISION = Experiment(
     "self-collision",
-    _run_self,
+    _tracking(_self_cases, "self-collision"),
     scene_columns,
     tasks=("position",),
     captions={"position": _SCENES + "paths on which the unobstructed arm touches itself"},
     by_default=False,
+    scenes=_scenes(_self_cases),
 )

@@ -119,6 +119,8 @@ class CollisionWorld:
         model: The ``pin.GeometryModel`` of robot shapes then obstacles, whose
             ``collisionPairs`` are :attr:`pairs`.
         pairs: The checked pairs, self pairs first.
+        pair_joints: The joints of ``robot.model`` carrying each pair's two shapes,
+            ``(P, 2)`` (0 for an obstacle: it sits on the world).
     """
 
     def __init__(self, robot: Robot, scene: Scene) -> None:
@@ -149,8 +151,8 @@ class CollisionWorld:
             Pair(names[i], names[j], "self" if j < first_obstacle else "obstacle") for i, j in indices
         )
         joints = np.concatenate([self.geometry.joints, np.zeros(len(scene.obstacles), dtype=int)])
-        self._joint_first = joints[[i for i, _ in indices]]
-        self._joint_second = joints[[j for _, j in indices]]
+        self.pair_joints = np.array([(joints[i], joints[j]) for i, j in indices], dtype=int).reshape(-1, 2)
+        self._joint_first, self._joint_second = self.pair_joints[:, 0], self.pair_joints[:, 1]
         self._local = threading.local()
 
     def __getstate__(self) -> dict[str, object]:
