@@ -10,8 +10,8 @@ against their limits. It serves the page on 127.0.0.1 and prints the URL;
 In a scene (``--scene FILE``, or an experiment with scenes of its own such as
 ``ellipse-obstacle``, ``shelf``, ``scene-family``, ``self-collision``) the page
 draws the obstacles and colours every moving link by its clearance: its own
-colour when farther than 50 mm from anything, turning orange as it comes closer,
-red in collision; the panel gives each arm's clearance at the step shown.
+colour when farther than 50 mm from anything, yellow inside that, deepening to
+amber as it closes in, red in collision; the panel gives each arm's clearance at the step shown.
 """
 
 from __future__ import annotations

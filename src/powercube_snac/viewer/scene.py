@@ -30,8 +30,8 @@ def _rounded(values: np.ndarray, digits: int = 5) -> list[Any]:
     return rounded
 
 
-#: Where the page starts to warn: a shape closer than this to anything [m] turns toward orange
-#: (the clearance cost's default influence distance); red in collision.
+#: Where the page starts to warn: a shape closer than this to anything [m] turns yellow, then
+#: amber as it closes in (the clearance cost's default influence distance); red in collision.
 NEAR = 0.05
 #: Edge of the square that draws a plane [m].
 PLANE_SIZE = 2.0
