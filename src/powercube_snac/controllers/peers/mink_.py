@@ -19,9 +19,9 @@ from .peer import PeerController, optional
 class MinkController(PeerController):
     """mink's ``solve_ik`` on the MuJoCo model of :func:`mujoco_xml` (module docstring).
 
-    Limits: mink's configuration limit and a velocity limit at the robot's speed limits. In a
-    scene, a ``CollisionAvoidanceLimit`` on our pairs of geoms of the MuJoCo model (our
-    shapes, :func:`mujoco_xml` with the world), minimum distance d_s, detection
+    Limits: mink's configuration limit (``margin`` inside the bounds) and a velocity limit at
+    the robot's speed limits. In a scene, a ``CollisionAvoidanceLimit`` on our pairs of geoms
+    of the MuJoCo model (our shapes, :func:`mujoco_xml` with the world), minimum distance d_s, detection
     distance d_d, gain (1 - xi) dt (mink's row is -J dtheta <= gain (d - d_s) / dt).
     mink leaves out the pairs of a body and its parent, which for it includes
     the first moving body and the world's obstacles (:attr:`unguarded_pairs`).
@@ -44,7 +44,7 @@ class MinkController(PeerController):
         super().__init__(robot, **kwargs)
         self._mink, self._mujoco = mink, mujoco
         world = self.world
-        xml = mujoco_xml(robot, lower=self.lower, upper=self.upper, world=world)
+        xml = mujoco_xml(robot, lower=self.lower + self.margin, upper=self.upper - self.margin, world=world)
         self.mj_model = mujoco.MjModel.from_xml_string(xml)
         self.mj_model.opt.ccd_tolerance, self.mj_model.opt.ccd_iterations = CCD_TOLERANCE, CCD_ITERATIONS
         self._configuration = mink.Configuration(self.mj_model)

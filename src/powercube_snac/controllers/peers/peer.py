@@ -3,7 +3,9 @@
 Each peer solves one QP per step: a :class:`FrameTask` on the tool frame with
 gain K, a light :class:`PostureTask` toward the current configuration (a
 Tikhonov term that picks the smallest self-motion, as the minimum-norm baseline
-does), the configuration and velocity limits, built by the peer's ``build_ik``
+does), the configuration limits
+:data:`MARGIN` inside the bounds (as the QP baseline and the limit safeguard
+keep them) and the velocity limits, built by the peer's ``build_ik``
 and solved by DAQP through qpsolvers (the peers' ``solve_ik`` does the same
 after a joint-limit check that only logs, here left out). The task answers for
 the frame task's weights and target (:meth:`Task.frame_costs
@@ -64,6 +66,10 @@ from ...validation import as_vector
 
 #: Cost of the posture task: light next to the frame task's 1 (the external benchmark's).
 POSTURE_COST = 1e-3
+#: Distance the configuration limits keep from the joint bounds [rad], the QP baseline's margin: the
+#: peers' limits let a joint pressing toward a bound close a share of its way each step, and reach it
+#: in floating point.
+MARGIN = 1e-3
 
 
 def optional(module: str, needed_for: str) -> ModuleType:
@@ -84,6 +90,7 @@ class PeerController(Controller):
         gain: K, the frame task's gain.
         dt: The period of one step [s]; the peer's velocity times ``dt`` is the step.
         posture_cost: Weight of the posture task.
+        margin: Distance its configuration limits keep from ``lower`` and ``upper`` [rad].
         solver: The qpsolvers backend.
         world: The robot in the scene it keeps clear of (``None``: no scene).
         damper: d_s, d_d and xi of its barrier or limit.
@@ -113,6 +120,7 @@ class PeerController(Controller):
         task: str | Task = "position",
         lower: object | None = None,
         upper: object | None = None,
+        margin: float = MARGIN,
         scene: Scene | None = None,
         clearance: Cost | None = None,
         damper: Damper | None = None,
@@ -131,6 +139,7 @@ class PeerController(Controller):
                 robot's limits by default; the joint-limit cost's bounds in a comparison,
                 as the limit-aware baselines get them).
             upper: Upper joint bounds [rad].
+            margin: Distance the configuration limits keep from the bounds [rad], non-negative.
             scene: Obstacles (and self-collision) to keep clear of.
             clearance: A cost with a scene to keep clear of instead (what
                 ``make_controller`` passes); give ``scene`` or ``clearance``, not both.
@@ -143,8 +152,12 @@ class PeerController(Controller):
         super().__init__(robot, kernel=kernel, task=task)
         self.lower = robot.lower.copy() if lower is None else as_vector(lower, robot.nq, "lower bounds")
         self.upper = robot.upper.copy() if upper is None else as_vector(upper, robot.nq, "upper bounds")
-        if not np.all(self.lower < self.upper):
-            raise InvalidInputError("every lower joint bound must be below its upper bound")
+        if not margin >= 0.0 or not np.all(self.upper - self.lower > 2.0 * margin):
+            raise InvalidInputError(
+                f"every lower joint bound must be below its upper bound by more than twice the margin "
+                f"(and the margin non-negative), got margin {margin}"
+            )
+        self.margin = float(margin)
         self.gain = check_gain(gain)
         if not dt > 0.0 or not posture_cost > 0.0:
             raise InvalidInputError(f"dt and posture_cost must be positive, got {dt}, {posture_cost}")

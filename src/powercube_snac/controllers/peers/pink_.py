@@ -16,8 +16,8 @@ from .peer import PeerController, optional
 class PinkController(PeerController):
     """Pink's ``solve_ik`` on the robot's Pinocchio model (module docstring).
 
-    Pink's default limits: the configuration and the speed limits of the model. In a
-    scene, a ``SelfCollisionBarrier`` over every pair of the collision world's
+    Pink's default limits: the configuration (``margin`` inside the bounds) and the speed limits
+    of the model. In a scene, a ``SelfCollisionBarrier`` over every pair of the collision world's
     ``GeometryModel`` (obstacle pairs too), its distances in a ``GeometryData``
     with our tolerances: h = d - d_s per pair, gain (1 - xi) / dt (Pink's row is
     -J dtheta / dt <= gain h), no safe-displacement term (a pull toward standing
@@ -38,8 +38,8 @@ class PinkController(PeerController):
         super().__init__(robot, **kwargs)
         self._pink = pink
         model = pin.Model(robot.model)  # a copy: Pink reads its limits from it, and it gets the tool frame
-        model.lowerPositionLimit = self.lower.copy()
-        model.upperPositionLimit = self.upper.copy()
+        model.lowerPositionLimit = self.lower + self.margin
+        model.upperPositionLimit = self.upper - self.margin
         tip = model.frames[tip_frame_id(model, robot.tip)]
         model.addFrame(
             pin.Frame(TOOL_SITE, tip.parentJoint, tip.parentFrame, tip.placement, pin.FrameType.OP_FRAME)
