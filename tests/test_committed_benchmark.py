@@ -50,7 +50,7 @@ def test_the_pages_counts_of_where_snac_wins_and_loses() -> None:
         reach_as_often += snac["metrics"]["success_rate"] >= max(c["metrics"]["success_rate"] for c in others)
         if task == "pose":
             pose_ratios.append(_ratio(snac))
-    assert (lowest_cost, reach_as_often) == (14, 1)
+    assert (lowest_cost, reach_as_often) == (15, 1)
     assert (round(min(pose_ratios), 3), round(max(pose_ratios), 3)) == (1.029, 1.067)
 
 

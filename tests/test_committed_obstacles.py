@@ -54,7 +54,7 @@ def test_without_a_clearance_term_every_controller_collides(controller: str, col
         ("qp", 0.84),
         ("nullspace-gradient", 0.78),
         ("weighted-least-norm", 0.68),
-        ("snac", 0.62),
+        ("snac", 0.68),
     ],
 )
 def test_the_clearance_aware_keep_every_scene_clear_and_track_as_the_page_says(
@@ -74,3 +74,9 @@ def test_self_collision_as_the_page_says() -> None:
     assert set(aware) == {"nullspace-gradient", "weighted-least-norm", "qp", "pink", "mink", "snac"}
     within = {c: m["scenes_tracked"] for c, m in aware.items()}
     assert within.pop("snac") == pytest.approx(0.95) and set(within.values()) == {1.0}
+
+
+@pytest.mark.parametrize("cost", ["joint-limit", "clearance"])
+def test_only_minimum_norm_and_dls_leave_the_bounds(cost: str) -> None:
+    leaving = {c for (k, c), m in SCENES.items() if k == cost and m["limit_violations"] > 0}
+    assert leaving == {"minimum-norm", "damped-least-squares"}
