@@ -112,14 +112,48 @@ def test_save_load_round_trip_and_the_file_names_its_kind(
     assert isinstance(load_critic(pretrained_path("quadratic")), FuzzyCritic)  # a file without a kind
 
 
+def _same_critic(a: object, b: object) -> bool:
+    names = ("coefficients", "centres", "scale", "lower", "upper", "degree", "cost", "robot_identity", "info")
+    return all(
+        np.array_equal(np.asarray(getattr(a, n), dtype=object), np.asarray(getattr(b, n), dtype=object))
+        if isinstance(getattr(a, n), np.ndarray)
+        else getattr(a, n) == getattr(b, n)
+        for n in names
+    )
+
+
+def _data_bytes(path: Path) -> set[int]:
+    """Offsets of the bytes of the arrays themselves in an ``.npz`` (not the zip's headers)."""
+    raw, inside = path.read_bytes(), set()
+    with zipfile.ZipFile(path) as archive:
+        for member in archive.infolist():
+            start = (
+                member.header_offset
+                + 30
+                + int.from_bytes(raw[member.header_offset + 26 : member.header_offset + 28], "little")
+            )
+            start += int.from_bytes(raw[member.header_offset + 28 : member.header_offset + 30], "little")
+            inside.update(range(start, start + member.compress_size))
+    return inside
+
+
 def test_a_corrupted_or_edited_file_is_refused(fitted: ps.SNAC, tmp_path: Path) -> None:
     path = fitted.save(tmp_path / "rpc.npz")
-    data = bytearray(path.read_bytes())
-    data[len(data) // 3] ^= 0xFF
+    original, data, arrays = load_critic(path), path.read_bytes(), _data_bytes(path)
+    assert len(arrays) > len(data) / 2  # the arrays are most of the file
     broken = tmp_path / "broken.npz"
-    broken.write_bytes(bytes(data))
-    with pytest.raises(ps.CriticFileError):
-        load_critic(broken)
+    # One byte flipped at every 7th offset: in an array's bytes it is refused (the member's CRC,
+    # then the file's checksum); elsewhere it is refused or changes nothing that is read (zip
+    # fields such as a local header's CRC or time, which the central directory overrides).
+    # Never a critic other than the one saved.
+    for offset in range(0, len(data), 7):
+        broken.write_bytes(data[:offset] + bytes([data[offset] ^ 0xFF]) + data[offset + 1 :])
+        try:
+            loaded = load_critic(broken)
+        except ps.CriticFileError:
+            continue
+        assert offset not in arrays, offset
+        assert _same_critic(loaded, original), offset
     with np.load(path) as npz:
         fields = {k: npz[k] for k in npz.files}
     edited = tmp_path / "edited.npz"
