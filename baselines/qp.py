@@ -14,7 +14,7 @@ from powercube_snac.controller import Controller
 from powercube_snac.costs import Cost
 from powercube_snac.exceptions import InvalidInputError, SolverError, SolverNotFound
 from powercube_snac.robots.robot import Robot
-from powercube_snac.safeguard import ClearanceSafeguard
+from powercube_snac.safeguard import BOUND_MARGIN, ClearanceSafeguard
 from powercube_snac.scenes import CollisionWorld, Damper, Scene
 from powercube_snac.tasks import Task
 
@@ -73,7 +73,7 @@ class QP(Controller):
         lower: np.ndarray | None = None,
         upper: np.ndarray | None = None,
         dt: float = paper.SAMPLING_PERIOD,
-        margin: float = 1e-3,
+        margin: float = BOUND_MARGIN,
         solver: str = "osqp",
         solver_options: dict[str, Any] | None = None,
         kernel: str = "auto",

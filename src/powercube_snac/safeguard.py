@@ -9,6 +9,12 @@ from .kernels import make_kernel
 from .scenes import CollisionWorld
 from .scenes.damper import Damper
 
+#: Distance every bound-keeping controller keeps from the joint bounds [rad]: the limit
+#: safeguard, the QP baseline and the peers' configuration limits (a joint pressing toward a
+#: bound closes a share of its way each step, and without it reaches the bound in floating
+#: point, where the joint-limit cost is infinite).
+BOUND_MARGIN = 1e-3
+
 
 class LimitSafeguard:
     """Clip each joint's step to ``fraction`` of its remaining way to a bound.
@@ -32,7 +38,7 @@ class LimitSafeguard:
         lower: np.ndarray,
         upper: np.ndarray,
         fraction: float = 0.5,
-        margin: float = 1e-3,
+        margin: float = BOUND_MARGIN,
         *,
         kernel: str = "auto",
     ) -> None:

@@ -44,7 +44,7 @@ class MinkController(PeerController):
         super().__init__(robot, **kwargs)
         self._mink, self._mujoco = mink, mujoco
         world = self.world
-        xml = mujoco_xml(robot, lower=self.lower + self.margin, upper=self.upper - self.margin, world=world)
+        xml = mujoco_xml(robot, lower=self.limits[0], upper=self.limits[1], world=world)
         self.mj_model = mujoco.MjModel.from_xml_string(xml)
         self.mj_model.opt.ccd_tolerance, self.mj_model.opt.ccd_iterations = CCD_TOLERANCE, CCD_ITERATIONS
         self._configuration = mink.Configuration(self.mj_model)

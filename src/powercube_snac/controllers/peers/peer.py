@@ -60,16 +60,15 @@ from ...exceptions import (
     SolverNotFound,
 )
 from ...robots.robot import Robot
+from ...safeguard import BOUND_MARGIN
 from ...scenes import CollisionWorld, Damper, Scene
 from ...tasks import Task
 from ...validation import as_vector
 
 #: Cost of the posture task: light next to the frame task's 1 (the external benchmark's).
 POSTURE_COST = 1e-3
-#: Distance the configuration limits keep from the joint bounds [rad], the QP baseline's margin: the
-#: peers' limits let a joint pressing toward a bound close a share of its way each step, and reach it
-#: in floating point.
-MARGIN = 1e-3
+#: Distance the configuration limits keep from the joint bounds [rad] (the QP baseline's).
+MARGIN = BOUND_MARGIN
 
 
 def optional(module: str, needed_for: str) -> ModuleType:
@@ -91,6 +90,7 @@ class PeerController(Controller):
         dt: The period of one step [s]; the peer's velocity times ``dt`` is the step.
         posture_cost: Weight of the posture task.
         margin: Distance its configuration limits keep from ``lower`` and ``upper`` [rad].
+        limits: Its configuration limits, ``(lower + margin, upper - margin)`` [rad].
         solver: The qpsolvers backend.
         world: The robot in the scene it keeps clear of (``None``: no scene).
         damper: d_s, d_d and xi of its barrier or limit.
@@ -158,6 +158,7 @@ class PeerController(Controller):
                 f"(and the margin non-negative), got margin {margin}"
             )
         self.margin = float(margin)
+        self.limits = (self.lower + self.margin, self.upper - self.margin)
         self.gain = check_gain(gain)
         if not dt > 0.0 or not posture_cost > 0.0:
             raise InvalidInputError(f"dt and posture_cost must be positive, got {dt}, {posture_cost}")

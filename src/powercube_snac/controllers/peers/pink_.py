@@ -38,8 +38,7 @@ class PinkController(PeerController):
         super().__init__(robot, **kwargs)
         self._pink = pink
         model = pin.Model(robot.model)  # a copy: Pink reads its limits from it, and it gets the tool frame
-        model.lowerPositionLimit = self.lower + self.margin
-        model.upperPositionLimit = self.upper - self.margin
+        model.lowerPositionLimit, model.upperPositionLimit = (limit.copy() for limit in self.limits)
         tip = model.frames[tip_frame_id(model, robot.tip)]
         model.addFrame(
             pin.Frame(TOOL_SITE, tip.parentJoint, tip.parentFrame, tip.placement, pin.FrameType.OP_FRAME)
