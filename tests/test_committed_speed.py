@@ -113,8 +113,9 @@ THROUGHPUT_RUNS = [f"benchmark-throughput-{i}" for i in (1, 2, 3)]
 def test_the_throughput_pairs_the_benchmark_page_reads() -> None:
     """docs/benchmark.md: over the 15 pairs, the engine 1.64, the sweep and the plain pool of the
     same blocks 1.44, pure arithmetic 1.69; the engine's median clears 1.7 in the first run only."""
-    pooled = {group: statistics.median(s) for group, s in _pair_speedups(THROUGHPUT_RUNS).items()}
-    assert {group: len(s) for group, s in _pair_speedups(THROUGHPUT_RUNS).items()} == dict.fromkeys(
+    pairs = _pair_speedups(THROUGHPUT_RUNS)
+    pooled = {group: statistics.median(s) for group, s in pairs.items()}
+    assert {group: len(s) for group, s in pairs.items()} == dict.fromkeys(
         ["engine", "benchmark-sweep", "process-pool", "process-pool-spin"], 15
     )
     assert {group: round(m, 2) for group, m in pooled.items()} == {

@@ -50,7 +50,7 @@ def test_a_links_clearance_is_the_nearest_pair_on_its_joint(robot: ps.Robot, rng
     scene = Scene([Sphere(center=(0.35, 0.0, 0.45), radius=0.08)], self_collision=True)
     world = scene.world(robot)
     Q = robot.sample_configurations(5, ps.paper.CUBE_LOWER, ps.paper.CUBE_UPPER, seed=3)
-    per_shape = shape_clearances(robot, geometry, world, Q)
+    per_shape, lowest = shape_clearances(robot, geometry, world, Q)
     drawn = [obj for obj, shape in zip(geometry.geometry.geometryObjects, geometry.shapes) if shape]
     for k, q in enumerate(Q):
         found = world.distances(q)
@@ -63,6 +63,7 @@ def test_a_links_clearance_is_the_nearest_pair_on_its_joint(robot: ps.Robot, rng
                 assert per_shape[k, s] == min(on)
         # Every joint of the arm carries a drawn shape: the nearest link is the arm's clearance.
         assert per_shape[k].min() == pytest.approx(world.clearance(q), abs=1e-12)
+        assert lowest[k] == pytest.approx(world.clearance(q), abs=1e-12)
 
 
 @pytest.fixture(scope="module")

@@ -56,11 +56,15 @@ def obstacle_json(obstacle: Obstacle) -> dict[str, Any]:
     return {"type": obstacle.kind, "name": obstacle.name, "pose": pose, **sizes}
 
 
-def shape_clearances(robot: Robot, geometry: ArmGeometry, world: CollisionWorld, Q: np.ndarray) -> np.ndarray:
-    """Clearance [m] of every drawn shape at every configuration ``Q``, ``(steps, drawn)``.
+def shape_clearances(
+    robot: Robot, geometry: ArmGeometry, world: CollisionWorld, Q: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Clearance [m] of every drawn shape, ``(steps, drawn)``, and of the arm, ``(steps,)``, along ``Q``.
 
     A shape's clearance is the smallest signed distance of the checked pairs with a
-    robot shape on its joint; ``inf`` on the fixed base and on a joint in no pair.
+    robot shape on its joint (``inf`` on the fixed base and on a joint in no pair);
+    the arm's is the smallest of every pair (``inf`` without pairs). One distance
+    query per configuration gives both.
     """
     names = [str(geometry.model.names[obj.parentJoint]) for obj in geometry.geometry.geometryObjects]
     joints = [
@@ -68,17 +72,18 @@ def shape_clearances(robot: Robot, geometry: ArmGeometry, world: CollisionWorld,
         for name, shape in zip(names, geometry.shapes)
         if shape
     ]
-    out = np.full((len(Q), len(joints)), np.inf)
+    out, lowest = np.full((len(Q), len(joints)), np.inf), np.full(len(Q), np.inf)
     if not world.pairs:
-        return out
+        return out, lowest
     for k, q in enumerate(np.asarray(Q, dtype=float)):
         found = world.distances(q)
+        lowest[k] = found.minimum
         carried = world.pair_joints[found.index]
         for s, joint in enumerate(joints):
             on = (carried[:, 0] == joint) | (carried[:, 1] == joint)
             if joint and on.any():
                 out[k, s] = found.distance[on].min()
-    return out
+    return out, lowest
 
 
 def _clearance_mm(values: np.ndarray) -> list[Any]:
@@ -119,8 +124,7 @@ def build_scene(
         trajectory = result.trajectories[run]
         clearance = {}
         if world is not None:
-            per_shape = shape_clearances(robot, geometry, world, trajectory.q)
-            lowest = np.array([world.clearance(q) for q in trajectory.q])
+            per_shape, lowest = shape_clearances(robot, geometry, world, trajectory.q)
             clearance = {
                 "clearance_mm": _clearance_mm(per_shape),
                 "min_clearance_mm": _clearance_mm(lowest[None])[0],
