@@ -247,3 +247,25 @@ def test_pose_steps_agree_along_closed_loops(case: str, robot: ps.Robot) -> None
             Jw = J if W is None else J / np.sqrt(W)
             assert relative_error(dq, ref) <= (1e-12 if damping_sq else tolerance(Jw, squared))
             q = np.clip(q + ref, robot.lower, robot.upper)
+
+
+@compiled_only
+def test_weights_over_many_decades_agree_with_numpy_at_m6(jacobians: list[np.ndarray]) -> None:
+    """Joint weights near a limit span decades: whichever route answers, the step is numpy's to rounding.
+
+    (The QR route takes a weighted step only where its R proves no singular value of
+    J W^-1/2 would be dropped; where the weights make that matrix ill-conditioned it
+    declines and the Jacobi SVD answers.)
+    """
+    compiled = kernels.make_kernel("compiled")
+    rng = np.random.default_rng(69)
+    for J in jacobians:
+        for span in (1.0, 4.0, 8.0, 12.0):
+            W = 10.0 ** rng.permutation(np.linspace(0.0, span, J.shape[1]))
+            Jw = J / np.sqrt(W)
+            if near_cutoff(Jw):
+                continue
+            v = rng.normal(size=6)
+            dq = compiled.task_step(np.zeros(6), v, 1.0, J, W, 0.0, RCOND, False)
+            ref = numpy_.task_step(np.zeros(6), v, 1.0, J, W, 0.0, RCOND, False)
+            assert relative_error(dq, ref) <= tolerance(Jw, False), (span, relative_error(dq, ref))

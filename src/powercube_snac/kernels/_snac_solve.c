@@ -10,7 +10,7 @@
  *     dgesdd) drops them, or sigma_i / (sigma_i^2 + d^2) when damped. Work:
  *     a few sweeps of m (m - 1) / 2 column pairs, O(N) each; no squared
  *     condition number (for m > 3 with the savings of svd_solve_tracked);
- *   - the QR route (m > 3, undamped, unweighted): a Householder QR of B = Q R and
+ *   - the QR route (m > 3, undamped): a Householder QR of B = Q R and
  *     Q R^-T v, where R proves that the SVD route would drop no singular
  *     value (qr_route says how); the SVD route answers elsewhere;
  *   - the Cholesky route: the normal equations (J D J^T + d^2 I) y = v by an
@@ -465,30 +465,33 @@ svd_route(const int m, PyArrayObject *J, PyArrayObject *weights, double damping_
 }
 
 /*
- * The QR route, for m > 3, undamped and unweighted (m = 3 keeps the paper's
- * arithmetic; with joint weights, whose scaling spans many decades near a
- * limit, the Jacobi SVD stays the one that agrees with LAPACK): a Householder
- * QR of B = J^T = Q R (N x m, N <= SMALL_NQ), then J^+ v = B (B^T B)^-1 v = Q R^-T v. Taken only where R proves that
+ * The QR route, for m > 3 and undamped (m = 3 keeps the paper's arithmetic): a
+ * Householder QR of B = (J D^1/2)^T = Q R (N x m, N <= SMALL_NQ; D = W^-1 the
+ * inverse joint weights, I without), then D J^T (J D J^T)^-1 v = D^1/2 B (B^T B)^-1 v
+ * = D^1/2 Q R^-T v. Taken only where R proves that
  * the SVD route would keep every singular value: sigma_max <= |R|_F and
  * sigma_min >= 1 / |R^-1|_F, so |R|_F |R^-1|_F <= 1 / (2 rcond) gives
  * sigma_min >= 2 rcond sigma_max. The rounding of R and of the SVD's singular
  * values (about N m eps sigma_max each) is far inside that factor 2 for
  * rcond >= QR_MIN_RCOND, so both routes make the same decision (keep all) and
- * give the same step to rounding (eps kappa: no normal equations). 1 when it
+ * give the same step to rounding (eps kappa: no normal equations). Joint weights
+ * near a limit span decades and make B ill-conditioned; there the proof fails
+ * and the SVD route answers. 1 when it
  * declines (near-singular, rank-deficient, many joints or a tiny rcond): the
  * SVD route answers; 0 when `out` holds the step.
  */
 #define QR_MIN_RCOND 1e-12
 
 static int
-qr_route(const int m, PyArrayObject *J, double rcond, const double *v, const double *base, double *out)
+qr_route(const int m, PyArrayObject *J, PyArrayObject *weights, double rcond, const double *v, const double *base,
+         double *out)
 {
     const npy_intp nq = PyArray_DIM(J, 1);
     if (nq < m || nq > SMALL_NQ || !(rcond >= QR_MIN_RCOND)) {
         return 1;
     }
     double b[MAX_TASK * SMALL_NQ], R[MAX_TASK][MAX_TASK], beta[MAX_TASK];
-    scaled_transpose(m, J, NULL, b);
+    scaled_transpose(m, J, weights, b);
     for (int j = 0; j < m; ++j) {
         /* The reflector of column j below row j, kept in place: x - alpha e_j, beta = 2 / |x - alpha e_j|^2. */
         double *x = b + j * nq, norm_sq = 0.0;
@@ -556,7 +559,8 @@ qr_route(const int m, PyArrayObject *J, double rcond, const double *v, const dou
         }
     }
     for (npy_intp k = 0; k < nq; ++k) {
-        out[k] = base == NULL ? y[k] : base[k] + y[k];
+        double value = weights == NULL ? y[k] : y[k] / sqrt(AT1(weights, k));
+        out[k] = base == NULL ? value : base[k] + value;
     }
     return 0;
 }
@@ -596,7 +600,7 @@ task_solve(const int m, PyArrayObject *J, PyArrayObject *weights, double damping
             return 0;
         }
     }
-    if (m > 3 && damping_sq == 0.0 && weights == NULL && qr_route(m, J, rcond, v, base, out) == 0) {
+    if (m > 3 && damping_sq == 0.0 && qr_route(m, J, weights, rcond, v, base, out) == 0) {
         return 0;
     }
     return svd_route(m, J, weights, damping_sq, rcond, v, base, out);
