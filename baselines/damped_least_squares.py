@@ -34,6 +34,10 @@ class DampedLeastSquares(Controller):
         "gain": TUNING_GAINS,
         "damping": (0.01, 0.02, 0.05, 0.1),
     }
+    pose_tuning_grid: ClassVar[Mapping[str, tuple[float, ...]]] = {
+        "gain": TUNING_GAINS,
+        "damping": (0.005, 0.01, 0.02, 0.05, 0.1, 0.2),
+    }
 
     def __init__(
         self,

@@ -56,6 +56,7 @@ class MinimumNorm(Controller):
     name = "minimum-norm"
     paper_params: ClassVar[Mapping[str, float]] = {"gain": paper.K_QUADRATIC}
     tuning_grid: ClassVar[Mapping[str, tuple[float, ...]]] = {"gain": TUNING_GAINS}
+    pose_tuning_grid: ClassVar[Mapping[str, tuple[float, ...]]] = {"gain": TUNING_GAINS}
 
     def __init__(
         self,

@@ -51,6 +51,10 @@ class NullspaceGradient(Controller):
         "gain": TUNING_GAINS,
         "k0": (0.001, 0.01, 0.1, 1.0),
     }
+    pose_tuning_grid: ClassVar[Mapping[str, tuple[float, ...]]] = {
+        "gain": TUNING_GAINS,
+        "k0": (1e-4, 0.001, 0.01, 0.1, 1.0),
+    }
     keeps_joint_bounds = True
     keeps_clearance = True
 

@@ -61,6 +61,10 @@ class QP(Controller):
         "gain": (0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 1.0),
         "regularization": (1e-3, 1e-2, 0.1, 0.3, 1.0),
     }
+    pose_tuning_grid: ClassVar[Mapping[str, tuple[float, ...]]] = {
+        "gain": (0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 1.0),
+        "regularization": (1e-4, 1e-3, 1e-2, 0.1, 1.0),
+    }
     keeps_joint_bounds = True
     keeps_clearance = True
 

@@ -42,6 +42,7 @@ class WeightedLeastNorm(Controller):
     name = "weighted-least-norm"
     paper_params: ClassVar[Mapping[str, float]] = {"gain": paper.K_QUADRATIC}
     tuning_grid: ClassVar[Mapping[str, tuple[float, ...]]] = {"gain": TUNING_GAINS}
+    pose_tuning_grid: ClassVar[Mapping[str, tuple[float, ...]]] = {"gain": TUNING_GAINS}
     keeps_joint_bounds = True
     keeps_clearance = True
 

@@ -12,6 +12,7 @@ import powercube_snac as ps
 from powercube_snac.comparison.tuning import (
     TUNED_ON,
     TUNING_SEED,
+    entry_task,
     grid,
     grids,
     load_tuned,
@@ -21,6 +22,7 @@ from powercube_snac.comparison.tuning import (
 from powercube_snac.controllers import controller_class, make_controller
 from powercube_snac.experiments import Settings, fixed_target
 from powercube_snac.robots.examples import example_robot
+from test_tuning_pose import check_committed_choice
 
 
 @pytest.fixture(scope="module")
@@ -59,18 +61,14 @@ def test_retuning_finds_the_committed_choice(
 
 def test_the_file_covers_every_baseline_experiment_and_cost(committed: dict, robot: ps.Robot) -> None:
     assert committed["identity"] == robot.identity and committed["seed"] == TUNING_SEED
-    keys = {(c["experiment"], c["cost"], c["controller"]) for c in committed["choices"]}
+    position = [c for c in committed["choices"] if entry_task(c) == "position"]
+    keys = {(c["experiment"], c["cost"], c["controller"]) for c in position}
     assert keys == {
         (e, c, n) for e in set(TUNED_ON.values()) for c in ("quadratic", "joint-limit") for n in grids()
     }
-    for c in committed["choices"]:
-        # Chosen from the grid, and never worse than the paper's setting on the tuning set.
-        assert c["params"] in grid(c["controller"])
-        assert c["candidates"] == len(grid(c["controller"]))
-        paper, tuned = c["paper_score"], c["score"]
-        assert tuned["infinite_runs"] <= paper["infinite_runs"]
-        if tuned["infinite_runs"] == paper["infinite_runs"] and paper["mean_cost"] is not None:
-            assert tuned["mean_cost"] <= paper["mean_cost"]
+    for c in position:
+        # Chosen from the grid searched, and never worse than the paper's setting on the tuning set.
+        check_committed_choice(c, "position")
 
 
 def test_the_grid_holds_the_paper_setting() -> None:
@@ -93,7 +91,10 @@ def test_tuning_starts_are_not_the_reported_ones(robot: ps.Robot, quadratic: ps.
 def test_load_tuned_maps_the_ellipse_and_skips_other_robots(robot: ps.Robot) -> None:
     table = load_tuned(robot)
     assert table["ellipse", "quadratic", "qp"] == table["ellipse-starts", "quadratic", "qp"]
-    assert load_tuned(example_robot("panda")) == {}
+    # The Panda's packaged file holds pose choices only; the PowerCube's file is not the Panda's.
+    panda = example_robot("panda")
+    assert load_tuned(panda, packaged_file()) == {}
+    assert load_tuned(panda) and all(row.startswith("pose-") for row, _, _ in load_tuned(panda))
 
 
 def test_bad_tuned_file_says_how_to_make_one(robot: ps.Robot, tmp_path: Path) -> None:

@@ -74,8 +74,11 @@ class Controller(abc.ABC):
     #: The paper's setting of the controller's gains, what its ``paper`` rows run (K = 0.5,
     #: the quadratic SNAC's); empty for controllers whose gains are their cost's.
     paper_params: ClassVar[Mapping[str, float]] = {}
-    #: The gains the tuning search tries (parameter -> values); empty: not tuned.
+    #: The gains the tuning search tries on the position task (parameter -> values); empty: not tuned.
     tuning_grid: ClassVar[Mapping[str, tuple[float, ...]]] = {}
+    #: The gains it tries on the pose task (the 6-D error weighs a radian as ``l`` metres, so the
+    #: damping-like gains get their own ranges); empty: not tuned on the pose task.
+    pose_tuning_grid: ClassVar[Mapping[str, tuple[float, ...]]] = {}
     #: Built with the cost's joint bounds (``lower``, ``upper``): the limit-aware controllers.
     keeps_joint_bounds: ClassVar[bool] = False
     #: Built with a cost that has a scene as ``clearance=cost``: the controllers that keep clear of it.

@@ -71,6 +71,7 @@ class PoseTask(Task):
     measures = (POSITION, ORIENTATION)
     experiment_prefix = "pose-"
     peers_by_default = True
+    tuning_grid_attribute = "pose_tuning_grid"
     default_critic = "rpc"
 
     def __init__(self, length: float = 1.0) -> None:

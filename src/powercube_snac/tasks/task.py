@@ -85,6 +85,9 @@ class Task(abc.ABC):
     #: The critic kind ``ps.train(..., critic=None)`` makes for this task (``powercube_snac.critics``):
     #: ``"zone"``, the paper's critic trained by eq. (9), or ``"rpc"``, the fitted Rayleigh-premise one.
     default_critic: ClassVar[str] = "zone"
+    #: The controller class attribute holding the gains the tuning search tries on this task
+    #: (:attr:`Controller.tuning_grid <powercube_snac.Controller.tuning_grid>` for the position task).
+    tuning_grid_attribute: ClassVar[str] = "tuning_grid"
 
     # -- targets ------------------------------------------------------------------
     @abc.abstractmethod

@@ -49,7 +49,7 @@ import pinocchio as pin
 import qpsolvers
 
 from ... import paper
-from ...baselines.minimum_norm import check_gain
+from ...baselines.minimum_norm import TUNING_GAINS, check_gain
 from ...controller import Controller
 from ...costs import Cost
 from ...exceptions import (
@@ -97,6 +97,11 @@ class PeerController(Controller):
     """
 
     paper_params: ClassVar[Mapping[str, float]] = {"gain": paper.K_QUADRATIC, "posture_cost": POSTURE_COST}
+    #: Tuned on the pose task only (the position tables keep the peers at their paper setting).
+    pose_tuning_grid: ClassVar[Mapping[str, tuple[float, ...]]] = {
+        "gain": TUNING_GAINS,
+        "posture_cost": (1e-4, POSTURE_COST, 1e-2),
+    }
     keeps_joint_bounds = True
     keeps_clearance = True
     peer = True
