@@ -30,21 +30,48 @@ def _step(group: str, method: str, tier: str) -> float:
 @pytest.mark.parametrize(
     ("group", "reference", "tier", "quoted"),
     [
-        ("table3-minimum-norm", "minimum-norm-svd", "numpy", 0.85),
-        ("table3-minimum-norm", "minimum-norm-cholesky", "numpy", 1.23),
-        ("table3-minimum-norm", "minimum-norm-svd", "compiled", 1.04),
-        ("table3-minimum-norm", "minimum-norm-cholesky", "compiled", 1.06),
-        ("table4-joint-limit", "nullspace-gradient-svd", "numpy", 0.81),
-        ("table4-joint-limit", "nullspace-gradient-cholesky", "numpy", 0.95),
-        ("table4-joint-limit", "nullspace-gradient-svd", "compiled", 1.01),
-        ("table4-joint-limit", "nullspace-gradient-cholesky", "compiled", 1.22),
+        ("table3-minimum-norm", "minimum-norm-svd", "numpy", 0.95),
+        ("table3-minimum-norm", "minimum-norm-cholesky", "numpy", 0.79),
+        ("table3-minimum-norm", "minimum-norm-svd", "compiled", 0.57),
+        ("table3-minimum-norm", "minimum-norm-cholesky", "compiled", 0.91),
+        ("table4-joint-limit", "nullspace-gradient-svd", "numpy", 1.03),
+        ("table4-joint-limit", "nullspace-gradient-cholesky", "numpy", 1.15),
+        ("table4-joint-limit", "nullspace-gradient-svd", "compiled", 0.90),
+        ("table4-joint-limit", "nullspace-gradient-cholesky", "compiled", 0.77),
     ],
 )
 def test_the_quoted_full_step_ratios(group: str, reference: str, tier: str, quoted: float) -> None:
     ratio = _step(group, "snac", tier) / _step(group, reference, tier)
     assert round(ratio, 2) == quoted
     paper = bench_report.TIER_REFERENCES[group][1]
-    assert ratio > paper  # missed: no within-tier ratio reaches the paper's
+    # The pages: only the compiled quadratic step against the Jacobi-SVD minimum norm reaches the paper's.
+    reached = (group, reference, tier) == ("table3-minimum-norm", "minimum-norm-svd", "compiled")
+    assert (ratio <= paper) is reached
+
+
+def test_the_first_run_agrees_on_what_reaches_the_paper_and_on_the_pose_steps_over_three_times() -> None:
+    """docs/speed.md: the first of the two runs: the same ratio reaches the paper's (0.61), and the same
+    two pose steps (and the nullspace gradient) are over 3 x the bare 6-D kinematics."""
+    first, _ = bench_report.load(EXTRA_FILE.parent / "benchmark-steps-first.json")
+
+    def step(method: str, group: str = "table3-minimum-norm") -> float:
+        (row,) = [
+            r for r in first if (r.group, r.method, r.tier, r.way) == (group, method, "compiled", "step")
+        ]
+        return row.median_us
+
+    assert round(step("snac") / step("minimum-norm-svd"), 2) == 0.61
+    pose = bench_report.kinematics_median(first, bench_report.POSE_KINEMATICS)
+    assert pose is not None
+    over = {
+        r.method
+        for r in first
+        if r.group == bench_report.POSE
+        and r.tier == "compiled"
+        and r.way == "step"
+        and r.median_us / pose > 3
+    }
+    assert over == {"weighted-least-norm-svd", "snac-rpc-joint-limit", "nullspace-gradient-svd"}
 
 
 def test_the_steps_within_three_times_the_bare_kinematics() -> None:
@@ -56,7 +83,7 @@ def test_the_steps_within_three_times_the_bare_kinematics() -> None:
     within_pose = [r.median_us / pose <= 3 for r in compiled if r.group == bench_report.POSE]
     assert (sum(within_position), len(within_position)) == (9, 9)
     assert (sum(within_pose), len(within_pose)) == (7, 9)
-    assert META["commit_info"]["id"].startswith("cb8f74d")
+    assert META["commit_info"]["id"].startswith("323bff3")
 
 
 EXTRA_FILE = Path(__file__).resolve().parents[1] / "docs" / "results" / "benchmark-extra.json"
