@@ -65,7 +65,16 @@ EXAMPLES = DOCS.parent / "examples"
 #: The committed runs whose tables the pages include: JSON file -> folder of its Markdown.
 RESULTS = {
     f"results/compare-{run}.json": f"_generated/compare-{run}"
-    for run in ("position", "pose-powercube", "pose-panda", "pose-xarm7", "pose-tiago")
+    for run in (
+        "position",
+        "pose-powercube",
+        "pose-panda",
+        "pose-xarm7",
+        "pose-tiago",
+        "pose-powercube-seed2",
+        "pose-panda-seed2",
+        "pose-xarm7-seed2",
+    )
 }
 #: Subpackages whose ``__all__`` the API reference documents, beside the package's own.
 PUBLIC_PACKAGES = (
