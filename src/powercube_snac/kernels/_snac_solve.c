@@ -28,13 +28,20 @@
 #define NO_IMPORT_ARRAY
 #include "_snac.h"
 
-/* b = B = (J D^1/2)^T, column-major (m columns of nq): the matrix both SVD routes orthogonalise. */
+/*
+ * b = B = (J D^1/2)^T, column-major (m columns of nq): the matrix both SVD routes
+ * orthogonalise and the QR route factors; roots (NULL: not kept) receives sqrt(w_k),
+ * 1 without weights, the D_k^-1/2 the QR route divides its step by.
+ */
 static void
-scaled_transpose(const int m, PyArrayObject *J, PyArrayObject *weights, double *b)
+scaled_transpose(const int m, PyArrayObject *J, PyArrayObject *weights, double *b, double *roots)
 {
     npy_intp nq = PyArray_DIM(J, 1);
     for (npy_intp k = 0; k < nq; ++k) {
-        double scale = weights == NULL ? 1.0 : 1.0 / sqrt(AT1(weights, k));
+        double root = weights == NULL ? 1.0 : sqrt(AT1(weights, k)), scale = weights == NULL ? 1.0 : 1.0 / root;
+        if (roots != NULL) {
+            roots[k] = root;
+        }
         for (int i = 0; i < m; ++i) {
             b[i * nq + k] = AT2(J, i, k) * scale;
         }
@@ -89,7 +96,7 @@ svd_solve(const int m, PyArrayObject *J, PyArrayObject *weights, double damping_
           const double *v, double *b, const double *base, double *out)
 {
     npy_intp nq = PyArray_DIM(J, 1);
-    scaled_transpose(m, J, weights, b);
+    scaled_transpose(m, J, weights, b, NULL);
     double V[MAX_TASK][MAX_TASK];
     for (int i = 0; i < m; ++i) {
         for (int j = 0; j < m; ++j) {
@@ -202,7 +209,7 @@ svd_solve_tracked(const int m, PyArrayObject *J, PyArrayObject *weights, double 
                   const double *v, double *b, const double *base, double *out)
 {
     npy_intp nq = PyArray_DIM(J, 1);
-    scaled_transpose(m, J, weights, b);
+    scaled_transpose(m, J, weights, b, NULL);
     int pairs[MAX_TASK][MAX_TASK / 2][2], per_round[MAX_TASK];
     const int rounds = round_robin(m, pairs, per_round);
     double *zero = b + m * nq; /* the caller's b has room for one more column */
@@ -490,8 +497,8 @@ qr_route(const int m, PyArrayObject *J, PyArrayObject *weights, double rcond, co
     if (nq < m || nq > SMALL_NQ || !(rcond >= QR_MIN_RCOND)) {
         return 1;
     }
-    double b[MAX_TASK * SMALL_NQ], R[MAX_TASK][MAX_TASK], beta[MAX_TASK];
-    scaled_transpose(m, J, weights, b);
+    double b[MAX_TASK * SMALL_NQ], R[MAX_TASK][MAX_TASK], beta[MAX_TASK], roots[SMALL_NQ];
+    scaled_transpose(m, J, weights, b, roots);
     for (int j = 0; j < m; ++j) {
         /* The reflector of column j below row j, kept in place: x - alpha e_j, beta = 2 / |x - alpha e_j|^2. */
         double *x = b + j * nq, norm_sq = 0.0;
@@ -559,7 +566,7 @@ qr_route(const int m, PyArrayObject *J, PyArrayObject *weights, double rcond, co
         }
     }
     for (npy_intp k = 0; k < nq; ++k) {
-        double value = weights == NULL ? y[k] : y[k] / sqrt(AT1(weights, k));
+        double value = weights == NULL ? y[k] : y[k] / roots[k];
         out[k] = base == NULL ? value : base[k] + value;
     }
     return 0;
