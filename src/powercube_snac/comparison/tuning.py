@@ -76,7 +76,8 @@ def grids(task: str | Task = "position") -> dict[str, dict[str, tuple[float, ...
     controller registered later is tuned too.)
     """
     attr = as_task(task).tuning_grid_attribute
-    return {name: dict(getattr(cls, attr, {})) for name, cls in CONTROLLERS.items() if getattr(cls, attr, {})}
+    declared = {name: dict(getattr(cls, attr, {})) for name, cls in CONTROLLERS.items()}
+    return {name: grid for name, grid in declared.items() if grid}
 
 
 #: Experiment each reported experiment is tuned on, as its record declares it (the ellipse:
@@ -177,16 +178,20 @@ def _settings_of(values: Mapping[str, Sequence[float]]) -> list[dict[str, float]
     return [dict(zip(names, point)) for point in itertools.product(*values.values())]
 
 
+def _declared(controller: str, task: str | Task) -> dict[str, tuple[float, ...]]:
+    tuned = grids(task)
+    if controller not in tuned:
+        raise UnknownNameError(f"tuned baseline of the {as_task(task).name} task", controller, tuple(tuned))
+    return tuned[controller]
+
+
 def grid(controller: str, task: str | Task = "position") -> list[dict[str, float]]:
     """Every setting of ``controller``'s grid on ``task``, in grid order.
 
     Raises:
         UnknownNameError: ``controller`` is not tuned on the task.
     """
-    tuned = grids(task)
-    if controller not in tuned:
-        raise UnknownNameError(f"tuned baseline of the {as_task(task).name} task", controller, tuple(tuned))
-    return _settings_of(tuned[controller])
+    return _settings_of(_declared(controller, task))
 
 
 def _extended(values: dict[str, list[float]], best: Mapping[str, float], added: dict[str, int]) -> bool:
@@ -257,9 +262,7 @@ def tune(
     checked = as_task(task)
     settings = settings or tuning_settings()
     found = find_experiment(experiment, checked)
-    values = {name: list(axis) for name, axis in grids(checked).get(controller, {}).items()}
-    if not values:
-        grid(controller, checked)  # raises the error that names the tuned controllers
+    values = {name: list(axis) for name, axis in _declared(controller, checked).items()}
     scores: dict[tuple[tuple[str, float], ...], Score] = {}
 
     def score(params: Mapping[str, float]) -> Score:
@@ -285,8 +288,8 @@ def tune(
         score(controller_class(controller).paper_params),
         len(scores),
         task=checked.name,
-        searched={name: tuple(axis) for name, axis in values.items()} if extend else None,
-        edges=edges if extend else (),
+        searched={name: tuple(axis) for name, axis in values.items()},
+        edges=edges,
     )
 
 
@@ -302,12 +305,15 @@ def tune_all(
 ) -> list[Choice]:
     """:func:`tune` for every experiment x cost x controller tuned on ``task`` (all by default).
 
-    The experiments are placed by ``setup``. Controllers whose dependencies are missing (a peer
-    without its library) are left out.
+    The experiments are placed by ``setup``. By default the controllers whose dependencies are
+    missing (a peer without its library) are left out; one named in ``controllers`` raises
+    :class:`~powercube_snac.exceptions.PeerDependencyError` instead.
     """
     settings = tuning_settings(setup)
-    names = list(grids(task)) if controllers is None else list(controllers)
-    names = [name for name in names if controller_class(name).available()]
+    if controllers is None:
+        names = [name for name in grids(task) if controller_class(name).available()]
+    else:
+        names = list(controllers)
     choices = []
     for experiment in experiments:
         for cost in costs:
@@ -395,10 +401,11 @@ def load_tuned(robot: Robot, path: str | Path | None = None) -> TunedTable:
     Raises:
         InvalidInputError: The file is not a tuned file.
     """
-    if path is None and not packaged_file(robot).exists():
-        return {}
-    path = Path(path) if path is not None else packaged_file(robot)
-    data = read_tuned_file(path)
+    if path is None:
+        path = packaged_file(robot)
+        if not path.exists():
+            return {}
+    data = read_tuned_file(Path(path))
     if data["identity"] != robot.identity:
         return {}
     by_tuning = {(c["experiment"], c["cost"], c["controller"]): dict(c["params"]) for c in data["choices"]}
