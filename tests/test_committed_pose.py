@@ -91,7 +91,33 @@ def test_the_joint_limit_pose_snac_is_below_every_limit_aware_row() -> None:
         assert min(r for r in others if r is not None) >= 1.61 > snac
 
 
-@pytest.mark.parametrize(("arm", "quoted"), [("panda", 1.140), ("xarm7", 1.287)])
-def test_the_position_critics_at_the_shipped_budget(arm: str, quoted: float) -> None:
+@pytest.mark.parametrize(
+    ("arm", "quoted", "nearer"),
+    [
+        ("panda", 1.140, {"damped-least-squares": 1.070, "qp": 1.103, "minimum-norm": 1.125}),
+        (
+            "xarm7",
+            1.287,
+            {
+                "damped-least-squares": 1.032,
+                "qp": 1.049,
+                "minimum-norm": 1.156,
+                "nullspace-gradient": 1.160,
+                "weighted-least-norm": 1.244,
+            },
+        ),
+    ],
+)
+def test_the_position_critics_at_the_shipped_budget(
+    arm: str, quoted: float, nearer: dict[str, float]
+) -> None:
+    """docs/your-arm.md: SNAC's median, and exactly the tuned baselines nearer the optimum than it."""
     rows = _rows(f"position-{arm}-500k")
-    assert round(_median(rows["quadratic", "snac", "paper"]), 3) == quoted
+    snac = _median(rows["quadratic", "snac", "paper"])
+    assert round(snac, 3) == quoted
+    below = {
+        (n, kind): round(_median(m), 3)
+        for (_, n, kind), m in rows.items()
+        if n != "optimal" and _median(m) < snac
+    }
+    assert below == {(n, "tuned"): ratio for n, ratio in nearer.items()}

@@ -91,10 +91,11 @@ def test_tuning_starts_are_not_the_reported_ones(robot: ps.Robot, quadratic: ps.
 def test_load_tuned_maps_the_ellipse_and_skips_other_robots(robot: ps.Robot) -> None:
     table = load_tuned(robot)
     assert table["ellipse", "quadratic", "qp"] == table["ellipse-starts", "quadratic", "qp"]
-    # The Panda's packaged file holds pose choices only; the PowerCube's file is not the Panda's.
+    # The PowerCube's file is not the Panda's; the Panda's own file holds both tasks' rows.
     panda = example_robot("panda")
     assert load_tuned(panda, packaged_file()) == {}
-    assert load_tuned(panda) and all(row.startswith("pose-") for row, _, _ in load_tuned(panda))
+    rows = {row for row, _, _ in load_tuned(panda)}
+    assert {"random-targets", "pose-random-targets", "ellipse"} <= rows
 
 
 def test_bad_tuned_file_says_how_to_make_one(robot: ps.Robot, tmp_path: Path) -> None:
