@@ -11,6 +11,7 @@ import pytest
 
 import powercube_snac as ps
 from powercube_snac.compare import main
+from powercube_snac.comparison.tuning import load_tuned
 from powercube_snac.controllers import controller_class, default_controllers
 from powercube_snac.robots.examples import EXAMPLE_ROBOTS, example_robot, example_robot_data_path
 from powercube_snac.robots.workspace import workspace_box
@@ -219,14 +220,28 @@ def test_every_experiment_and_controller_on_the_panda(
     assert any("snac-paper is the same controller as snac" in reason for reason in document["skipped"])
     critic = ps.SNAC.load(panda_critics["quadratic"], example_robot("panda")).critic
     np.testing.assert_allclose(document["settings"]["box"], [critic.lower, critic.upper])
+    tuned = load_tuned(example_robot("panda"))
+    tuned_rows = {
+        (r["experiment"], r["cost"], r["controller"])
+        for r in document["results"]
+        if r.get("settings") == "tuned"
+    }
+    assert tuned_rows and tuned_rows == set(tuned) & runs
     for result in document["results"]:
         metrics = result["metrics"]
         assert len(metrics["joint_min_rad"]) == 7
-        # No tuned gains for the panda (the package's are the PowerCube's): paper rows only.
-        assert result.get("settings") in ("paper", None)
+        # The Panda's own tuned file (by its name, checked by its identity) gives the tuned rows.
+        key = (result["experiment"], result["cost"], result["controller"])
+        if result.get("settings") == "tuned":
+            assert {k: result["params"][k] for k in tuned[key]} == tuned[key]
+        else:
+            assert result.get("settings") in ("paper", None)
         if result["experiment"] in ("ellipse", "ellipse-starts"):
-            # A fitted ellipse inside the box, tracked by every controller from one or more starts.
-            assert metrics["tracking_error_mm_max"] is not None and metrics["success_rate"] > 0.5
+            # A fitted ellipse inside the box, tracked by every controller at its paper gains from one
+            # or more starts (a tuned row's gains minimise the integral cost on the tuning starts: under
+            # the joint-limit cost the limit-unaware ones are driven so low that they barely track).
+            assert metrics["tracking_error_mm_max"] is not None
+            assert metrics["success_rate"] > 0.5 or result["settings"] == "tuned"
         elif result["experiment"] == "tracking":
             # Paths drawn in the critic's box (in reach of the Panda), one start each.
             assert metrics["paths"] == 2 and metrics["tracking_error_mm_max"] is not None
